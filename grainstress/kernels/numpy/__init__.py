@@ -1,0 +1,1 @@
+"""The NumPy reference backend: the yardstick every other kernel is tested against."""

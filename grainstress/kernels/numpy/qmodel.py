@@ -1,0 +1,171 @@
+"""The q-model row step on the NumPy reference backend.
+
+Vectorised over (batch, width); rows are a Python loop.  This is the
+yardstick: every other backend is compared against it observable by
+observable.  Summation order inside a child: w_g first, then the legs in
+increasing k (see :func:`emit`).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ...formulae import lattice, qsplit
+from ...formulae.bind import bind_modules
+from ...models.qmodel import STREAM_OVERLOAD, STREAM_Q, QFamily, QPlan
+from .observe import RowObservers
+from .prims import namespace
+from .rng import row_uniforms
+
+_F = {p: bind_modules([qsplit], namespace(p)) for p in ("float32", "float64")}
+
+
+@dataclass
+class BatchResult:
+    """What one batch of realisations [r0, r1) produced.
+
+    ``granules``: per-granule summaries, in realisation order (merge them with
+    :func:`grainstress.observables.moments.fold`); ``samples``/``fields``: rows
+    of single realisations, keyed by realisation index.
+    """
+
+    r0: int
+    r1: int
+    granules: list[dict]
+    samples: dict[int, np.ndarray] = field(default_factory=dict)
+    fields: dict[int, np.ndarray] = field(default_factory=dict)
+    rng_calls: int = 0
+
+
+class QKernel:
+    """NumPy q-model kernel specialised on a :class:`QPlan`."""
+
+    backend = "numpy"
+    device = "cpu"
+
+    def __init__(self, plan: QPlan):
+        self.plan = plan
+        self.real = np.float32 if plan.precision == "float32" else np.float64
+        self.F = _F[plan.precision]
+        self.rng_calls = 0  # Philox row calls made (a deterministic scene makes none)
+
+    # -- random numbers -----------------------------------------------------
+    def _uniforms(self, rs, row, draw, stream):
+        self.rng_calls += 1
+        p = self.plan
+        return row_uniforms(p.seed, rs, row, p.width, draw, stream, p.precision)
+
+    # -- the top row ----------------------------------------------------------
+    def top(self, rs: np.ndarray):
+        """Row 0 (depth 1): w = w_g + overload; g = δ(i - source). Shapes (B, W)."""
+        p, real = self.plan, self.real
+        B = len(rs)
+        w = np.full((B, p.width), p.grain_weight, dtype=real)
+        ov = p.overload
+        if ov[0] == "uniform":
+            w += real(ov[1])
+        elif ov[0] == "random":
+            u = self._uniforms(rs, 0, 0, STREAM_OVERLOAD)
+            w += real(ov[2]) + real(ov[1] * math.sqrt(3.0)) * (real(2.0) * u - real(1.0))
+        elif ov[0] == "point":
+            w[:, ov[1]] += real(ov[2])
+        g = None
+        if p.response:
+            g = np.zeros((B, p.width), dtype=real)
+            g[:, p.response_source] = real(1.0)
+        return w, g
+
+    # -- fractions q_k of every grain of a row --------------------------------
+    def fractions(self, rs: np.ndarray, t: int) -> list:
+        """q_0..q_{N-2} for the grains of row t (the last leg takes the remainder)."""
+        return self._fractions(self.plan.family, rs, t, 0)
+
+    def _fractions(self, fam: QFamily, rs, t, d0):
+        F, real, N = self.F, self.real, fam.legs
+        u = [self._uniforms(rs, t, d0 + d, STREAM_Q) for d in range(fam.draws)] \
+            if fam.name != "arching" else None
+        if fam.name == "fixed":
+            return [real(1.0 / N)] * (N - 1)
+        if fam.name in ("uniform", "bounded"):
+            if N == 2:
+                q = [F.uniform2_fraction(u[0])]
+                if fam.name == "bounded":
+                    q = [F.leg_fraction(q[0], real(1.0), real(fam.lam), real(fam.base_fraction))]
+                return q
+            e = [F.leg_weight_uniform(x) for x in u]
+        elif fam.name == "power":
+            e = [F.leg_weight_power(x, real(fam.inv_gamma)) for x in u]
+        elif fam.name == "binary":
+            leg = F.binary_leg(u[0], N)
+            return [F.binary_fraction(k, leg) for k in range(N - 1)]
+        elif fam.name == "arching":
+            a = F.arches(self._uniforms(rs, t, d0, STREAM_Q), real(fam.p_arch))
+            leg = F.binary_leg(self._uniforms(rs, t, d0 + 1, STREAM_Q), N)
+            qb = self._fractions(fam.base, rs, t, d0 + 2)
+            return [np.where(a, F.binary_fraction(k, leg), qb[k]) for k in range(N - 1)]
+        else:  # pragma: no cover - validated by the scene
+            raise ValueError(fam.name)
+        s = e[0]
+        for x in e[1:]:
+            s = s + x
+        inv = real(1.0) / s
+        lam = real(fam.lam if fam.name == "bounded" else 1.0)
+        base = real(fam.base_fraction if fam.name == "bounded" else 0.0)
+        return [F.leg_fraction(e[k], inv, lam, base) for k in range(N - 1)]
+
+    def split(self, q: list, w: np.ndarray) -> list:
+        """Amounts T_0..T_{N-1} sent down each leg; Σ_k T_k = w to one rounding."""
+        F = self.F
+        T = [F.leg_amount(qk, w) for qk in q]
+        emitted = T[0]
+        for x in T[1:]:
+            emitted = emitted + x
+        T.append(F.last_leg_amount(w, emitted))
+        return T
+
+    # -- emission to the next row ---------------------------------------------
+    def emit(self, T: list, t: int, body: float):
+        """Row t+1 from the amounts T of row t's parents.
+
+        Returns (new row, outflow (B, 2) to the left/right sides or None).
+        """
+        p, real = self.plan, self.real
+        B, W = T[0].shape
+        new = np.full((B, W), body, dtype=real)
+        lost = np.zeros((B, 2)) if not p.periodic else None
+        for k, Tk in enumerate(T):
+            off = lattice.leg_offset(k, p.legs, t)
+            if p.periodic:
+                new += np.roll(Tk, off, axis=1)
+            elif off > 0:
+                new[:, off:] += Tk[:, :W - off]
+                lost[:, 1] += Tk[:, W - off:].sum(axis=1, dtype=np.float64)
+            elif off < 0:
+                new[:, :off] += Tk[:, -off:]
+                lost[:, 0] += Tk[:, :-off].sum(axis=1, dtype=np.float64)
+            else:
+                new += Tk
+        return new, lost
+
+    # -- one batch ------------------------------------------------------------
+    def run_batch(self, r0: int, r1: int) -> BatchResult:
+        p = self.plan
+        rs = np.arange(r0, r1, dtype=np.int64)
+        calls0 = self.rng_calls
+        obs = RowObservers(p, r0, r1)
+        w, g = self.top(rs)
+        for t in range(p.height):
+            obs.row(t, w, g)
+            if t == p.height - 1:
+                break
+            q = self.fractions(rs, t)
+            T = self.split(q, w)
+            w, lost = self.emit(T, t, p.grain_weight)
+            obs.outflow(t, lost)
+            if g is not None:
+                g, _ = self.emit(self.split(q, g), t, 0.0)
+        res = BatchResult(r0, r1, obs.granules(), obs.samples, obs.fields)
+        res.rng_calls = self.rng_calls - calls0
+        return res

@@ -1,0 +1,188 @@
+"""The scalar q-model (Chicago model) as a kernel plan: what state it carries,
+which random draws each grain makes, and which effects are compiled in.
+
+State per realisation: one row of weights w[width] (eq. ``liudiscret``), and,
+when a response is observed, one row of the weightless response channel
+g[width] (eq. ``Q1``), which shares the q's of the loaded channel.
+
+Random streams (the 4th Philox counter word):
+
+* ``STREAM_Q`` (0): the q draws of every grain, draw index d < ``draws``;
+* ``STREAM_OVERLOAD`` (1): the random top overload, row 0, draw 0.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+from ..scene import Scene, nominal_mean
+
+STREAM_Q = 0
+STREAM_OVERLOAD = 1
+
+
+@dataclass(frozen=True)
+class QFamily:
+    """A resolved q family: its name, parameters and draw layout.
+
+    ``draws`` is the number of uniforms per grain; for ``arching`` draw 0
+    decides whether the grain arches, draw 1 picks the binary leg, and draws
+    2.. feed the base family.
+    """
+
+    name: str
+    legs: int
+    inv_gamma: float = 1.0
+    lam: float = 1.0          # bounded mixing weight λ
+    p_arch: float = 0.0
+    base: "QFamily | None" = None
+
+    @property
+    def draws(self) -> int:
+        if self.name == "fixed":
+            return 0
+        if self.name == "binary":
+            return 1
+        if self.name == "uniform" and self.legs == 2:
+            return 1
+        if self.name == "bounded" and self.legs == 2:
+            return 1
+        if self.name == "arching":
+            return 2 + self.base.draws
+        return self.legs
+
+    @property
+    def base_fraction(self) -> float:
+        """(1 - λ)/N: the floor of every q in the ``bounded`` family."""
+        return (1.0 - self.lam) / self.legs
+
+    def describe(self) -> str:
+        if self.name == "power":
+            return f"power(gamma={1.0 / self.inv_gamma:g})"
+        if self.name == "bounded":
+            return f"bounded(lambda={self.lam:g})"
+        if self.name == "arching":
+            return f"arching(p_arch={self.p_arch:g}, base={self.base.describe()})"
+        return self.name
+
+
+def resolve_family(q, legs: int) -> QFamily:
+    f = q.family
+    if f == "power":
+        return QFamily("power", legs, inv_gamma=1.0 / q.gamma)
+    if f == "bounded":
+        return QFamily("bounded", legs, lam=(q.q_max - 1.0 / legs) / (1.0 - 1.0 / legs))
+    if f == "arching":
+        return QFamily("arching", legs, p_arch=q.p_arch, base=resolve_family(q.base, legs))
+    return QFamily(f, legs)
+
+
+@dataclass(frozen=True)
+class QPlan:
+    """Everything a q-model kernel is specialised on, derived from a scene.
+
+    Hashable: kernels are cached on it.  Depths are 1-based (depth d is row
+    d-1); arrays produced under this plan have these shapes:
+
+    * w, g: (batch, width)
+    * profile: (height,);  histogram: (len(hist_depths), bins)
+    * response mean: (len(response_depths), width);  centroid: (height,)
+    * correlation: (len(corr_depths), max_lag + 1)
+    """
+
+    width: int
+    height: int
+    periodic: bool
+    family: QFamily
+    precision: str
+    grain_weight: float
+    overload: tuple            # ("none",) | ("uniform", B0) | ("random", A0, mean) | ("point", col, mag)
+    seed: int
+    profile: bool
+    hist_depths: tuple[int, ...]
+    hist_bins: int
+    hist_umax: float
+    response: bool
+    response_source: int
+    response_depths: tuple[int, ...]
+    response_samples: int
+    corr_depths: tuple[int, ...]
+    corr_max_lag: int
+    outflow: bool
+    fields: bool
+
+    @property
+    def legs(self) -> int:
+        return self.family.legs
+
+    @property
+    def uses_rng(self) -> bool:
+        return self.family.draws > 0 or self.overload[0] == "random"
+
+    @cached_property
+    def nominal_means(self) -> tuple[float, ...]:
+        """<w> at every depth 1..height (exact for periodic sides)."""
+        ov = self.overload
+        mean_ov = 0.0 if ov[0] == "none" else ov[-1] / (self.width if ov[0] == "point" else 1)
+        return tuple(d * self.grain_weight + mean_ov for d in range(1, self.height + 1))
+
+    def effects(self) -> list[str]:
+        """The effects compiled into the kernels, for ``validate`` and provenance."""
+        out = [f"q-model N={self.legs}, q={self.family.describe()}, draws/grain={self.family.draws}",
+               f"boundary={'periodic' if self.periodic else 'open'}",
+               f"precision={self.precision}",
+               f"gravity={'on' if self.grain_weight else 'off'}",
+               f"overload={self.overload[0]}",
+               f"rng={'philox4x32-10' if self.uses_rng else 'none'}"]
+        if self.response:
+            out.append(f"response channel (source column {self.response_source}, "
+                       f"depths {list(self.response_depths)}, samples {self.response_samples}, centroid)")
+        if self.profile:
+            out.append("profile (mean, variance of w at every depth)")
+        if self.hist_depths:
+            out.append(f"histogram of w/<w> at depths {list(self.hist_depths)} "
+                       f"({self.hist_bins} bins on [0, {self.hist_umax:g}))")
+        if self.corr_depths:
+            out.append(f"correlation C(x) at depths {list(self.corr_depths)}, lags 0..{self.corr_max_lag}")
+        if self.outflow:
+            out.append("outflow through open sides")
+        if self.fields:
+            out.append("full fields (first realisations)")
+        return out
+
+
+def plan_from_scene(scene: Scene) -> QPlan:
+    ov = scene.load.overload
+    overload = {"none": lambda: ("none",),
+                "uniform": lambda: ("uniform", float(ov.B0)),
+                "random": lambda: ("random", float(ov.A0), float(ov.mean)),
+                "point": lambda: ("point", int(ov.column), float(ov.magnitude))}[ov.kind]()
+    obs = scene.observe
+    hist = obs.histogram
+    resp = obs.response
+    corr = obs.correlation
+    return QPlan(
+        width=scene.silo.width, height=scene.silo.height,
+        periodic=scene.silo.boundary == "periodic",
+        family=resolve_family(scene.model.q, scene.model.legs),
+        precision=scene.run.precision,
+        grain_weight=float(scene.load.grain_weight),
+        overload=overload,
+        seed=scene.ensemble.seed,
+        profile=obs.profile,
+        hist_depths=tuple(obs.depths) if hist else (),
+        hist_bins=hist.bins if hist else 0,
+        hist_umax=hist.u_max if hist else 0.0,
+        response=resp is not None,
+        response_source=scene.response_source,
+        response_depths=tuple(resp.depths) if resp else (),
+        response_samples=min(resp.samples, scene.ensemble.realisations) if resp else 0,
+        corr_depths=tuple(obs.depths) if corr else (),
+        corr_max_lag=corr.max_lag if corr else 0,
+        outflow=obs.outflow,
+        fields=obs.fields,
+    )
+
+
+__all__ = ["QPlan", "QFamily", "plan_from_scene", "resolve_family", "nominal_mean",
+           "STREAM_Q", "STREAM_OVERLOAD"]

@@ -1,0 +1,72 @@
+"""The output layout: which dimensions each observable's state has.
+
+This table is the contract between kernels (which produce per-granule
+summaries under these keys), the runner (which merges them), the HDF5 file
+and the xarray view.  ``LAYOUT_VERSION`` changes whenever it changes; a file
+of another layout version is refused on resume.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..formulae import lattice
+from ..models.qmodel import QPlan
+
+LAYOUT_VERSION = 1
+
+# key -> dims of one granule's summary (the per-granule leading axis dropped)
+MOMENT_DIMS = {
+    "profile": ("depth",),
+    "hist_u": ("hist_depth",),
+    "response": ("response_depth", "x"),
+    "centroid": ("depth",),
+    "centroid2": ("depth",),
+    "corr": ("corr_depth", "lag"),
+    "corr_mean": ("corr_depth",),
+    "outflow": ("outflow_depth", "side"),
+}
+COUNT_DIMS = {"hist_counts": ("hist_depth", "hist_bin_ext")}
+
+UNITS = {
+    "profile": "grain weight",
+    "hist_u": "1 (w/<w>)",
+    "response": "1 (per unit point force)",
+    "centroid": "column spacing",
+    "centroid2": "column spacing^2",
+    "corr": "grain weight^2",
+    "corr_mean": "grain weight",
+    "outflow": "grain weight per row",
+}
+
+DESCRIPTIONS = {
+    "profile": "w over sites and realisations at each depth",
+    "hist_u": "u = w/<w>_d over sites and realisations at each histogram depth",
+    "response": "point-source response G(x,t) over realisations (eq. Q1)",
+    "centroid": "centroid [x](t) of the response in one realisation",
+    "centroid2": "[x](t)^2 (its mean is <[x]^2>)",
+    "corr": "a(x) = mean_i dw_i dw_{i+x}, dw = w - <w>_d, per realisation",
+    "corr_mean": "mean_i dw_i per realisation",
+    "outflow": "weight leaving through the open sides below each depth (side 0 left, 1 right)",
+}
+
+
+def coords(plan: QPlan) -> dict[str, np.ndarray]:
+    """Coordinate values of every dimension used under ``plan``."""
+    du = plan.hist_umax / plan.hist_bins if plan.hist_bins else 0.0
+    return {
+        "depth": np.arange(1, plan.height + 1),
+        "x": np.arange(plan.width),
+        "hist_depth": np.asarray(plan.hist_depths, dtype=np.int64),
+        "w_bin": (np.arange(plan.hist_bins) + 0.5) * du,
+        "response_depth": np.asarray(plan.response_depths, dtype=np.int64),
+        "corr_depth": np.asarray(plan.corr_depths, dtype=np.int64),
+        "lag": np.arange(plan.corr_max_lag + 1),
+        "outflow_depth": np.arange(1, plan.height),
+        "side": np.array([0, 1]),
+        "sample": np.arange(plan.response_samples),
+    }
+
+
+def response_x(plan: QPlan, depth: int) -> np.ndarray:
+    """Physical x of every column at ``depth`` relative to the source (no wrapping)."""
+    return np.arange(plan.width) + lattice.row_shift(plan.legs, depth - 1) - plan.response_source

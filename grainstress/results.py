@@ -1,0 +1,105 @@
+"""Results of a run: merged statistics, exposed as an ``xarray.Dataset``.
+
+>>> import grainstress
+>>> scene = grainstress.Scene.from_dict({
+...     "silo": {"width": 16, "height": 8}, "ensemble": {"realisations": 40, "seed": 1},
+...     "observe": {"depths": [8], "histogram": {"bins": 10, "u_max": 4.0}},
+...     "run": {"backend": "numpy"}})
+>>> res = grainstress.run(scene)
+>>> float(res.dataset.profile_mean.sel(depth=8))   # <w> = depth x grain weight, exactly
+8.0
+>>> int(res.dataset.hist_counts.sum()) + int(res.dataset.hist_over.sum())  # every site counted
+640
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from .models.qmodel import QPlan
+from .observables.layout import COUNT_DIMS, DESCRIPTIONS, MOMENT_DIMS, UNITS, coords
+from .observables.moments import Moments
+from .scene import Scene
+
+
+@dataclass
+class Results:
+    """Merged statistics of ``completed`` realisations of ``scene``.
+
+    ``state`` maps observable keys (see :mod:`grainstress.observables.layout`)
+    to :class:`Moments` or integer counts; ``samples`` maps realisation index
+    to its unaveraged response (response_depth, x); ``fields`` to its full
+    fields (channel, depth, x).
+    """
+
+    scene: Scene
+    plan: QPlan
+    state: dict[str, Any]
+    completed: int
+    samples: dict[int, np.ndarray] = field(default_factory=dict)
+    fields: dict[int, np.ndarray] = field(default_factory=dict)
+    provenance: dict[str, Any] = field(default_factory=dict)
+    path: str | None = None
+
+    @property
+    def dataset(self) -> xr.Dataset:
+        """Every observable as a variable with named dimensions and coordinates."""
+        return to_dataset(self)
+
+    def __repr__(self) -> str:
+        return (f"Results(scene={self.scene.name!r}, completed={self.completed}/"
+                f"{self.scene.ensemble.realisations}, observables={sorted(self.state)})")
+
+
+def to_dataset(res: Results) -> xr.Dataset:
+    plan = res.plan
+    c = coords(plan)
+    data: dict[str, tuple] = {}
+    used_dims = set()
+    for key, m in res.state.items():
+        if key in COUNT_DIMS:
+            counts = np.asarray(m)
+            dims = ("hist_depth", "w_bin")
+            data["hist_counts"] = (dims, counts[:, 1:-1], {"long_name": "counts of u = w/<w>_d per bin"})
+            data["hist_under"] = (("hist_depth",), counts[:, 0], {"long_name": "counts with u < 0"})
+            data["hist_over"] = (("hist_depth",), counts[:, -1], {"long_name": "counts with u >= u_max"})
+            du = plan.hist_umax / plan.hist_bins
+            total = counts.sum(axis=1, keepdims=True)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                data["hist_density"] = (dims, counts[:, 1:-1] / (total * du),
+                                        {"long_name": "probability density of u = w/<w>_d", "units": "1"})
+            used_dims.update(dims)
+            continue
+        dims = MOMENT_DIMS[key]
+        used_dims.update(dims)
+        attrs = {"long_name": DESCRIPTIONS[key], "units": UNITS[key]}
+        data[f"{key}_n"] = (dims, np.broadcast_to(m.n, m.mean.shape).copy(), {"long_name": "count"})
+        data[f"{key}_mean"] = (dims, m.mean, attrs)
+        data[f"{key}_m2"] = (dims, m.m2, {"long_name": "sum of squared deviations (Chan)"})
+        data[f"{key}_var"] = (dims, m.var, {"long_name": "sample variance", "units": f"({UNITS[key]})^2"})
+        data[f"{key}_sem"] = (dims, m.sem, {"long_name": "standard error of the mean", "units": UNITS[key]})
+    if "corr" in res.state:
+        corr = res.state["corr"].mean - res.state["corr_mean"].mean[:, None] ** 2
+        data["correlation"] = (("corr_depth", "lag"), corr,
+                               {"long_name": "connected correlation C(x,t) = <w(i)w(i+x)> - <w>^2",
+                                "units": "grain weight^2"})
+    if res.samples:
+        idx = sorted(res.samples)
+        data["response_samples"] = (("sample", "response_depth", "x"), np.stack([res.samples[i] for i in idx]),
+                                    {"long_name": "unaveraged response of single realisations"})
+        used_dims.update(("sample", "response_depth", "x"))
+    if res.fields:
+        idx = sorted(res.fields)
+        f = np.stack([res.fields[i] for i in idx])
+        data["field_w"] = (("field_realisation", "depth", "x"), f[:, 0], {"units": "grain weight"})
+        if f.shape[1] > 1:
+            data["field_g"] = (("field_realisation", "depth", "x"), f[:, 1], {"units": "1"})
+        c["field_realisation"] = np.asarray(idx)
+        used_dims.update(("field_realisation", "depth", "x"))
+    ds = xr.Dataset(data, coords={k: v for k, v in c.items() if k in used_dims})
+    ds.attrs.update({k: v for k, v in res.provenance.items()})
+    ds.attrs["realisations_completed"] = res.completed
+    return ds

@@ -1,0 +1,1 @@
+"""Runners: batched ensembles on one machine (and, later, across many through Dask)."""

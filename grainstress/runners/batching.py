@@ -1,0 +1,22 @@
+"""How many realisations go into one batch."""
+from __future__ import annotations
+
+from ..models.qmodel import QPlan
+from ..observables.moments import GRANULE
+
+# Working-set budget of one batch.  The NumPy reference holds about
+# (N + 6) rows of (batch, width) per channel at once; compiled backends
+# report their own budget through ``kernel.batch_budget_bytes``.
+NUMPY_BUDGET_BYTES = 96 << 20
+
+
+def auto_batch(plan: QPlan, kernel, realisations: int) -> int:
+    """Realisations per batch from the memory budget and the scene, in whole granules."""
+    itemsize = 4 if plan.precision == "float32" else 8
+    channels = 2 if plan.response else 1
+    per_real = plan.width * itemsize * channels * (plan.legs + 6)
+    per_real += plan.width * 8 * (2 if plan.corr_depths else 1)  # float64 observer copies
+    budget = getattr(kernel, "batch_budget_bytes", NUMPY_BUDGET_BYTES)
+    n = max(1, budget // per_real)
+    n = min(n, -(-realisations // GRANULE) * GRANULE)
+    return max(GRANULE, (n // GRANULE) * GRANULE)

@@ -1,0 +1,166 @@
+"""The batched ensemble runner: batches of realisations, merged in order, streamed to HDF5.
+
+Realisations [0, R) are processed in batches of whole granules; each batch's
+granule summaries are merged in realisation order, so the result does not
+depend on the batch size.  After every batch the file at ``out`` is
+rewritten atomically with the merged state and the number of completed
+realisations, so an interrupted run loses at most the batch in flight and
+``resume=True`` continues it to the same bits as an uninterrupted run.
+"""
+from __future__ import annotations
+
+import logging
+import sys
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+from ..io import hdf5
+from ..io.provenance import provenance, scene_hash
+from ..kernels.registry import make_kernel
+from ..models.qmodel import plan_from_scene
+from ..observables.moments import GRANULE, fold
+from ..results import Results
+from ..scene import Scene
+from .batching import auto_batch
+
+log = logging.getLogger("grainstress")
+
+
+def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, overwrite: bool = False,
+        progress: bool | None = None, on_batch: Callable[[Results], None] | None = None,
+        **overrides: Any) -> Results:
+    """Run the ensemble of ``scene`` and return its :class:`~grainstress.results.Results`.
+
+    ``overrides`` are dotted scene keys (``**{"ensemble.realisations": 100}``;
+    ``ensemble__realisations=100`` also works).  With ``out`` the results are
+    written to that HDF5 file after every batch.  An existing file is an
+    error unless ``resume`` (continue it; it must hold the same scene) or
+    ``overwrite`` is given.  ``progress`` shows a bar (default: only on a
+    terminal).
+    """
+    if overrides:
+        scene = scene.replace(**overrides)
+    plan = plan_from_scene(scene)
+    kernel = make_kernel(scene, plan)
+    R = scene.ensemble.realisations
+    batch = scene.ensemble.batch
+    if batch == "auto":
+        batch = auto_batch(plan, kernel, R)
+        log.info("ensemble.batch = auto -> %d realisations per batch", batch)
+    batch = max(GRANULE, (batch // GRANULE) * GRANULE)  # whole granules: batch-size invariance
+
+    state, samples, fields, done, wall0 = None, {}, {}, 0, 0.0
+    out = Path(out) if out is not None else None
+    if out is not None and out.exists():
+        if resume:
+            state, samples, fields, done, wall0 = _resume_from(out, scene)
+        elif not overwrite:
+            raise FileExistsError(f"{out} exists; pass --resume to continue it or --overwrite to replace it")
+    elif resume and out is not None:
+        log.info("nothing to resume at %s; starting a new run", out)
+    if out is not None:
+        _check_writable(out)
+
+    prov = provenance(scene, kernel, plan.effects())
+    res = Results(scene, plan, state or {}, done, samples, fields, prov, str(out) if out else None)
+    t0 = time.perf_counter()
+    bar = _Progress(R, done, enabled=sys.stderr.isatty() if progress is None else progress)
+    try:
+        with bar:
+            r0 = done
+            while r0 < R:
+                r1 = min(R, r0 + batch)
+                b = kernel.run_batch(r0, r1)
+                state = fold(state, b.granules) if state is not None else fold(b.granules[0], b.granules[1:])
+                samples.update(b.samples)
+                fields.update(b.fields)
+                wall = wall0 + time.perf_counter() - t0
+                res = Results(scene, plan, state, r1, samples, fields,
+                              {**prov, "wall_time_s": wall, "realisations_completed": r1,
+                               "batch_size": batch, "site_updates": r1 * plan.width * plan.height},
+                              str(out) if out else None)
+                if out is not None:
+                    hdf5.write(res, out)
+                if on_batch is not None:
+                    on_batch(res)
+                bar.advance(r1 - r0)
+                r0 = r1
+    except KeyboardInterrupt:
+        if out is not None:
+            log.warning("interrupted: %s holds the %d completed realisations; --resume continues", out,
+                        res.completed)
+        raise
+    elapsed = time.perf_counter() - t0
+    res.provenance["run_summary"] = _summary(res, elapsed, done, kernel)
+    return res
+
+
+def _summary(res: Results, elapsed: float, done_before: int, kernel) -> str:
+    n = res.completed - done_before
+    rate = n / elapsed if elapsed > 0 else float("inf")
+    sites = rate * res.plan.width * res.plan.height
+    return (f"{n} realisations in {elapsed:.2f} s: {rate:.3g} realisations/s, {sites:.3g} site-updates/s "
+            f"(backend {kernel.backend}, device {kernel.device})")
+
+
+def _check_writable(out: Path) -> None:
+    parent = out.resolve().parent
+    if not parent.is_dir():
+        raise hdf5.ResultsFileError(f"cannot write results to {out}: folder {parent} does not exist")
+    probe = parent / f".{out.name}.probe"
+    try:
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as err:
+        raise hdf5.ResultsFileError(f"cannot write results to {out}: {err.strerror or err}") from None
+
+
+def _resume_from(out: Path, scene: Scene):
+    raw = hdf5.read_raw(out)
+    if scene_hash(raw["scene_toml"]) != scene_hash(scene.to_toml()):
+        raise hdf5.ResultsFileError(f"{out} holds another scene ({Scene.from_toml_text(raw['scene_toml']).name!r}"
+                                    f"); refusing to resume it with {scene.name!r}")
+    done = int(raw["attrs"].get("realisations_completed", 0))
+    if done % GRANULE and done != scene.ensemble.realisations:
+        raise hdf5.ResultsFileError(f"{out}: {done} completed realisations is not a whole number of "
+                                    f"granules ({GRANULE}); the file is inconsistent")
+    return raw["state"] or None, raw["samples"], raw["fields"], done, float(raw["attrs"].get("wall_time_s", 0.0))
+
+
+def open_results(path: str | Path) -> Results:
+    """Read a results file back into a :class:`~grainstress.results.Results`."""
+    raw = hdf5.read_raw(path)
+    scene = Scene.from_toml_text(raw["scene_toml"])
+    attrs = raw["attrs"]
+    prov = {k: v for k, v in attrs.items() if k not in ("format", "layout_version")}
+    return Results(scene, plan_from_scene(scene), raw["state"], int(attrs.get("realisations_completed", 0)),
+                   raw["samples"], raw["fields"], prov, str(path))
+
+
+class _Progress:
+    """A rich progress bar (done, rate, ETA) on a terminal; silent otherwise."""
+
+    def __init__(self, total: int, done: int, enabled: bool):
+        self.enabled = enabled and done < total
+        self.total, self.done = total, done
+
+    def __enter__(self):
+        if self.enabled:
+            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TaskProgressColumn,
+                                       TextColumn, TimeRemainingColumn)
+            self._p = Progress(TextColumn("realisations"), BarColumn(), MofNCompleteColumn(),
+                               TaskProgressColumn(), TextColumn("{task.speed} /s" if False else ""),
+                               TimeRemainingColumn(), transient=False)
+            self._p.__enter__()
+            self._task = self._p.add_task("run", total=self.total, completed=self.done)
+        return self
+
+    def advance(self, n: int):
+        if self.enabled:
+            self._p.advance(self._task, n)
+
+    def __exit__(self, *exc):
+        if self.enabled:
+            self._p.__exit__(*exc)
+        return False

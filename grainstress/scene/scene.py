@@ -1,0 +1,168 @@
+"""The scene: a validated, frozen, hashable description of one simulation.
+
+Data flow: scene -> model -> kernel -> runner -> HDF5.  The scene is the
+cache key of the specialised kernels, so it must be hashable.
+
+>>> s = Scene.from_dict({"silo": {"width": 8, "height": 4},
+...                      "ensemble": {"realisations": 10}})
+>>> s.model.legs, s.model.q.family, s.run.precision
+(2, 'uniform', 'float64')
+>>> hash(s) == hash(Scene.from_toml_text(s.to_toml()))
+True
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any
+
+from pydantic import Field, ValidationError, model_validator
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+import tomli_w
+
+from .base import Section
+from .errors import SceneError, format_validation_error
+from .sections import Ensemble, Load, Model, Observe, QModel, Run, Silo
+
+
+class Scene(Section):
+    """One simulation: geometry, physics, load, ensemble, observables, execution.
+
+    Build it with :meth:`from_toml`, :meth:`from_toml_text` or :meth:`from_dict`;
+    all raise :class:`SceneError` listing every problem as ``key.path: message``.
+    """
+
+    name: str = Field(default="scene", max_length=200)
+    description: str = Field(default="", max_length=2000)
+    silo: Silo
+    model: Model = Field(default_factory=QModel)
+    load: Load = Field(default_factory=Load)
+    ensemble: Ensemble
+    observe: Observe = Field(default_factory=Observe)
+    run: Run = Field(default_factory=Run)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _default_kind(cls, data: Any) -> Any:
+        # ``kind`` selects the model; a [model] table without it means the q-model.
+        if isinstance(data, dict) and isinstance(data.get("model"), dict) and "kind" not in data["model"]:
+            data = {**data, "model": {"kind": "q", **data["model"]}}
+        return data
+
+    @model_validator(mode="after")
+    def _check(self) -> "Scene":
+        problems = list(_cross_checks(self))
+        if problems:
+            raise ValueError("\n".join(problems))
+        return self
+
+    # -- construction ------------------------------------------------------
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "Scene":
+        try:
+            return cls.model_validate(data)
+        except ValidationError as err:
+            problems = []
+            for line in format_validation_error(err):
+                problems.extend(line.split("\n"))
+            raise SceneError(problems) from None
+
+    @classmethod
+    def from_toml_text(cls, text: str) -> "Scene":
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as err:
+            raise SceneError([f"(toml): malformed TOML: {err}"]) from None
+        return cls.from_dict(data)
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> "Scene":
+        path = Path(path)
+        if not path.is_file():
+            raise SceneError([f"(file): no scene file at {path}"])
+        return cls.from_toml_text(path.read_text())
+
+    # -- output ------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        return self.model_dump(mode="json", exclude_none=True)
+
+    def to_toml(self) -> str:
+        """The resolved scene (every default filled in) as TOML text."""
+        return tomli_w.dumps(self.to_dict())
+
+    def replace(self, **overrides: Any) -> "Scene":
+        """A new scene with dotted-key overrides, e.g. ``replace(**{"run.backend": "numpy"})``."""
+        data = self.to_dict()
+        for dotted, value in overrides.items():
+            node = data
+            *head, last = dotted.replace("__", ".").split(".")
+            for key in head:
+                node = node.setdefault(key, {})
+            node[last] = value
+        return Scene.from_dict(data)
+
+    # -- derived quantities ------------------------------------------------
+    @property
+    def response_source(self) -> int:
+        r = self.observe.response
+        if r is None or r.source is None:
+            return self.silo.width // 2
+        return r.source
+
+
+def _cross_checks(s: Scene):
+    """Constraints that involve more than one key."""
+    W, H = s.silo.width, s.silo.height
+    N = s.model.legs
+    q = s.model.q
+    fams = [q] + ([q.base] if q.family == "arching" else [])
+    for i, f in enumerate(fams):
+        if f.family == "bounded" and f.q_max <= 1.0 / N:
+            key = "model.q.q_max" if i == 0 else "model.q.base.q_max"
+            yield f"{key}: must be > 1/N = {1.0 / N:.6g} for N = {N} legs, got {f.q_max!r}"
+    ov = s.load.overload
+    if ov.kind == "point" and ov.column >= W:
+        yield f"load.overload.column: must be in [0, {W - 1}] (silo.width = {W}), got {ov.column}"
+    for i, d in enumerate(s.observe.depths):
+        if not 1 <= d <= H:
+            yield f"observe.depths[{i}]: must be in [1, {H}] (silo.height = {H}), got {d}"
+    r = s.observe.response
+    if r is not None:
+        if r.source is not None and r.source >= W:
+            yield f"observe.response.source: must be in [0, {W - 1}] (silo.width = {W}), got {r.source}"
+        for i, d in enumerate(r.depths):
+            if not 1 <= d <= H:
+                yield f"observe.response.depths[{i}]: must be in [1, {H}] (silo.height = {H}), got {d}"
+    c = s.observe.correlation
+    if c is not None:
+        if not s.observe.depths:
+            yield "observe.correlation: needs observe.depths (the depths at which C(x) is measured)"
+        if c.max_lag > W // 2:
+            yield f"observe.correlation.max_lag: must be <= width/2 = {W // 2}, got {c.max_lag}"
+    h = s.observe.histogram
+    if h is not None:
+        if not s.observe.depths:
+            yield "observe.histogram: needs observe.depths (the depths at which P(w) is measured)"
+        if s.load.grain_weight == 0.0 and _mean_overload(s) == 0.0:
+            yield ("observe.histogram: the mean weight is zero (load.grain_weight = 0 and no mean "
+                   "overload), so w/<w> is undefined")
+    if s.observe.outflow and s.silo.boundary != "open":
+        yield "observe.outflow: needs silo.boundary = 'open' (periodic sides lose nothing)"
+    if s.observe.fields and W * H * min(s.ensemble.realisations, 64) > 1 << 28:
+        yield (f"observe.fields: storing full fields needs width*height*realisations <= 2^28 "
+               f"(at most 64 realisations are stored), got {W}*{H}*{min(s.ensemble.realisations, 64)}")
+
+
+def _mean_overload(s: Scene) -> float:
+    ov = s.load.overload
+    return {"none": 0.0, "uniform": getattr(ov, "B0", 0.0), "random": getattr(ov, "mean", 0.0),
+            "point": getattr(ov, "magnitude", 0.0) / s.silo.width}[ov.kind]
+
+
+def nominal_mean(s: Scene, depth: int) -> float:
+    """<w> at ``depth`` (1-based) for periodic sides: depth·w_g + mean overload per column."""
+    return depth * s.load.grain_weight + _mean_overload(s)
