@@ -6,7 +6,7 @@ A mismatch names the variable, the largest difference and where it occurred:
 >>> a = xr.Dataset({"v": (("depth",), np.array([1.0, 2.0, 3.0]))}, coords={"depth": [1, 2, 3]})
 >>> b = a.copy(deep=True); b["v"][1] = 2.5
 >>> print(compare_datasets(a, b, rtol=1e-12, atol=0.0)[0])
-v: max |diff| = 0.5 (rel 0.2) at depth=2: 2.0 vs 2.5
+v: max |diff| = 0.5 (rel 0.25) at depth=2: 2.0 vs 2.5
 """
 from __future__ import annotations
 
@@ -51,7 +51,7 @@ def compare_datasets(ref: xr.Dataset, other: xr.Dataset, rtol: float, atol: floa
             where = ", ".join(f"{d}={a[d].values[j] if d in a.coords else j}" for d, j in zip(a.dims, i))
             rel = diff[i] / abs(av[i]) if av[i] != 0 else np.inf
             problems.append(f"{name}: max |diff| = {diff[i]:.3g} (rel {rel:.3g}) at {where}: "
-                            f"{av[i]!r} vs {bv[i]!r}")
+                            f"{float(av[i])!r} vs {float(bv[i])!r}")
     return problems
 
 
