@@ -1,0 +1,112 @@
+"""The ``grainstress`` command line: a thin layer over the Python API."""
+from __future__ import annotations
+
+import logging
+import sys
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+from .io.hdf5 import ResultsFileError
+from .scene import SceneError, builtin_scenes, load_scene
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Stress propagation and force fluctuations in granular packings.")
+
+
+def _fail(msg: str, code: int = 2):
+    typer.echo(msg, err=True)
+    raise typer.Exit(code)
+
+
+def _overrides(items: List[str]) -> dict:
+    """``key=value`` pairs; values are read as TOML (numbers, strings, booleans, lists)."""
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover
+        import tomli as tomllib
+    out = {}
+    for item in items:
+        if "=" not in item:
+            _fail(f"--set: expected key=value, got {item!r}")
+        key, value = item.split("=", 1)
+        try:
+            out[key.strip()] = tomllib.loads(f"v = {value}")["v"]
+        except tomllib.TOMLDecodeError:
+            out[key.strip()] = value
+    return out
+
+
+@app.command()
+def run(scene: Optional[str] = typer.Argument(None, help="scene TOML file or built-in name (default: 'default')"),
+        out: Optional[Path] = typer.Option(None, "-o", "--out", help="results file (default: NAME.h5)"),
+        resume: bool = typer.Option(False, "--resume", help="continue an interrupted run in OUT"),
+        overwrite: bool = typer.Option(False, "--overwrite", help="replace an existing OUT"),
+        set_: List[str] = typer.Option([], "--set", help="override a scene key, e.g. --set ensemble.realisations=100"),
+        quiet: bool = typer.Option(False, "-q", "--quiet", help="no progress bar, no summary")):
+    """Run a scene and write OUT.h5 and, when a histogram is observed, OUT.png of P(w/<w>)."""
+    from .plot import plot_histograms
+    from .runners.ensemble import run as run_scene
+
+    try:
+        sc = load_scene(scene)
+        if set_:
+            sc = sc.replace(**_overrides(set_))
+    except SceneError as err:
+        _fail(str(err))
+    out = out or Path(f"{sc.name}.h5")
+    try:
+        res = run_scene(sc, out, resume=resume, overwrite=overwrite, progress=None if not quiet else False)
+    except (FileExistsError, ResultsFileError, ValueError) as err:
+        _fail(f"error: {err}")
+    except KeyboardInterrupt:
+        _fail(f"interrupted; completed batches are in {out} (continue with --resume)", 130)
+    png = plot_histograms(res, out.with_suffix(".png"))
+    if not quiet:
+        typer.echo(res.provenance["run_summary"])
+        typer.echo(f"wrote {out}" + (f" and {png}" if png else ""))
+
+
+@app.command()
+def validate(scene: str = typer.Argument(..., help="scene TOML file or built-in name")):
+    """Print the resolved scene and the effects compiled into its kernels, or its errors."""
+    from .models.qmodel import plan_from_scene
+
+    try:
+        sc = load_scene(scene)
+    except SceneError as err:
+        _fail(str(err))
+    typer.echo(sc.to_toml())
+    typer.echo("# effects compiled in:")
+    for e in plan_from_scene(sc).effects():
+        typer.echo(f"#   {e}")
+
+
+@app.command()
+def scenes():
+    """List the built-in scenes, one line each."""
+    for name, desc in builtin_scenes().items():
+        typer.echo(f"{name:24s} {desc}")
+
+
+@app.command()
+def plot(results: Path = typer.Argument(..., help="results file written by 'grainstress run'"),
+         out: Optional[Path] = typer.Option(None, "-o", "--out", help="PNG path (default: beside the file)")):
+    """Plot P(w/<w>) of a results file."""
+    from .plot import plot_histograms
+    from .runners.ensemble import open_results
+
+    try:
+        res = open_results(results)
+    except ResultsFileError as err:
+        _fail(f"error: {err}")
+    png = plot_histograms(res, out or results.with_suffix(".png"))
+    if png is None:
+        _fail(f"{results} holds no histogram (observe.histogram was not set)")
+    typer.echo(f"wrote {png}")
+
+
+def main():
+    logging.basicConfig(level=logging.WARNING, format="grainstress: %(message)s")
+    app()

@@ -1,0 +1,1 @@
+"""Model definitions: the state each model carries, its coefficients and its kernel plan."""

@@ -1,0 +1,1 @@
+"""Observables: exactly mergeable statistics and the output layout."""

@@ -1,0 +1,23 @@
+"""Shared fixtures: small scenes built from dicts."""
+from __future__ import annotations
+
+import pytest
+
+import grainstress
+
+
+def make_scene(**sections) -> grainstress.Scene:
+    """A small scene: 16 x 8 periodic silo, 10 realisations, NumPy backend, unless overridden."""
+    base = {"silo": {"width": 16, "height": 8}, "ensemble": {"realisations": 10, "seed": 1},
+            "run": {"backend": "numpy"}}
+    for key, value in sections.items():
+        if isinstance(value, dict) and isinstance(base.get(key), dict):
+            base[key] = {**base[key], **value}
+        else:
+            base[key] = value
+    return grainstress.Scene.from_dict(base)
+
+
+@pytest.fixture
+def scene_factory():
+    return make_scene
