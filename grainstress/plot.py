@@ -25,6 +25,7 @@ def plot_histograms(res, path: str | Path) -> Path | None:
     fig, ax = plt.subplots(figsize=(6, 4.2), dpi=120)
     u = ds.w_bin.values
     du = float(u[1] - u[0]) if len(u) > 1 else 1.0
+    floor = 1.0
     for d in ds.hist_depth.values:
         p = ds.hist_density.sel(hist_depth=d).values
         n = ds.hist_counts.sel(hist_depth=d).values
@@ -32,13 +33,17 @@ def plot_histograms(res, path: str | Path) -> Path | None:
                       + ds.hist_over.sel(hist_depth=d))
         err = np.sqrt(np.maximum(n, 1)) / (total * du)
         keep = n > 0
-        ax.errorbar(u[keep], p[keep], yerr=err[keep], fmt="o", ms=2.5, lw=0.8, label=f"depth {d}")
+        lower = np.minimum(err, 0.9 * p)          # keep the lower bar above zero on the log axis
+        ax.errorbar(u[keep], p[keep], yerr=[lower[keep], err[keep]], fmt="o", ms=2.5, lw=0.8,
+                    label=f"depth {d}")
+        floor = min(floor, float(p[keep].min())) if keep.any() else floor
     N = res.scene.model.legs
     if res.scene.model.q.family == "uniform":
         uu = np.linspace(1e-3, u[-1] + du / 2, 400)
         ax.plot(uu, stats.gamma.pdf(uu, a=N, scale=1.0 / N), "k--", lw=1,
                 label=f"Gamma law, N = {N} (eq. exptail)")
     ax.set_yscale("log")
+    ax.set_ylim(floor / 3, None)
     ax.set_xlabel(r"$u = w/\langle w\rangle$")
     ax.set_ylabel(r"$P(u)$")
     ax.set_title(f"{res.scene.name}: {res.completed} realisations, q = {res.scene.model.q.family}, N = {N}",

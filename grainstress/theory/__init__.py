@@ -1,0 +1,44 @@
+"""Closed forms of Claudin, Bouchaud, Cates & Wittmer (1998), "Models of
+stress fluctuations in granular media", for checking the simulations.
+
+Modules (equation labels refer to the paper's LaTeX source):
+
+* :mod:`.scalar`      -- section 2: ``exptail``, tail exponents, ``realG0``,
+                          the exact lattice kernel (``Q2``), ``Dchapeau``.
+* :mod:`.meanfield`   -- numerical fixed point of the recursion ``recu``.
+* :mod:`.pile`        -- biased scalar model in a sandpile, ``eps``/``epe``.
+* :mod:`.correlation` -- ``CFC``, ``CSC`` (and a solver of ``C1``), ``Cohv``
+                          and its 3D counterpart (figure ``corr3D``).
+* :mod:`.tensorial`   -- section 3-4 response: ``coeff1``, ``coeff2``,
+                          ``ctes1``, ``ctes2``, ``R``, ``Gvw``, ``xipm``,
+                          ``R'``, ``Pvs``, ``cas1et4``, ``cas1et4'``, eta'_R.
+* :mod:`.histograms`  -- double-scalar ``his1``-``his4``.
+
+Conventions: lattice spacing ``a`` (default 1), ``Lambda = pi / a``,
+noise correlation lengths ``ell_x = a`` (``g~_x = 1``) and ``ell_t``, noise
+rms ``sigma``; depth ``t`` plays the role of time.  Readings of ambiguous
+passages are listed in ``NOTES.md`` next to this file.
+"""
+from .correlation import (B_constant_overload, B_random_overload,
+                          B_tensorial_2d, B_tensorial_3d, C1Solution,
+                          C_tensorial_3d, a0_random_overload,
+                          b0_constant_overload, solve_C1)
+from .histograms import P_sxz, P_szz, his3, his4
+from .meanfield import (mean_field_fixed_point, mean_field_log_mgf,
+                        mean_field_population, q_quadrature)
+from .pile import (EpeSolution, center_weight_large_t, epe_center_weight,
+                   pile_profile_eps, solve_epe)
+from .scalar import (D_R, G0, alpha_binary_q, alpha_small_w, beta_tail,
+                     lattice_D0, lattice_G0, lattice_G0_edgeworth,
+                     pstar_exptail, pstar_logpdf, pstar_pdf)
+from .tensorial import (R_critical_k, R_critical_x, R_k, R_shear_k,
+                        R_shear_x, R_x, Renormalised, alpha_dispersion,
+                        beta_damping, cR2, eta_prime_0_for_symmetric,
+                        eta_prime_R, gamma_critical, gamma_damping,
+                        lambda_critical, mu_model_gamma, mu_model_R_k,
+                        mu_model_R_shear_k, mu_model_R_shear_x, mu_model_R_x,
+                        renormalised, sigma_c, xi_pm)
+
+__all__ = [n for n in dir() if not n.startswith("_")
+           and n not in ("correlation", "histograms", "meanfield", "pile",
+                         "scalar", "tensorial")]
