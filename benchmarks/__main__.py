@@ -1,0 +1,25 @@
+"""``python -m benchmarks kernels [--size cpu|gpu|ci] [--out DIR]``."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m benchmarks")
+    sub = ap.add_subparsers(dest="what", required=True)
+    k = sub.add_parser("kernels", help="site-updates/s of every backend x device x precision, with peers")
+    k.add_argument("--size", choices=["ci", "cpu", "gpu"], default=None,
+                   help="problem sizes (default: gpu when CUDA is present, else cpu)")
+    k.add_argument("--out", default="benchmarks/results", help="folder for kernels.json and kernels.md")
+    k.add_argument("--backends", default="numpy,warp,taichi,peers", help="comma-separated subset")
+    k.add_argument("--repeat", type=int, default=3, help="timed repetitions (the best is reported)")
+    args = ap.parse_args(argv)
+    if args.what == "kernels":
+        from .kernels import run_kernels
+        run_kernels(args)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,74 @@
+"""Peers, each written the way a physicist would write it (N = 2 uniform q, staggered lattice,
+histogram of w/<w> at the bottom).  They share nothing with grainstress."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+
+def numpy_plain(silos, columns, rows, precision):
+    """Vectorised NumPy: one ``rng.random`` and one ``np.roll`` per row."""
+    dt = np.float32 if precision == "float32" else np.float64
+    rng = np.random.default_rng(1)
+    t0 = time.perf_counter()
+    w = np.ones((silos, columns), dt)
+    for t in range(1, rows):
+        q = rng.random((silos, columns), dtype=dt)
+        w = 1 + q * w + np.roll((1 - q) * w, 1, axis=1)
+    np.histogram(w / rows, bins=64, range=(0, 8))
+    return time.perf_counter() - t0
+
+
+def jax_scan(silos, columns, rows, precision, repeat=3):
+    """JAX ``lax.scan`` over rows with ``jax.random``; compiled once, then timed."""
+    import jax
+
+    if precision == "float64":
+        jax.config.update("jax_enable_x64", True)
+    import jax.numpy as jnp
+
+    dt = jnp.float32 if precision == "float32" else jnp.float64
+
+    @jax.jit
+    def simulate(key):
+        def step(w, k):
+            q = jax.random.uniform(k, w.shape, dtype=dt)
+            return 1 + q * w + jnp.roll((1 - q) * w, 1, axis=1), None
+
+        w0 = jnp.ones((silos, columns), dt)
+        w, _ = jax.lax.scan(step, w0, jax.random.split(key, rows - 1))
+        return jnp.histogram(w / rows, bins=64, range=(0, 8))[0]
+
+    key = jax.random.PRNGKey(0)
+    simulate(key).block_until_ready()
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        simulate(key).block_until_ready()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def cupy_loop(silos, columns, rows, precision, repeat=3):
+    """CuPy: the NumPy script with ``cupy`` for ``numpy``."""
+    import cupy as cp
+
+    dt = cp.float32 if precision == "float32" else cp.float64
+
+    def once():
+        w = cp.ones((silos, columns), dt)
+        for t in range(1, rows):
+            q = cp.random.random((silos, columns), dtype=dt)
+            w = 1 + q * w + cp.roll((1 - q) * w, 1, axis=1)
+        h = cp.histogram(w / rows, bins=64, range=(0, 8))[0]
+        cp.cuda.Stream.null.synchronize()
+        return h
+
+    once()
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        once()
+        best = min(best, time.perf_counter() - t0)
+    return best

@@ -1,0 +1,20 @@
+"""Benchmark shapes: many narrow silos, and a few very wide ones (>= 10^6 columns)."""
+
+SHAPES = {
+    # size: {shape name: (silos, columns, rows)}
+    "ci": {"narrow": (256, 32, 64), "wide": (1, 1 << 20, 4)},
+    "cpu": {"narrow": (4096, 32, 256), "wide": (2, 1 << 20, 16)},
+    "gpu": {"narrow": (131072, 64, 1024), "wide": (4, 1 << 22, 512)},
+}
+
+
+def bench_scene(silos, columns, rows, precision, backend, device, q="uniform", legs=2):
+    """The benchmark scene: q-model, N = 2, histogram of w/<w> at the bottom, nothing else."""
+    import grainstress
+
+    return grainstress.Scene.from_dict({
+        "name": "bench", "silo": {"width": columns, "height": rows},
+        "model": {"kind": "q", "legs": legs, "q": {"family": q}},
+        "ensemble": {"realisations": silos, "seed": 1, "batch": silos},
+        "observe": {"depths": [rows], "histogram": {"bins": 64, "u_max": 8.0}, "profile": False},
+        "run": {"backend": backend, "device": device, "precision": precision}})
