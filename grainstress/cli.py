@@ -44,7 +44,13 @@ def run(scene: Optional[str] = typer.Argument(None, help="scene TOML file or bui
         resume: bool = typer.Option(False, "--resume", help="continue an interrupted run in OUT"),
         overwrite: bool = typer.Option(False, "--overwrite", help="replace an existing OUT"),
         set_: List[str] = typer.Option([], "--set", help="override a scene key, e.g. --set ensemble.realisations=100"),
-        quiet: bool = typer.Option(False, "-q", "--quiet", help="no progress bar, no summary")):
+        quiet: bool = typer.Option(False, "-q", "--quiet", help="no progress bar, no summary"),
+        workers: Optional[int] = typer.Option(None, "--workers", min=1, help="Dask LocalCluster of N processes (loopback)"),
+        scheduler: Optional[str] = typer.Option(None, "--scheduler", help="join a Dask scheduler, e.g. tls://host:8786"),
+        gpus: bool = typer.Option(False, "--gpus", help="dask-cuda LocalCUDACluster, one worker per GPU"),
+        tls_ca: Optional[Path] = typer.Option(None, "--tls-ca-file", help="CA certificate for a TLS scheduler"),
+        tls_cert: Optional[Path] = typer.Option(None, "--tls-cert", help="client certificate (PEM)"),
+        tls_key: Optional[Path] = typer.Option(None, "--tls-key", help="client private key (PEM)")):
     """Run a scene and write OUT.h5 and, when a histogram is observed, OUT.png of P(w/<w>)."""
     from .plot import plot_histograms
     from .runners.ensemble import run as run_scene
@@ -57,8 +63,15 @@ def run(scene: Optional[str] = typer.Argument(None, help="scene TOML file or bui
         _fail(str(err))
     out = out or Path(f"{sc.name}.h5")
     try:
-        res = run_scene(sc, out, resume=resume, overwrite=overwrite, progress=None if not quiet else False)
-    except (FileExistsError, ResultsFileError, ValueError) as err:
+        security = None
+        if tls_ca or tls_cert or tls_key:
+            from distributed.security import Security
+            security = Security(tls_ca_file=str(tls_ca) if tls_ca else None,
+                                tls_client_cert=str(tls_cert) if tls_cert else None,
+                                tls_client_key=str(tls_key) if tls_key else None, require_encryption=True)
+        res = run_scene(sc, out, resume=resume, overwrite=overwrite, progress=None if not quiet else False,
+                        workers=workers, scheduler=scheduler, gpus=gpus, security=security)
+    except (FileExistsError, ResultsFileError, ValueError, RuntimeError, OSError) as err:
         _fail(f"error: {err}")
     except KeyboardInterrupt:
         _fail(f"interrupted; completed batches are in {out} (continue with --resume)", 130)

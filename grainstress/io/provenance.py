@@ -28,14 +28,27 @@ def scene_hash(scene_toml: str) -> str:
     return hashlib.sha256(scene_toml.encode()).hexdigest()
 
 
-def provenance(scene, kernel, effects: list[str]) -> dict:
+_DISTRIBUTIONS = {"numpy": "numpy", "warp": "warp-lang", "taichi": "taichi"}
+
+
+def backend_version(backend: str) -> str:
+    """Installed version of the backend's package, read without importing it."""
+    from importlib import metadata
+
+    try:
+        return metadata.version(_DISTRIBUTIONS.get(backend, backend))
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
+def provenance(scene, backend: str, device: str, effects: list[str]) -> dict:
     toml = scene.to_toml()
     return {
         "grainstress_version": __version__,
         "git_revision": git_revision(),
-        "backend": kernel.backend,
-        "backend_version": getattr(kernel, "backend_version", __import__("numpy").__version__),
-        "device": kernel.device,
+        "backend": backend,
+        "backend_version": backend_version(backend),
+        "device": device,
         "precision": scene.run.precision,
         "seed": scene.ensemble.seed,
         "scene_sha256": scene_hash(toml),

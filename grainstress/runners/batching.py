@@ -16,7 +16,7 @@ def auto_batch(plan: QPlan, kernel, realisations: int) -> int:
     channels = 2 if plan.response else 1
     per_real = plan.width * itemsize * channels * (plan.legs + 6)
     per_real += plan.width * 8 * (2 if plan.corr_depths else 1)  # float64 observer copies
-    budget = getattr(kernel, "batch_budget_bytes", NUMPY_BUDGET_BYTES)
+    budget = getattr(kernel, "batch_budget_bytes", NUMPY_BUDGET_BYTES)  # kernel None: on Dask workers
     n = max(1, budget // per_real)
     n = min(n, -(-realisations // GRANULE) * GRANULE)
     return max(GRANULE, (n // GRANULE) * GRANULE)

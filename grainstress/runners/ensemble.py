@@ -17,7 +17,7 @@ from typing import Any, Callable
 
 from ..io import hdf5
 from ..io.provenance import provenance, scene_hash
-from ..kernels.registry import make_kernel
+from ..kernels.registry import make_kernel, resolve
 from ..models.qmodel import plan_from_scene
 from ..observables.moments import GRANULE, fold
 from ..results import Results
@@ -29,7 +29,8 @@ log = logging.getLogger("grainstress")
 
 def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, overwrite: bool = False,
         progress: bool | None = None, on_batch: Callable[[Results], None] | None = None,
-        **overrides: Any) -> Results:
+        workers: int | None = None, scheduler: str | None = None, gpus: bool = False, security=None,
+        client=None, **overrides: Any) -> Results:
     """Run the ensemble of ``scene`` and return its :class:`~grainstress.results.Results`.
 
     ``overrides`` are dotted scene keys (``**{"ensemble.realisations": 100}``;
@@ -38,11 +39,20 @@ def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, ov
     error unless ``resume`` (continue it; it must hold the same scene) or
     ``overwrite`` is given.  ``progress`` shows a bar (default: only on a
     terminal).
+
+    Distributed (Dask): ``workers=N`` starts a loopback LocalCluster of N
+    processes, ``gpus=True`` a LocalCUDACluster (one worker per GPU),
+    ``scheduler="tls://host:port"`` joins a running cluster (with
+    ``security``), and ``client`` uses a Client you made.  Results are the
+    same bits for any number of workers.
     """
     if overrides:
         scene = scene.replace(**overrides)
     plan = plan_from_scene(scene)
-    kernel = make_kernel(scene, plan)
+    backend, device = resolve(scene)
+    distributed = client is not None or bool(workers) or bool(scheduler) or gpus
+    # The client never builds a kernel when workers do: no Warp/Taichi/CUDA initialised here.
+    kernel = None if distributed else make_kernel(scene, plan)
     R = scene.ensemble.realisations
     batch = scene.ensemble.batch
     if batch == "auto":
@@ -62,16 +72,25 @@ def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, ov
     if out is not None:
         _check_writable(out)
 
-    prov = provenance(scene, kernel, plan.effects())
+    prov = provenance(scene, backend, device, plan.effects())
     res = Results(scene, plan, state or {}, done, samples, fields, prov, str(out) if out else None)
     t0 = time.perf_counter()
     bar = _Progress(R, done, enabled=sys.stderr.isatty() if progress is None else progress)
+    ranges = [(r0, min(R, r0 + batch)) for r0 in range(done, R, batch)]
+    own_client = distributed and client is None
+    if own_client:
+        from .distributed import make_client
+        client = make_client(workers=workers, scheduler=scheduler, gpus=gpus, security=security)
+    if distributed:
+        from .distributed import ordered_batches
+        source = ordered_batches(client, scene.to_toml(), ranges)
+        prov["workers"] = len(client.scheduler_info().get("workers", {}))
+    else:
+        source = (kernel.run_batch(r0, r1) for r0, r1 in ranges)
     try:
         with bar:
-            r0 = done
-            while r0 < R:
-                r1 = min(R, r0 + batch)
-                b = kernel.run_batch(r0, r1)
+            for b in source:
+                r0, r1 = b.r0, b.r1
                 state = fold(state, b.granules) if state is not None else fold(b.granules[0], b.granules[1:])
                 samples.update(b.samples)
                 fields.update(b.fields)
@@ -85,23 +104,28 @@ def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, ov
                 if on_batch is not None:
                     on_batch(res)
                 bar.advance(r1 - r0)
-                r0 = r1
     except KeyboardInterrupt:
         if out is not None:
             log.warning("interrupted: %s holds the %d completed realisations; --resume continues", out,
                         res.completed)
         raise
+    finally:
+        if own_client:
+            cluster = getattr(client, "cluster", None)
+            client.close()
+            if cluster is not None:
+                cluster.close()
     elapsed = time.perf_counter() - t0
-    res.provenance["run_summary"] = _summary(res, elapsed, done, kernel)
+    res.provenance["run_summary"] = _summary(res, elapsed, done, backend, device)
     return res
 
 
-def _summary(res: Results, elapsed: float, done_before: int, kernel) -> str:
+def _summary(res: Results, elapsed: float, done_before: int, backend: str, device: str) -> str:
     n = res.completed - done_before
     rate = n / elapsed if elapsed > 0 else float("inf")
     sites = rate * res.plan.width * res.plan.height
     return (f"{n} realisations in {elapsed:.2f} s: {rate:.3g} realisations/s, {sites:.3g} site-updates/s "
-            f"(backend {kernel.backend}, device {kernel.device})")
+            f"(backend {backend}, device {device})")
 
 
 def _check_writable(out: Path) -> None:
