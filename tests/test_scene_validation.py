@@ -58,6 +58,9 @@ BAD = [
     ("realisations-missing", {"silo": {"width": 8, "height": 4}}, "ensemble: is required"),
     ("outflow-needs-open", with_(observe__outflow=True),
      "observe.outflow: needs silo.boundary = 'open' (periodic sides lose nothing)"),
+    ("name-with-path", {**GOOD, "name": "../../etc/evil"},
+     "name: must match ^[A-Za-z0-9][A-Za-z0-9_.-]*$ (letters, digits, '_', '.', '-'; no path separators), "
+     "got '../../etc/evil'"),
     ("histogram-needs-depths", with_(observe__histogram={}),
      "observe.histogram: needs observe.depths (the depths at which P(w) is measured)"),
 ]

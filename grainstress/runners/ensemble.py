@@ -124,14 +124,15 @@ def _summary(res: Results, elapsed: float, done_before: int, backend: str, devic
     n = res.completed - done_before
     rate = n / elapsed if elapsed > 0 else float("inf")
     sites = rate * res.plan.width * res.plan.height
-    return (f"{n} realisations in {elapsed:.2f} s: {rate:.3g} realisations/s, {sites:.3g} site-updates/s "
+    return (f"{n} realisations (batches of {res.provenance.get('batch_size', '?')}) in {elapsed:.2f} s: {rate:.3g} realisations/s, {sites:.3g} site-updates/s "
             f"(backend {backend}, device {device})")
 
 
 def _check_writable(out: Path) -> None:
     parent = out.resolve().parent
     if not parent.is_dir():
-        raise hdf5.ResultsFileError(f"cannot write results to {out}: folder {parent} does not exist")
+        what = "is not a folder" if parent.exists() else "does not exist"
+        raise hdf5.ResultsFileError(f"cannot write results to {out}: {parent} {what}")
     probe = parent / f".{out.name}.probe"
     try:
         probe.write_bytes(b"")
@@ -162,6 +163,23 @@ def open_results(path: str | Path) -> Results:
                    raw["samples"], raw["fields"], prov, str(path))
 
 
+def _rate_column_class():
+    from rich.progress import ProgressColumn
+    from rich.text import Text
+
+    class RateColumn(ProgressColumn):
+        """Realisations per second."""
+
+        def render(self, task):
+            return Text(f"{task.speed:.3g} real./s" if task.speed else "– real./s")
+
+    return RateColumn
+
+
+def _RateColumn():
+    return _rate_column_class()()
+
+
 class _Progress:
     """A rich progress bar (done, rate, ETA) on a terminal; silent otherwise."""
 
@@ -174,8 +192,8 @@ class _Progress:
             from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TaskProgressColumn,
                                        TextColumn, TimeRemainingColumn)
             self._p = Progress(TextColumn("realisations"), BarColumn(), MofNCompleteColumn(),
-                               TaskProgressColumn(), TextColumn("{task.speed} /s" if False else ""),
-                               TimeRemainingColumn(), transient=False)
+                               TaskProgressColumn(), _RateColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+                               transient=False)
             self._p.__enter__()
             self._task = self._p.add_task("run", total=self.total, completed=self.done)
         return self

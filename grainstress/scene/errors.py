@@ -19,6 +19,8 @@ _TEMPLATES = {
     "bool_type": "must be true or false",
     "bool_parsing": "must be true or false",
     "string_type": "must be a string",
+    "string_pattern_mismatch": "must match {pattern} (letters, digits, '_', '.', '-'; no path separators)",
+    "string_too_long": "must be at most {max_length} characters",
     "literal_error": "must be one of {expected}",
     "union_tag_invalid": "unknown {discriminator} {tag!r}; allowed: {expected_tags}",
     "union_tag_not_found": "needs the key {discriminator}",

@@ -36,7 +36,8 @@ class Scene(Section):
     all raise :class:`SceneError` listing every problem as ``key.path: message``.
     """
 
-    name: str = Field(default="scene", max_length=200)
+    name: str = Field(default="scene", max_length=120, pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$",
+                      description="also the default output file name, so no path separators")
     description: str = Field(default="", max_length=2000)
     silo: Silo
     model: Model = Field(default_factory=QModel)

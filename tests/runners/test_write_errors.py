@@ -1,0 +1,44 @@
+"""A full disk or an unwritable path gives a clear error; the previous file survives."""
+import errno
+
+import h5py
+import pytest
+
+import grainstress
+from grainstress.io import ResultsFileError
+
+
+def test_full_disk_gives_clear_error_and_keeps_previous_file(scene_factory, tmp_path, monkeypatch):
+    s = scene_factory(ensemble={"realisations": 64, "batch": 32})
+    out = tmp_path / "r.h5"
+    real_file = h5py.File
+    calls = {"n": 0}
+
+    def flaky_file(name, mode="r", *a, **k):
+        if mode == "w":
+            calls["n"] += 1
+            if calls["n"] == 2:                        # the second batch's write hits a full disk
+                raise OSError(errno.ENOSPC, "No space left on device")
+        return real_file(name, mode, *a, **k)
+
+    monkeypatch.setattr(h5py, "File", flaky_file)
+    with pytest.raises(ResultsFileError, match="No space left on device"):
+        grainstress.run(s, out)
+    monkeypatch.setattr(h5py, "File", real_file)
+    assert grainstress.open(out).completed == 32       # the first batch is intact
+    assert not (tmp_path / "r.h5.partial").exists()
+
+
+def test_unwritable_path_gives_clear_error(scene_factory, tmp_path):
+    # a regular file where the folder should be: cannot be written by anyone, root included
+    blocker = tmp_path / "blocker"
+    blocker.write_text("")
+    with pytest.raises(ResultsFileError, match="cannot write results"):
+        grainstress.run(scene_factory(), blocker / "r.h5")
+
+
+def test_scene_cannot_write_outside_the_given_path(tmp_path, monkeypatch):
+    # the only path a scene influences is the default output NAME.h5, and names cannot hold separators
+    with pytest.raises(grainstress.SceneError, match="no path separators"):
+        grainstress.Scene.from_dict({"name": "sub/../../x", "silo": {"width": 4, "height": 2},
+                                     "ensemble": {"realisations": 1}})
