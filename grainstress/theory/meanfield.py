@@ -28,19 +28,24 @@ __all__ = ["q_quadrature", "mean_field_fixed_point", "mean_field_population",
            "mean_field_log_mgf"]
 
 
-def q_quadrature(q_dist, n=200):
+def q_quadrature(q_dist, n=200, lobatto=False):
     """Nodes ``q_m`` and weights ``p_m`` (summing to 1) for ``E_q[f(q)]``.
 
-    ``q_dist``: frozen scipy.stats distribution (uses ``ppf`` at composite Gauss-Legendre
-    points of (0,1)) or a density callable on (0,1) (Gauss-Legendre in q,
-    weights renormalised).  Returns two arrays of shape ``(n,)``.
+    ``q_dist``: frozen scipy.stats distribution (uses ``ppf`` at composite
+    Gauss-Legendre points of probability space (0,1)) or a density callable on
+    (0,1) (Gauss-Legendre in q, weights renormalised).  ``lobatto=True`` uses
+    Gauss-Lobatto panels so that the ends of the support (``ppf(0)``,
+    ``ppf(1) = q_max``) are nodes.  Returns two arrays of shape ``(m,)``,
+    m >= n.
     """
-    p, wt = gauss_legendre(0.0, 1.0, n)
+    p, wt = gauss_legendre(0.0, 1.0, n, lobatto=lobatto)
     if hasattr(q_dist, "ppf"):
         q = np.asarray(q_dist.ppf(p), dtype=float)
     else:
         q = p
-        wt = wt * np.asarray(q_dist(q), dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            wt = wt * np.nan_to_num(np.asarray(q_dist(q), dtype=float),
+                                    posinf=0.0)
     return q, wt / wt.sum()
 
 
@@ -59,7 +64,7 @@ def _cic(pos, mass, n):
 
 
 def mean_field_fixed_point(q_dist, N=2, u_max=12.0, n_u=2401, n_q=200,
-                           tol=1e-12, max_iter=400):
+                           tol=1e-12, max_iter=400, conv="fft"):
     """Stationary normalised solution of eq. ``recu`` on a grid.
 
     Iterates ``u <- (sum_i q_i u_i) / mean`` on point masses at the nodes
@@ -68,6 +73,10 @@ def mean_field_fixed_point(q_dist, N=2, u_max=12.0, n_u=2401, n_q=200,
     discrete convolution, and the mean is renormalised to 1 (again CIC).
     Start: all mass at u = 1 (the ordered pile).  Discretisation error of the
     density is O(du^2) (CIC adds variance <= du^2/4 per deposit).
+
+    ``conv="direct"`` uses exact direct convolution (O(n_u^2), all terms
+    positive), which keeps the far tail accurate down to ~1e-300 (FFT
+    round-off floors it at ~1e-16 of the peak); use it for tail exponents.
 
     Returns ``(u, p, n_iter)``: node positions ``(n_u,)``, density estimate
     ``(n_u,)`` (node mass / du, first node mass / (du/2)) and iterations used.
@@ -84,7 +93,8 @@ def mean_field_fixed_point(q_dist, N=2, u_max=12.0, n_u=2401, n_q=200,
                  (pq[:, None] * m[None, :]).ravel(), n_u)
         s = y
         for _ in range(N - 1):
-            s = np.clip(fftconvolve(s, y), 0.0, None)
+            s = (np.convolve(s, y) if conv == "direct"
+                 else np.clip(fftconvolve(s, y), 0.0, None))
         k = np.arange(s.size, dtype=float)
         mean = (k * s).sum() / s.sum() * du
         new = _cic(k / mean, s / s.sum(), n_u)
@@ -125,14 +135,20 @@ def mean_field_log_mgf(q_dist, s, N=2, n_q=200, n_iter=400):
     using ``log M(s) = s`` (mean 1) below ``s[0]``.  Requires ``E q = 1/N``.
     The large-s growth ``log M ~ s^kappa`` gives the tail exponent
     ``beta_tail = kappa / (kappa - 1)`` (Kasahara Tauberian theorem).
+    The q-quadrature is Gauss-Lobatto in probability space, so that
+    ``q_max`` itself is a node: at large s, ``E_q[M(q s)]`` is dominated by
+    the top node and a node below ``q_max`` would bias kappa.
     Returns an array shaped like ``s``.
     """
-    q, pq = q_quadrature(q_dist, n_q)
+    q, pq = q_quadrature(q_dist, n_q, lobatto=True)
+    keep = pq > 0
+    q, pq = q[keep], pq[keep]
     s = np.asarray(s, dtype=float)
     ls = np.log(s)
     L = s.copy()                       # start: u = 1 exactly
     lq = np.log(pq)[:, None]
-    arg = np.log(q)[:, None] + ls[None, :]
+    with np.errstate(divide="ignore"):
+        arg = np.log(q)[:, None] + ls[None, :]
     below = arg < ls[0]
     for _ in range(n_iter):
         # log M at q s; log M(s) is convex in s, we interpolate its log

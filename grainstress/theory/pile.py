@@ -73,7 +73,7 @@ def _sg_coeffs(u, Dn, h):
 
 
 def solve_epe(t_out, V0, D0, c=1.0, rho0=1.0, n_cells=2000, t_start=None,
-              rel_dt=2e-3, dt_max_frac=0.1, surface="noflux"):
+              rel_dt=5e-3, dt_max_frac=1.0, surface="noflux"):
     """Finite-volume solver of eq. ``epe`` inside the growing pile.
 
     Method: by symmetry only ``x >= 0`` is solved, in the similarity
@@ -98,7 +98,7 @@ def solve_epe(t_out, V0, D0, c=1.0, rho0=1.0, n_cells=2000, t_start=None,
         which lets a little weight diffuse out.  Both tend to eq. ``eps`` as
         D0 -> 0 (the surface is an inflow boundary of the s-frame advection,
         ``V0 - c < 0``).
-    Initial condition: eq. ``eps`` at ``t_start`` (default ``1e-4 max(t_out)``);
+    Initial condition: eq. ``eps`` at ``t_start`` (default ``1e-3 max(t_out)``);
     its influence decays as the pile grows.
 
     Returns :class:`EpeSolution` (half pile).  Resolution: the axis layer has
@@ -112,7 +112,7 @@ def solve_epe(t_out, V0, D0, c=1.0, rho0=1.0, n_cells=2000, t_start=None,
     s = (np.arange(n) + 0.5) * h
     sf = np.arange(1, n) * h                       # interior faces
     uf = V0 - c * sf
-    t = float(t_start) if t_start is not None else 1e-4 * t_out.max()
+    t = float(t_start) if t_start is not None else 1e-3 * t_out.max()
     tau = D0 / max(V0, c - V0) ** 2      # fastest stationary layer time
     dt_max = dt_max_frac * tau if D0 > 0 else np.inf
     W = pile_profile_eps(c * t * s, t, V0, c, rho0)

@@ -66,16 +66,39 @@ def test_recu_small_w_exponent_alpha_equals_1_minus_N_gamma():
 
 @pytest.mark.parametrize("q_max", [0.75, 0.9])
 def test_beta_tail_matches_laplace_transform_of_recu(q_max):
-    # q uniform on [1-q_max, q_max] (N = 2).  log M(s) ~ s^kappa at large s,
-    # beta = kappa/(kappa-1).  The fitted slope over s in [1e8, 1e10] has
-    # corrections ~ log(s)/s^kappa < 1e-6; the interpolation in log s on 300
-    # nodes gives ~1e-4.  Tolerance 1e-3 on beta.
+    # The paper's argument: Laplace-transform eq. recu.  q uniform on
+    # [1-q_max, q_max] (N = 2); iterate log M(s) = N log E_q M(q s) and fit
+    # log M ~ s^kappa over s in [1e8, 1e10]; beta = kappa/(kappa-1) (Tauberian).
+    # With q_max a quadrature node the growth is geometric, so the only
+    # errors are the log-s interpolation and lower-order terms ~ log s/s^kappa
+    # (observed < 1e-12).  Tolerance 1e-6.
     s = np.logspace(-3, 10, 300)
     L = mean_field_log_mgf(stats.uniform(1 - q_max, 2 * q_max - 1), s, N=2,
-                           n_q=100, n_iter=250)
+                           n_q=40, n_iter=250)
     sel = s > 1e8
     kappa = np.polyfit(np.log(s[sel]), np.log(L[sel]), 1)[0]
-    assert kappa / (kappa - 1) == pytest.approx(beta_tail(2, q_max), abs=1e-3)
+    assert kappa / (kappa - 1) == pytest.approx(beta_tail(2, q_max), abs=1e-6)
+
+
+def test_beta_tail_matches_density_tail_of_recu_fixed_point():
+    # Density-level check: the grid fixed point of eq. recu (direct
+    # convolution keeps the tail down to 1e-300), q uniform on [0.25, 0.75],
+    # beta_tail = log 2 / log 1.5 = 1.7095.  The local exponent
+    # d log(-log P)/d log u approaches beta from above, slowly (pre-asymptotic
+    # prefactors); it is insensitive to the grid (+-0.005 when du or n_q is
+    # halved or doubled).  Observed 1.858, 1.768, 1.738 at u = 8, 16, 25.
+    # Accept: decreasing, and within [beta - 0.01, beta + 0.05] at u = 25,
+    # while an exponential tail (beta = 1) is excluded.
+    u, p, _ = mean_field_fixed_point(stats.uniform(0.25, 0.5), 2, u_max=30.0,
+                                     n_u=751, n_q=60, max_iter=80,
+                                     conv="direct")
+    sel = (u > 1) & (p > 0)
+    lu, ll = np.log(u[sel]), np.log(-np.log(p[sel] / p.max()))
+    slope = np.gradient(ll, lu)
+    at = [slope[np.argmin(np.abs(u[sel] - U))] for U in (8.0, 16.0, 25.0)]
+    b = beta_tail(2, 0.75)
+    assert at[0] > at[1] > at[2]
+    assert b - 0.01 < at[2] < b + 0.05
 
 
 def test_beta_tail_limits():
