@@ -132,7 +132,9 @@ def mean_field_log_mgf(q_dist, s, N=2, n_q=200, n_iter=400):
     Iterates the Laplace-transformed eq. ``recu``,
     ``log M(s) = N log E_q[M(q s)]``, on the increasing grid ``s`` (array,
     > 0, log-spaced recommended), interpolating ``log M`` in ``log s`` and
-    using ``log M(s) = s`` (mean 1) below ``s[0]``.  Requires ``E q = 1/N``.
+    using ``log M(s) = s`` (mean 1) below ``s[0]``.  Requires ``E q = 1/N``
+    and ``q_max < 1`` (for q_max = 1 the tail is exponential and M diverges
+    at finite s).
     The large-s growth ``log M ~ s^kappa`` gives the tail exponent
     ``beta_tail = kappa / (kappa - 1)`` (Kasahara Tauberian theorem).
     The q-quadrature is Gauss-Lobatto in probability space, so that
