@@ -18,6 +18,17 @@ def make_scene(**sections) -> grainstress.Scene:
     return grainstress.Scene.from_dict(base)
 
 
+def pytest_addoption(parser):
+    parser.addoption("--full", action="store_true", default=False,
+                     help="validation suite at full (GPU) size instead of the CI size")
+
+
+@pytest.fixture(scope="session")
+def full(request) -> bool:
+    """True under ``--full``: validation tests scale up their ensembles (for the GPU machine)."""
+    return bool(request.config.getoption("--full"))
+
+
 @pytest.fixture
 def scene_factory():
     return make_scene
