@@ -120,6 +120,27 @@ def plot(results: Path = typer.Argument(..., help="results file written by 'grai
     typer.echo(f"wrote {png}")
 
 
+@app.command()
+def compare(results: Path = typer.Argument(..., help="results file written by 'grainstress run'"),
+            out: Optional[Path] = typer.Option(None, "-o", "--out", help="figure path (default: NAME.compare.png)")):
+    """Overlay simulation and theory wherever the scene matches a known result; residuals in σ."""
+    from .compare import comparisons, plot_comparisons
+    from .runners.ensemble import open_results
+
+    try:
+        res = open_results(results)
+    except ResultsFileError as err:
+        _fail(f"error: {err}")
+    comps = comparisons(res)
+    if not comps:
+        _fail(f"{results}: no theory matches this scene (model {res.scene.model.kind})", 1)
+    for c in comps:
+        typer.echo(c.summary())
+    png = plot_comparisons(comps, out or results.with_suffix(".compare.png"),
+                           title=f"{res.scene.name}: {res.completed} realisations")
+    typer.echo(f"wrote {png}")
+
+
 def main():
     logging.basicConfig(level=logging.WARNING, format="grainstress: %(message)s")
     app()
