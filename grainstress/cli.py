@@ -141,6 +141,19 @@ def compare(results: Path = typer.Argument(..., help="results file written by 'g
     typer.echo(f"wrote {png}")
 
 
+@app.command()
+def report(out_dir: Path = typer.Argument(Path("report"), help="folder for the PNGs and report.md"),
+           full: bool = typer.Option(False, "--full", help="full size (for the GPU machine)"),
+           only: List[str] = typer.Option([], "--only", help="just these figures")):
+    """Regenerate the paper's figures from built-in scenes, each beside its theory curve."""
+    from .report import build_report
+
+    figs = build_report(out_dir, "full" if full else "ci", only or None)
+    for f in figs:
+        typer.echo(f"{f.name:10s} {f.path}{'' if f.simulated else '  (theory only)'}")
+    typer.echo(f"wrote {out_dir / 'report.md'}")
+
+
 def main():
     logging.basicConfig(level=logging.WARNING, format="grainstress: %(message)s")
     app()

@@ -49,7 +49,7 @@ def b0_constant_overload(D0, sigma, a=1.0, B0=1.0):
     return B0**2 * DR / (2.0 * _den(D0, DR))
 
 
-def B_random_overload(x, t, D0, sigma, a=1.0, A0=1.0):
+def B_random_overload(x, t, D0, sigma, a=1.0, A0=1.0, DR=None):
     """Eq. ``CFC``: scalar-model ``B(x, t)`` under a random overload.
 
     ``B = A0^2/sqrt(8 pi D_R t) [1 - e^{-x^2/8D_R t}
@@ -57,26 +57,29 @@ def B_random_overload(x, t, D0, sigma, a=1.0, A0=1.0):
     for ``x != 0`` (the paper's "x >> a"; use lattice points x = n a) and
     ``B(0, t) = 0``.  Asymptotic in large t (corrections of relative order
     ``a / sqrt(D_R t)``).  ``x``, ``t`` broadcast; units of a, A0^2/length.
+    ``DR`` overrides eq. ``Dchapeau``: ``DR=D0`` is the Itô reading (the
+    discrete Chicago model, where eq. ``C1`` holds with D_R -> D0).
     """
     x = np.abs(np.asarray(x, dtype=float))
     t = np.asarray(t, dtype=float)
-    DR = _D_R(D0, sigma, a)
+    DR = _D_R(D0, sigma, a) if DR is None else DR
     e = np.exp(-(x**2) / (8.0 * DR * t))
     f = np.pi * sigma**2 / (2.0 * _den(D0, DR))
     B = A0**2 / np.sqrt(8 * np.pi * DR * t) * (1 - e + f * (1 / a + x / (8 * DR * t) * e))
     return np.where(x == 0, 0.0, B)
 
 
-def B_constant_overload(x, t, D0, sigma, a=1.0, B0=1.0):
+def B_constant_overload(x, t, D0, sigma, a=1.0, B0=1.0, DR=None):
     """Eq. ``CSC``: scalar-model ``B(x, t)`` under a constant overload.
 
     ``B = sigma^2 B0^2 / (4 [D0 + D_R(pi-1)]) [1/a - (1 - e^{-x^2/8D_R t})
     / sqrt(8 pi D_R t)]`` for ``x != 0`` (lattice points), ``B(0,t) = 0``.
     Uses the paper's ``C(k,0) = B0^2 delta(k)`` convention (module doc).
+    ``DR=D0`` gives the Itô reading (see :func:`B_random_overload`).
     """
     x = np.abs(np.asarray(x, dtype=float))
     t = np.asarray(t, dtype=float)
-    DR = _D_R(D0, sigma, a)
+    DR = _D_R(D0, sigma, a) if DR is None else DR
     g = (1 - np.exp(-(x**2) / (8 * DR * t))) / np.sqrt(8 * np.pi * DR * t)
     B = sigma**2 * B0**2 / (4 * _den(D0, DR)) * (1 / a - g)
     return np.where(x == 0, 0.0, B)

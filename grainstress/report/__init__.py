@@ -1,0 +1,11 @@
+"""``grainstress report``: the paper's figures regenerated from built-in scenes,
+each beside its theory curve, as PNGs plus a markdown page.
+
+Figures are registered in :data:`FIGURES`; each maker takes the size
+(``"ci"`` or ``"full"``) and the output folder and returns a
+:class:`~grainstress.report.figure.Figure` holding the PNG path, a caption
+and the plotted data (so tests check content, not pixels).
+"""
+from .build import FIGURES, build_report
+
+__all__ = ["FIGURES", "build_report"]

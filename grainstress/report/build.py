@@ -1,0 +1,39 @@
+"""Build the report: run every figure maker, write PNGs and ``report.md``."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable
+
+from . import pile_figures, scalar_figures, theory_figures
+from .figure import Figure
+
+# The paper's figures, in the paper's order.  Makers missing here (green,
+# histo3leg) need the tensorial simulations; they are listed as pending.
+FIGURES: dict[str, Callable[[str, Path], Figure]] = {
+    "repscalar": scalar_figures.repscalar,
+    "CFCfig": scalar_figures.CFCfig,
+    "CSCfig": scalar_figures.CSCfig,
+    "pep": pile_figures.pep,
+    "Gwdfig": theory_figures.Gwdfig,
+    "Gsdfig": theory_figures.Gsdfig,
+    "Cvectfig": theory_figures.Cvectfig,
+}
+PENDING = {"green": "needs the random symmetric tensorial model (issue: tensorial models)",
+           "histo3leg": "needs the three-leg model (issue: tensorial models)"}
+
+
+def build_report(out_dir: str | Path, size: str = "ci", only: list[str] | None = None) -> list[Figure]:
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    figs = [maker(size, out) for name, maker in FIGURES.items() if not only or name in only]
+    lines = ["# grainstress report: the paper's figures", "",
+             f"Size: `{size}`. Each figure shows the simulation beside its theory curve; figures marked "
+             "*theory only* wait for the model to be simulated.", ""]
+    for f in figs:
+        tag = "" if f.simulated else " *(theory only)*"
+        lines += [f"## {f.name}{tag}", "", f"![{f.name}]({f.path.name})", "", f.caption, ""]
+    for name, why in PENDING.items():
+        if not only or name in only:
+            lines += [f"## {name} *(pending)*", "", why, ""]
+    (out / "report.md").write_text("\n".join(lines))
+    return figs

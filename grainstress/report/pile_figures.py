@@ -1,0 +1,47 @@
+"""Section 2.5 figure ``pep``: the biased scalar model (Edwards' arches) in a sandpile.
+
+Theory: the D0 = 0 profile (eq. ``eps``) and its smoothing from a numerical
+solution of eq. ``epe`` (V0/c = 0.4, two D0 a factor 10 apart), stresses
+rescaled by the height t; insets: w(0,t) ∝ 1/V0² and independent of t.
+Until the biased sandpile is simulated the figure shows theory only.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..theory import pile_profile_eps, solve_epe
+from ..theory.pile import epe_center_weight
+from .figure import Figure, axes, save
+
+
+def pep(size: str, out: Path) -> Figure:
+    c, V0, t = 1.0, 0.4, 100.0
+    plt, fig, ax = axes(3)
+    x = np.linspace(-c * t, c * t, 801)
+    data = {"x_over_t": x / t, "eps": pile_profile_eps(x, t, V0, c) / t}
+    ax[0, 0].plot(x / t, data["eps"], "k-", lw=1.6, label="D0 = 0 (eq. eps)")
+    for D0, style in ((1.0, "-"), (0.1, "--")):
+        sol = solve_epe(np.array([t]), V0, D0, c=c, n_cells=800)
+        ax[0, 0].plot(sol.x[0] / t, sol.w[0] / t, style, lw=1, label=f"D0 = {D0:g} (eq. epe)")
+        data[f"epe_x_{D0:g}"], data[f"epe_w_{D0:g}"] = sol.x[0] / t, sol.w[0] / t
+    ax[0, 0].set_xlabel("x / t")
+    ax[0, 0].set_ylabel("w / t")
+    ax[0, 0].legend(fontsize=7)
+    v0s = np.array([0.1, 0.15, 0.2, 0.3, 0.4])
+    # t = 400 (not 100): the 1/V0² law needs the pile to be much wider than D0/V0² (finite size)
+    w0 = np.array([epe_center_weight(solve_epe(np.array([400.0]), v, 0.5, c=c, n_cells=800))[0] for v in v0s])
+    ax[0, 1].loglog(v0s, w0, "o-", ms=3)
+    ax[0, 1].set_xlabel("V0")
+    ax[0, 1].set_ylabel("w(0,t)")
+    ts = np.array([25.0, 50.0, 100.0, 200.0, 400.0])
+    wt = epe_center_weight(solve_epe(ts, V0, 0.5, c=c, n_cells=800))
+    ax[0, 2].plot(ts, wt, "o-", ms=3)
+    ax[0, 2].set_xlabel("t")
+    ax[0, 2].set_ylabel("w(0,t)")
+    data.update({"V0": v0s, "w0_vs_V0": w0, "t": ts, "w0_vs_t": wt})
+    path = save(plt, fig, out / "pep.png")
+    return Figure("pep", path, "Biased scalar model in a sandpile, V0/c = 0.4: the D0 = 0 profile (eq. eps) and "
+                  "its smoothing (eq. epe, D0 = 1 and 0.1). Middle: w(0,t) ∝ 1/V0²; right: w(0,t) is "
+                  "independent of t. The local weight has a minimum at x = 0 (the dip).", data, simulated=False)
