@@ -14,10 +14,18 @@ def main(argv=None):
     k.add_argument("--out", default="benchmarks/results", help="folder for kernels.json and kernels.md")
     k.add_argument("--backends", default="numpy,warp,taichi,peers", help="comma-separated subset")
     k.add_argument("--repeat", type=int, default=3, help="timed repetitions (the best is reported)")
+    a = sub.add_parser("accuracy", help="error against wall time for each knob, with the Pareto frontier")
+    a.add_argument("--size", choices=["ci", "cpu", "gpu"], default=None)
+    a.add_argument("--out", default="benchmarks/results")
+    a.add_argument("--backend", default="auto")
+    a.add_argument("--studies", default=None, help="comma-separated subset of the studies")
     args = ap.parse_args(argv)
     if args.what == "kernels":
         from .kernels import run_kernels
         run_kernels(args)
+    elif args.what == "accuracy":
+        from .accuracy import run_accuracy
+        run_accuracy(args)
     return 0
 
 
