@@ -37,8 +37,9 @@ def plot_histograms(res, path: str | Path) -> Path | None:
         ax.errorbar(u[keep], p[keep], yerr=[lower[keep], err[keep]], fmt="o", ms=2.5, lw=0.8,
                     label=f"depth {d}")
         floor = min(floor, float(p[keep].min())) if keep.any() else floor
-    N = res.scene.model.legs
-    if res.scene.model.q.family == "uniform":
+    model = res.scene.model
+    N = getattr(model, "legs", None)
+    if model.kind == "q" and model.q.family == "uniform":
         uu = np.linspace(1e-3, u[-1] + du / 2, 400)
         ax.plot(uu, stats.gamma.pdf(uu, a=N, scale=1.0 / N), "k--", lw=1,
                 label=f"Gamma law, N = {N} (eq. exptail)")
@@ -46,8 +47,8 @@ def plot_histograms(res, path: str | Path) -> Path | None:
     ax.set_ylim(floor / 3, None)
     ax.set_xlabel(r"$u = w/\langle w\rangle$")
     ax.set_ylabel(r"$P(u)$")
-    ax.set_title(f"{res.scene.name}: {res.completed} realisations, q = {res.scene.model.q.family}, N = {N}",
-                 fontsize=9)
+    what = f"q = {model.q.family}, N = {N}" if model.kind == "q" else f"model {model.kind}"
+    ax.set_title(f"{res.scene.name}: {res.completed} realisations, {what}", fontsize=9)
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path)

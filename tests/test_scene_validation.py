@@ -1,10 +1,15 @@
 """Scenes: validated, frozen, hashable; bad input gets one clear message per problem."""
+from typing import get_args
+
 import pytest
 
 import grainstress
 from grainstress.scene import SceneError, builtin_scene, builtin_scenes
+from grainstress.scene.sections import Model
 
 GOOD = {"silo": {"width": 8, "height": 4}, "ensemble": {"realisations": 2}}
+# every model kind of the discriminated union, 'q' first (the tensorial and other kinds follow)
+MODEL_KINDS = ", ".join(repr(m.model_fields["kind"].default) for m in get_args(get_args(Model)[0]))
 
 
 def problems_of(data=None, toml=None):
@@ -34,7 +39,7 @@ BAD = [
     ("height-float", with_(silo__height=2.5), "silo.height: must be an integer, got 2.5"),
     ("unknown-key", with_(silo__depth=3), "silo.depth: unknown key (not allowed here)"),
     ("unknown-section", {**GOOD, "physics": {}}, "physics: unknown key (not allowed here)"),
-    ("unknown-model", with_(model__kind="elastic"), "model: unknown 'kind' 'elastic'; allowed: 'q'"),
+    ("unknown-model", with_(model__kind="elastic"), f"model: unknown 'kind' 'elastic'; allowed: {MODEL_KINDS}"),
     ("legs-below-range", with_(model__legs=1), "model.legs: must be >= 2, got 1"),
     ("unknown-q-family", with_(model__q={"family": "gauss"}),
      "model.q: unknown 'family' 'gauss'; allowed: 'uniform', 'power', 'bounded', 'binary', 'fixed', 'arching'"),

@@ -152,6 +152,12 @@ class QPlan:
 
 
 def plan_from_scene(scene: Scene) -> QPlan:
+    if scene.model.kind == "characteristics":  # models/characteristics.py
+        from .characteristics import plan_from_scene as characteristics_plan
+        return characteristics_plan(scene)
+    if scene.model.kind != "q":  # the tensorial models have their own plan (models/tensorial.py)
+        from .tensorial import plan_from_scene as tensorial_plan
+        return tensorial_plan(scene)
     ov = scene.load.overload
     overload = {"none": lambda: ("none",),
                 "uniform": lambda: ("uniform", float(ov.B0)),

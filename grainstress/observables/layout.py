@@ -49,6 +49,51 @@ DESCRIPTIONS = {
     "outflow": "weight leaving through the open sides below each depth (side 0 left, 1 right)",
 }
 
+# -- the tensorial models (grainstress/models/tensorial.py): w is σzz = F_t in the keys above ----
+MOMENT_DIMS.update({
+    "profile_shear": ("depth",),
+    "hist_sxz": ("hist_depth", "sxz_bin_ext"),
+    "hist_sxz_u": ("hist_depth",),
+    "response_shear": ("response_depth", "x"),
+    "peak_mass": ("depth", "half"),
+    "peak_x": ("depth", "half"),
+    "peak_var": ("depth", "half"),
+    "peak_sep": ("depth",),
+    "outflow_shear": ("outflow_depth", "side"),
+})
+UNITS.update({
+    "profile_shear": "grain weight",
+    "hist_sxz": "1 (fraction of sites)",
+    "hist_sxz_u": "1 (sigma_xz/<sigma_zz>)",
+    "response_shear": "1 (per unit point force)",
+    "peak_mass": "1 (per unit point force)",
+    "peak_x": "column spacing",
+    "peak_var": "column spacing^2",
+    "peak_sep": "column spacing",
+    "outflow_shear": "grain weight per row",
+})
+DESCRIPTIONS.update({
+    "profile_shear": "F_x = sigma_xz over sites and realisations at each depth",
+    "hist_sxz": "fraction of a realisation's sites per bin of v = sigma_xz/<sigma_zz>_d on [-u_max, u_max) "
+                "(first: under, last: over)",
+    "hist_sxz_u": "v = sigma_xz/<sigma_zz>_d over sites and realisations at each histogram depth",
+    "response_shear": "shear response R_s(x,t): g_x to a unit vertical point force (eq. R')",
+    "peak_mass": "response mass m_h of each half (x<0, x>0; x=0 counts 1/2 in each) per realisation",
+    "peak_x": "centroid X_h of the response in each half per realisation (peak position)",
+    "peak_var": "variance V_h of the response about X_h in each half per realisation (peak width^2)",
+    "peak_sep": "X_+ - X_- per realisation (2 c_R t in columns)",
+    "outflow_shear": "F_x leaving through the open sides below each depth (side 0 left, 1 right)",
+})
+
+# -- the characteristics network (grainstress/models/characteristics.py): depth = generation + 1 ----
+MOMENT_DIMS.update({"gen_depth": ("depth",), "arch_fraction": ("depth",)})
+UNITS.update({"gen_depth": "lattice spacing a", "arch_fraction": "1 (fraction of points)"})
+DESCRIPTIONS.update({
+    "gen_depth": "depth t of the points of each generation over points and realisations (nominal: n a/(2 c0))",
+    "arch_fraction": "fraction of a generation's points born by the arching rule (cones that do not meet), "
+                     "per realisation",
+})
+
 
 def coords(plan: QPlan) -> dict[str, np.ndarray]:
     """Coordinate values of every dimension used under ``plan``."""
@@ -64,6 +109,11 @@ def coords(plan: QPlan) -> dict[str, np.ndarray]:
         "outflow_depth": np.arange(1, plan.height),
         "side": np.array([0, 1]),
         "sample": np.arange(plan.response_samples),
+        # tensorial models
+        "half": np.array([-1, 1]),
+        "sxz_bin": -plan.hist_umax + (np.arange(plan.hist_bins) + 0.5) * 2.0 * du,
+        "sxz_bin_ext": np.concatenate([[-np.inf], -plan.hist_umax + (np.arange(plan.hist_bins) + 0.5) * 2.0 * du,
+                                       [np.inf]]),
     }
 
 

@@ -27,6 +27,8 @@ import tomli_w
 from .base import Section
 from .errors import SceneError, format_validation_error
 from .sections import Ensemble, Load, Model, Observe, QModel, Run, Silo
+from .tensorial import tensorial_checks
+from .characteristics import characteristics_checks
 
 
 class Scene(Section):
@@ -118,13 +120,18 @@ class Scene(Section):
 def _cross_checks(s: Scene):
     """Constraints that involve more than one key."""
     W, H = s.silo.width, s.silo.height
-    N = s.model.legs
-    q = s.model.q
-    fams = [q] + ([q.base] if q.family == "arching" else [])
-    for i, f in enumerate(fams):
-        if f.family == "bounded" and f.q_max <= 1.0 / N:
-            key = "model.q.q_max" if i == 0 else "model.q.base.q_max"
-            yield f"{key}: must be > 1/N = {1.0 / N:.6g} for N = {N} legs, got {f.q_max!r}"
+    if s.model.kind == "q":
+        N = s.model.legs
+        q = s.model.q
+        fams = [q] + ([q.base] if q.family == "arching" else [])
+        for i, f in enumerate(fams):
+            if f.family == "bounded" and f.q_max <= 1.0 / N:
+                key = "model.q.q_max" if i == 0 else "model.q.base.q_max"
+                yield f"{key}: must be > 1/N = {1.0 / N:.6g} for N = {N} legs, got {f.q_max!r}"
+    elif s.model.kind == "characteristics":
+        yield from characteristics_checks(s)
+    else:
+        yield from tensorial_checks(s)
     ov = s.load.overload
     if ov.kind == "point" and ov.column >= W:
         yield f"load.overload.column: must be in [0, {W - 1}] (silo.width = {W}), got {ov.column}"

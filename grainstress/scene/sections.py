@@ -13,6 +13,8 @@ from pydantic import Field, field_validator
 
 from .base import Section
 from .qdist import QDistribution, Uniform
+from .tensorial import DeGennes, DoubleScalar, MuModel, RandomSymmetric, ThreeLeg
+from .characteristics import Characteristics
 
 
 class Silo(Section):
@@ -40,7 +42,9 @@ class QModel(Section):
     q: QDistribution = Field(default_factory=Uniform)
 
 
-Model = Annotated[Union[QModel], Field(discriminator="kind")]
+# the tensorial models (three_leg, de_gennes and its presets) live in :mod:`.tensorial`
+Model = Annotated[Union[QModel, ThreeLeg, DeGennes, RandomSymmetric, MuModel, DoubleScalar, Characteristics],
+                  Field(discriminator="kind")]
 
 
 class NoOverload(Section):
