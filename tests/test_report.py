@@ -70,3 +70,20 @@ def test_scalar_correlation_is_structureless(figs, name):
         B = d[key][1:]
         rel = B / B[-1]
         assert np.all(np.abs(rel[-20:] - 1.0) < 0.1)          # a plateau, no second peak
+
+
+def test_green_response_goes_negative_and_peaks_sit_inside_the_cone(figs):
+    d = figs[0]["green"].data
+    assert d["single"].min() < 0.0                                  # unaveraged: negative somewhere
+    pulls = d["average"] / np.where(d["sem"] > 0, d["sem"], np.inf)
+    assert pulls.min() < -4.0                                       # averaged: negative at > 4 sigma
+    assert float(d["cone_speed"]) < 0.6 - 4 * float(d["cone_speed_sem"])   # c_R < c0
+
+
+def test_histo3leg_maximal_disorder_has_the_broader_tail(figs):
+    d = figs[0]["histo3leg"].data
+    u = d["u_pM1_H256"]
+    at = np.argmin(np.abs(u - 2.05))
+    assert d["P_pM1_H256"][at] > 20 * max(d["P_pM0.5_H256"][at], 1e-12)   # p_M = 1 tail is much heavier
+    assert float(d["negative_pM1_H256"]) > 0.005                   # negative forces exist (sec. 5.2)
+    assert float(d["negative_pM0.5_H256"]) < float(d["negative_pM1_H256"])

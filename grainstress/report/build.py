@@ -4,11 +4,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
-from . import pile_figures, scalar_figures, theory_figures
+from . import pile_figures, scalar_figures, tensorial_figures, theory_figures
 from .figure import Figure
 
-# The paper's figures, in the paper's order.  Makers missing here (green,
-# histo3leg) need the tensorial simulations; they are listed as pending.
+# The paper's figures, in the paper's order.  A figure whose model is not
+# simulated yet would be listed in PENDING with the reason.
 FIGURES: dict[str, Callable[[str, Path], Figure]] = {
     "repscalar": scalar_figures.repscalar,
     "CFCfig": scalar_figures.CFCfig,
@@ -17,9 +17,10 @@ FIGURES: dict[str, Callable[[str, Path], Figure]] = {
     "Gwdfig": theory_figures.Gwdfig,
     "Gsdfig": theory_figures.Gsdfig,
     "Cvectfig": theory_figures.Cvectfig,
+    "green": tensorial_figures.green,
+    "histo3leg": tensorial_figures.histo3leg,
 }
-PENDING = {"green": "needs the random symmetric tensorial model (issue: tensorial models)",
-           "histo3leg": "needs the three-leg model (issue: tensorial models)"}
+PENDING: dict[str, str] = {}
 
 
 def build_report(out_dir: str | Path, size: str = "ci", only: list[str] | None = None) -> list[Figure]:
