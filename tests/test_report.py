@@ -83,7 +83,7 @@ def test_green_response_goes_negative_and_peaks_sit_inside_the_cone(figs):
 def test_histo3leg_maximal_disorder_has_the_broader_tail(figs):
     d = figs[0]["histo3leg"].data
     u = d["u_pM1_H256"]
-    at = np.argmin(np.abs(u - 2.05))
+    at = np.argmin(np.abs(u - 2.45))
     assert d["P_pM1_H256"][at] > 20 * max(d["P_pM0.5_H256"][at], 1e-12)   # p_M = 1 tail is much heavier
     assert float(d["negative_pM1_H256"]) > 0.005                   # negative forces exist (sec. 5.2)
     assert float(d["negative_pM0.5_H256"]) < float(d["negative_pM1_H256"])

@@ -15,6 +15,8 @@ from ..scene import Scene
 # backend -> module holding ``QKernel``; new backends register here
 BACKENDS = {
     "numpy": "grainstress.kernels.numpy.qmodel",
+    "warp": "grainstress.kernels.warp.qmodel",
+    "taichi": "grainstress.kernels.taichi.qmodel",
 }
 
 # The CPU backend that measured fastest on the narrow-silo benchmark
@@ -31,6 +33,10 @@ def cuda_present() -> bool:
 
 def resolve(scene: Scene) -> tuple[str, str]:
     """(backend, device) for ``run.backend``/``run.device``, resolving ``auto``."""
+    if scene.model.kind == "characteristics":
+        return _resolve_characteristics(scene)
+    if scene.model.kind != "q":
+        return _resolve_tensorial(scene)
     backend, device = scene.run.backend, scene.run.device
     if device == "auto":
         device = "cuda" if cuda_present() and backend in ("auto", "warp", "taichi") else "cpu"
@@ -53,5 +59,62 @@ def make_kernel(scene: Scene, plan: QPlan | None = None):
     """A kernel specialised on the scene (kernels are cached on the plan by each backend)."""
     backend, device = resolve(scene)
     plan = plan or plan_from_scene(scene)
-    cls = _kernel_class(backend)
+    cls = _tensorial_class(backend) if getattr(plan, "tensorial", False) else _kernel_class(backend)
+    cls = _characteristics_class(backend) if getattr(plan, "characteristics", False) else cls
     return cls(plan) if backend == "numpy" else cls(plan, device=device)
+
+
+# -- tensorial models (three_leg, de_gennes and its presets) ---------------------------
+# backend -> module holding ``TKernel`` (the kernel of grainstress.models.tensorial.TPlan)
+TENSORIAL_BACKENDS = {
+    "numpy": "grainstress.kernels.numpy.tensorial",
+}
+
+
+def _resolve_tensorial(scene: Scene) -> tuple[str, str]:
+    """``resolve`` for a tensorial model: only backends listed in TENSORIAL_BACKENDS qualify."""
+    backend, device = scene.run.backend, scene.run.device
+    gpu = [b for b in ("warp", "taichi") if b in TENSORIAL_BACKENDS]
+    if device == "auto":
+        device = "cuda" if cuda_present() and ((backend == "auto" and gpu) or backend in gpu) else "cpu"
+    if backend == "auto":
+        backend = gpu[0] if device == "cuda" else (FASTEST_CPU if FASTEST_CPU in TENSORIAL_BACKENDS else "numpy")
+    if backend == "numpy" and device == "cuda":
+        raise ValueError("run.device: the numpy backend runs on the CPU only, got 'cuda'")
+    if backend not in TENSORIAL_BACKENDS:
+        raise ValueError(f"run.backend: {backend!r} has no kernel for model.kind = {scene.model.kind!r} in this "
+                         f"build; available: {', '.join(sorted(TENSORIAL_BACKENDS))}")
+    return backend, device
+
+
+@lru_cache(maxsize=32)
+def _tensorial_class(backend: str):
+    return importlib.import_module(TENSORIAL_BACKENDS[backend]).TKernel
+
+
+# -- the characteristics network (grainstress.models.characteristics.CPlan) -------------
+# backend -> module holding ``CKernel``
+CHARACTERISTICS_BACKENDS = {
+    "numpy": "grainstress.kernels.numpy.characteristics",
+    "warp": "grainstress.kernels.warp.characteristics",
+}
+
+
+def _resolve_characteristics(scene: Scene) -> tuple[str, str]:
+    """``resolve`` for model.kind = 'characteristics': auto is Warp on CUDA, else the NumPy reference."""
+    backend, device = scene.run.backend, scene.run.device
+    if device == "auto":
+        device = "cuda" if cuda_present() and backend in ("auto", "warp") else "cpu"
+    if backend == "auto":
+        backend = "warp" if device == "cuda" else "numpy"
+    if backend == "numpy" and device == "cuda":
+        raise ValueError("run.device: the numpy backend runs on the CPU only, got 'cuda'")
+    if backend not in CHARACTERISTICS_BACKENDS:
+        raise ValueError(f"run.backend: {backend!r} has no kernel for model.kind = 'characteristics' in this "
+                         f"build; available: {', '.join(sorted(CHARACTERISTICS_BACKENDS))}")
+    return backend, device
+
+
+@lru_cache(maxsize=8)
+def _characteristics_class(backend: str):
+    return importlib.import_module(CHARACTERISTICS_BACKENDS[backend]).CKernel
