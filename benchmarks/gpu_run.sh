@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# One GPU session, run after ../shared/gpu/pack has carried Warp/Taichi/pydantic/dask (bash .gpu/stage ...).
+# Everything it measures lands in $OUT (logs, JSON, markdown).  Usage:
+#   bash .gpu/stage 3 3 bash benchmarks/gpu_run.sh [smoke|bench|full]
+set -uo pipefail
+what=${1:-bench}
+export PYTHONUNBUFFERED=1 MPLBACKEND=Agg NCCL_NVLS_ENABLE=0
+mkdir -p "$OUT"
+{
+  nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv
+  python3 -c "import warp as wp, taichi as ti, grainstress; wp.init(); print('warp', wp.config.version, 'cuda devices', wp.get_cuda_device_count(), 'taichi', ti.__version__)"
+} > "$OUT/env.txt" 2>&1
+cat "$OUT/env.txt"
+# CUDA equivalence against the NumPy reference (the kernels' own CUDA tests)
+timeout 300 python3 -m pytest -q -x -p no:cacheprovider tests/kernels -m "gpu" 2>&1 | tail -30 | tee "$OUT/cuda_tests.txt"
+if [ "$what" = smoke ]; then
+  timeout 240 python3 -m benchmarks kernels --size gpu --backends warp,taichi --repeat 2 --out "$OUT" 2>&1 | tail -40
+  exit 0
+fi
+timeout 420 python3 -m benchmarks kernels --size gpu --repeat 3 --out "$OUT" 2>&1 | tee "$OUT/kernels.log" | tail -60
+if [ "$what" = full ]; then
+  timeout 300 python3 -m benchmarks accuracy --size gpu --out "$OUT" 2>&1 | tail -30
+fi
