@@ -1,0 +1,159 @@
+"""The kernels specialised on one :class:`~.spec.Spec`, compiled together as one Warp module.
+
+* ``top``  (batch, strips): row 0 (depth 1): w = w_g + overload, g = δ(j - source);
+* ``sweep`` (batch): ``SWEEP`` scheme, one thread per realisation emits rows
+  t0+1..t1 in one launch (:func:`strip.row_emitters` ``whole_row``);
+* ``emit`` (batch, strips): ``ROWS`` scheme, row t+1 from row t, one launch per row;
+* ``corr`` (batch, max_lag + 2): a(x) = mean_i δw_i·δw_{i+x} of one stored row
+  (circular lags with periodic sides, the W-x pairs with open ones), and
+  mean_i δw_i in the last column.
+
+Every kernel writes per-thread partial sums, never a float atomic: the
+per-granule reductions (:mod:`.reduce`) then run in a fixed order, so results
+are bitwise reproducible run to run.  Floating-point contraction (FMA
+fusion) is off, so the arithmetic is the NumPy reference's, operation by
+operation, on CPU and GPU alike.
+"""
+
+import hashlib
+import types
+from functools import lru_cache
+
+import warp as wp
+
+from ...models.qmodel import STREAM_OVERLOAD
+from . import philox, site, strip
+from .prims import REAL
+from .spec import PARAMS, ROWS, SWEEP, Spec
+
+# max_unroll = 1: only loops marked wp.static (legs, draws, K columns of a block) unroll;
+# the block loop and the correlation loops stay loops (unrolling them multiplies compile time)
+MODULE_OPTIONS = {"fuse_fp": False, "enable_backward": False, "max_unroll": 1}
+
+
+@lru_cache(maxsize=64)
+def build(spec: Spec) -> types.SimpleNamespace:
+    real, N, W, K = REAL[spec.precision], spec.legs, spec.width, spec.K
+    Params = PARAMS[spec.precision]
+    name = "grainstress_warp_" + hashlib.sha1(repr(spec).encode()).hexdigest()[:16]
+    wp.set_module_options(MODULE_OPTIONS, module=name)
+    kernel = wp.kernel(enable_backward=False, module=name)
+
+    AV = site.acc_type(spec)
+    load, store = site.layout(spec)
+    observe = site.observer(spec)
+    write = site.row_writer(spec)
+    whole_row, strip_row = strip.row_emitters(spec)
+    load1 = philox.loader(1)
+    WO = philox.words_type(1)
+    u1 = philox.uniform(spec.precision, 1)
+    SWt, SW, ov, resp, periodic = spec.strip, spec.strip, spec.overload, spec.response, spec.periodic
+    A3 = wp.array3d(dtype=real)
+    I1 = wp.array(dtype=wp.int32)
+    R1 = wp.array(dtype=wp.float64)
+    C3 = wp.array3d(dtype=wp.int64)
+    F3 = wp.array3d(dtype=wp.float64)
+    F4 = wp.array4d(dtype=wp.float64)
+    N2 = wp.array2d(dtype=wp.int64)
+
+    @kernel
+    def top(w: A3, g: A3, r0: int, prm: Params, nominal: R1, xshift: R1, hist_idx: I1, resp_idx: I1,
+            nf: int, rows: F4, hub: F4, counts: C3, rbuf: F3, fbuf: F4, ncalls: N2):
+        b, s = wp.tid()
+        r = wp.uint32(r0 + b)
+        j0 = s * SWt
+        j1 = wp.min(W, j0 + SWt)
+        mu = nominal[0]
+        xs = xshift[0]
+        hd = hist_idx[0]
+        rd = resp_idx[0]
+        acc = AV()
+        m = WO()
+        calls = int(0)
+        for c in range(j0 // K, (j1 + K - 1) // K):
+            if wp.static(ov == "random"):
+                m = load1(prm.seed, r, c, 0, STREAM_OVERLOAD)
+                calls += 1
+            for sl in range(wp.static(K)):
+                j = c * K + sl
+                if j < j1:
+                    wv = prm.wg
+                    if wp.static(ov == "uniform"):
+                        wv = wv + prm.ov_add
+                    if wp.static(ov == "random"):
+                        wv = wv + (prm.ov_add + prm.ov_amp * (real(2.0) * u1(m, 0, sl) - real(1.0)))
+                    if wp.static(ov == "point"):
+                        if j == prm.ov_col:
+                            wv = wv + prm.ov_add
+                    store(w, 0, j, b, wv)
+                    gv = real(0.0)
+                    if wp.static(resp):
+                        if j == prm.source:
+                            gv = real(1.0)
+                        store(g, 0, j, b, gv)
+                    acc = observe(acc, wv, gv, j, b, 0, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
+        write(acc, rows, 0, b, s, hub, hd)
+        ncalls[b, s] = ncalls[b, s] + wp.int64(calls)
+
+    out = types.SimpleNamespace(spec=spec, module=name, top=top)
+
+    if spec.scheme == SWEEP:
+        @kernel
+        def sweep(w: A3, g: A3, r0: int, t0: int, t1: int, prm: Params, nominal: R1, xshift: R1,
+                  hist_idx: I1, resp_idx: I1, nf: int, rows: F4, hub: F4, counts: C3, rbuf: F3, fbuf: F4,
+                  ncalls: N2, n_tiles: int):
+            b = wp.tid()
+            r = wp.uint32(r0 + b)
+            calls = wp.int64(0)
+            for t in range(t0, t1):
+                hd = hist_idx[t + 1]
+                acc, c = whole_row(w, g, b, r, t, n_tiles, nominal[t + 1], xshift[t + 1], hd, resp_idx[t + 1], nf,
+                                   prm, counts, rbuf, fbuf)
+                write(acc, rows, t - t0, b, 0, hub, hd)
+                calls += wp.int64(c)
+            ncalls[b, 0] = ncalls[b, 0] + calls
+
+        out.sweep = sweep
+    else:
+        @kernel
+        def emit(w: A3, g: A3, r0: int, t: int, t0: int, prm: Params, nominal: R1, xshift: R1,
+                 hist_idx: I1, resp_idx: I1, nf: int, rows: F4, hub: F4, counts: C3, rbuf: F3, fbuf: F4,
+                 ncalls: N2):
+            b, s = wp.tid()
+            r = wp.uint32(r0 + b)
+            hd = hist_idx[t + 1]
+            j0 = s * SW
+            acc, c = strip_row(w, g, b, r, t, j0, wp.min(W, j0 + SW), nominal[t + 1], xshift[t + 1], hd,
+                               resp_idx[t + 1], nf, prm, counts, rbuf, fbuf)
+            write(acc, rows, t - t0, b, s, hub, hd)
+            ncalls[b, s] = ncalls[b, s] + wp.int64(c)
+
+        out.emit = emit
+
+    if spec.corr:
+        # (``width`` is W as a float64 argument: Warp 1.19 retypes a closure constant in place
+        # when it is passed to wp.float64(), which would break the integer uses of W.)
+        @kernel
+        def corr(w: A3, par: int, mu: wp.float64, cd: int, max_lag: int, cbuf: F3, width: wp.float64):
+            b, x = wp.tid()
+            a = wp.float64(0.0)
+            if x <= max_lag:
+                if wp.static(periodic):
+                    for i in range(W):
+                        a = a + (wp.float64(load(w, par, i, b)) - mu) * (wp.float64(load(w, par, (i + x) % W, b)) - mu)
+                    a = a / width
+                else:
+                    for i in range(W - x):
+                        a = a + (wp.float64(load(w, par, i, b)) - mu) * (wp.float64(load(w, par, i + x, b)) - mu)
+                    a = a / wp.float64(W - x)
+            else:
+                for i in range(W):
+                    a = a + (wp.float64(load(w, par, i, b)) - mu)
+                a = a / width
+            cbuf[cd, x, b] = a
+
+        out.corr = corr
+    return out
+
+
+__all__ = ["build", "ROWS", "SWEEP"]

@@ -1,0 +1,142 @@
+"""What the Warp kernels are specialised on, and the numbers they read at run time.
+
+:class:`Spec` holds only what changes the generated code (precision, width,
+legs, boundary, the *shape* of the q family, the overload kind, which
+observers exist, the scheme); it is the cache key of the kernel factories.
+Numbers that do not change the code (seed, grain weight, overload values,
+family parameters, histogram bins, source column) travel in a
+:class:`Params` struct, so that scenes differing only in them share one
+compiled module.
+
+Slots of the per-site accumulator vector (float64), in order: profile
+``S1, S2`` (shifted sums of w - <w>_d), centroid ``CX``, outflow ``LL, LR``
+(these are the *row* slots, stored per row), then histogram ``HS1, HS2``
+(shifted sums of u - 1, stored per histogram depth).
+"""
+
+import math
+from dataclasses import dataclass
+
+import warp as wp
+
+from ...formulae.uniform import COLUMNS_PER_CALL
+from ...models.qmodel import QFamily, QPlan
+
+SWEEP = "sweep"   # one thread per realisation, all rows in one launch
+ROWS = "rows"     # one thread per (realisation, strip of columns), one launch per row
+
+
+def family_shape(f: QFamily) -> QFamily:
+    """The family with its numbers zeroed: what the fractions' code depends on."""
+    return QFamily(f.name, f.legs, base=family_shape(f.base) if f.base is not None else None)
+
+
+def _leaf(f: QFamily) -> QFamily:
+    return f.base if f.name == "arching" else f
+
+
+@dataclass(frozen=True)
+class Spec:
+    precision: str
+    width: int
+    legs: int
+    periodic: bool
+    family: QFamily          # numbers zeroed (see family_shape)
+    overload: str            # none | uniform | random | point
+    profile: bool
+    hist: bool
+    response: bool
+    outflow: bool
+    fields: bool
+    corr: bool
+    scheme: str              # SWEEP | ROWS
+    strip: int               # columns per thread (ROWS); the width (SWEEP)
+
+    @property
+    def K(self) -> int:
+        """Columns served by one Philox call."""
+        return COLUMNS_PER_CALL[self.precision]
+
+    @property
+    def draws(self) -> int:
+        return self.family.draws
+
+    @property
+    def nblk(self) -> int:
+        return -(-self.width // self.K)
+
+    @property
+    def nstrips(self) -> int:
+        return -(-self.width // self.strip)
+
+    @property
+    def slots(self) -> dict[str, int]:
+        names = []
+        if self.profile:
+            names += ["S1", "S2"]
+        if self.response:
+            names += ["CX"]
+        if self.outflow:
+            names += ["LL", "LR"]
+        n_row = len(names)
+        if self.hist:
+            names += ["HS1", "HS2"]
+        out = {n: i for i, n in enumerate(names)}
+        out["n_row"] = n_row
+        out["n"] = max(1, len(names))
+        return out
+
+
+def make_spec(plan: QPlan, scheme: str, strip: int) -> Spec:
+    return Spec(
+        precision=plan.precision, width=plan.width, legs=plan.legs, periodic=plan.periodic,
+        family=family_shape(plan.family), overload=plan.overload[0],
+        profile=plan.profile, hist=bool(plan.hist_depths), response=plan.response,
+        outflow=plan.outflow and not plan.periodic and plan.height > 1, fields=plan.fields,
+        corr=bool(plan.corr_depths), scheme=scheme,
+        strip=plan.width if scheme == SWEEP else strip)
+
+
+def _params_struct(real):
+    @wp.struct
+    class Params:
+        seed: wp.uint32
+        wg: real          # grain weight (the body force added to every child)
+        ov_add: real      # uniform: B0; random: mean; point: magnitude
+        ov_amp: real      # random: A0·√3
+        ov_col: int       # point: column
+        qfix: real        # 1/N (fixed family)
+        lam: real         # bounded λ (of the family or of arching's base)
+        base: real        # bounded (1-λ)/N
+        inv_gamma: real   # power 1/γ
+        p_arch: real      # arching probability
+        bpu: wp.float64   # histogram bins per unit of u
+        bins: int
+        source: int       # response source column
+        periodic: int
+    return Params
+
+
+PARAMS = {"float32": _params_struct(wp.float32), "float64": _params_struct(wp.float64)}
+
+
+def make_params(plan: QPlan):
+    """The run-time numbers of ``plan``, rounded to the state precision as NumPy does (``real(x)``)."""
+    p = PARAMS[plan.precision]()
+    ov = plan.overload
+    p.seed = plan.seed
+    p.wg = plan.grain_weight
+    p.ov_add = {"none": 0.0, "uniform": ov[-1], "random": ov[-1], "point": ov[-1]}[ov[0]]
+    p.ov_amp = ov[1] * math.sqrt(3.0) if ov[0] == "random" else 0.0
+    p.ov_col = ov[1] if ov[0] == "point" else -1
+    p.qfix = 1.0 / plan.legs
+    leaf = _leaf(plan.family)
+    p.lam = leaf.lam if leaf.name == "bounded" else 1.0
+    p.base = leaf.base_fraction if leaf.name == "bounded" else 0.0
+    p.inv_gamma = leaf.inv_gamma
+    p.p_arch = plan.family.p_arch
+    p.bpu = plan.hist_bins / plan.hist_umax if plan.hist_bins else 0.0
+    p.bins = plan.hist_bins
+    p.source = plan.response_source
+    p.periodic = 1 if plan.periodic else 0
+    return p

@@ -1,0 +1,219 @@
+"""The Warp backend (CPU device) reproduces the NumPy reference, observable by observable.
+
+Each case runs one small scene on ``numpy`` and on ``warp``/``cpu`` and compares
+``res.dataset`` with :func:`grainstress.testing.equivalence.assert_equivalent`.
+Cases are grouped so that each compiles one Warp module (a few seconds on CPU):
+every q family, N = 2, 3, 5, periodic and open sides, the point response, the
+four top overloads, float32 and float64, both kernel schemes (``sweep``:
+a thread per realisation; ``rows``: a thread per strip of columns, forced here on
+narrow silos with tiny strips and short row chunks so that halos, wrapped Philox
+blocks and chunk boundaries all occur), and batches that do not divide the ensemble.
+
+Tolerances (|warp - numpy| <= atol + rtol·|numpy|, element-wise):
+
+* float64, and float32 families without log/exp (N = 2 uniform/bounded, binary,
+  fixed, arching of these): the state is the same IEEE arithmetic in the same
+  order (no FMA contraction, same summation order inside a child), so the only
+  differences come from the order of the float64 statistics sums (pairwise in
+  NumPy, sequential here, and shifted sums for site moments): ``rtol = 1e-12``
+  (>= n·eps for the n <= 32·40 terms of a granule sum).  Where a result is a
+  cancellation of terms of size S (e.g. <δw> = 0 on periodic silos, the M2 of a
+  quantity that is the same in every realisation), the error is absolute:
+  ``atol = rtol·S`` for means and sems, ``rtol·S²`` for variances and
+  ``rtol·S²·n`` for M2, with S the natural scale of the observable (max <w> for
+  the profile and outflow, 1 for u = w/<w> and the response, W/2 for the
+  centroid, max C(0) for a(x), √C(0) for <δw>).  Histogram counts are exact.
+* float32 families with log/exp (uniform N >= 3, power, arching of these):
+  NumPy's SIMD log/exp and the C library's differ by a few ulp, so a q differs
+  by δ <= c·u (u = 2^-24, c <= 8 through the normalisation by Σe).  Weight is
+  conserved leg by leg, so the summed absolute perturbation of a row grows by at
+  most 2(N-1)·δ·Σw per row: after H rows, relative to <w>, <= 16(N-1)·H·u, and
+  twice that for quadratic observables: ``rtol = 32(N-1)·H·u`` (4.6e-5 for
+  N = 5, H = 12), with the same absolute floors.  A histogram count can then
+  differ only for a u within that distance of a bin edge (expected ~0.02
+  samples per scene here): at most 2 samples may move to a neighbouring bin.
+"""
+import math
+
+import numpy as np
+import pytest
+
+warp = pytest.importorskip("warp")
+
+import grainstress  # noqa: E402
+from grainstress.kernels.registry import make_kernel  # noqa: E402
+from grainstress.kernels.warp import qmodel as wq  # noqa: E402
+from grainstress.models.qmodel import plan_from_scene  # noqa: E402
+from grainstress.testing.equivalence import assert_equivalent  # noqa: E402
+
+U32 = 2.0 ** -24
+HIST = ("hist_counts", "hist_under", "hist_over", "hist_density")
+
+
+def scene(width, height, legs, q, boundary="periodic", precision="float64", realisations=100, batch=64,
+          overload=None, depths=None, response=True, corr=True, fields=False):
+    depths = depths or [1, height // 2, height]
+    observe = {"depths": depths, "histogram": {"bins": 12, "u_max": 4.0}, "profile": True,
+               "outflow": boundary == "open", "fields": fields}
+    if response:
+        observe["response"] = {"depths": depths, "samples": 3}
+    if corr:
+        observe["correlation"] = {"max_lag": min(4, width // 2)}
+    d = {"silo": {"width": width, "height": height, "boundary": boundary},
+         "model": {"legs": legs, "q": q},
+         "load": {"overload": overload or {"kind": "none"}},
+         "ensemble": {"realisations": realisations, "seed": 11, "batch": batch},
+         "observe": observe, "run": {"backend": "numpy", "precision": precision}}
+    return grainstress.Scene.from_dict(d)
+
+
+def tolerances(ref, width: int, rtol: float) -> dict:
+    """atol per variable: rtol times the natural scale of each observable (see the module doc)."""
+    prof = float(np.nanmax(np.abs(ref["profile_mean"].values))) if "profile_mean" in ref else 1.0
+    c0 = float(np.nanmax(np.abs(ref["corr_mean"].values[:, 0]))) if "corr_mean" in ref else 1.0
+    scale = {"profile": prof, "outflow": prof, "hist_u": 1.0, "response": 1.0, "centroid": width / 2,
+             "centroid2": (width / 2) ** 2, "corr": c0, "corr_mean": math.sqrt(c0)}
+    atol = {"correlation": rtol * c0, "response_samples": rtol, "field_w": rtol * prof, "field_g": rtol}
+    for key, s in scale.items():
+        if f"{key}_mean" not in ref:
+            continue
+        n = float(np.max(ref[f"{key}_n"].values))
+        atol.update({f"{key}_mean": rtol * s, f"{key}_sem": rtol * s, f"{key}_var": rtol * s * s,
+                     f"{key}_m2": rtol * s * s * n, f"{key}_n": 0.0})
+    return atol
+
+
+def run_both(sc, monkeypatch, scheme="sweep", strip_calls=2, chunk=None):
+    if scheme == "rows":
+        monkeypatch.setattr(wq.QKernel, "sweep_max_width", 0)
+        monkeypatch.setattr(wq.QKernel, "rows_strip_calls", strip_calls)
+    if chunk:
+        monkeypatch.setattr(wq.QKernel, "max_rows_per_chunk", chunk)
+    ref = grainstress.run(sc).dataset
+    out = grainstress.run(sc.replace(**{"run.backend": "warp", "run.device": "cpu"})).dataset
+    assert (ref.attrs["backend"], out.attrs["backend"], out.attrs["device"]) == ("numpy", "warp", "cpu")
+    return ref, out
+
+
+def check(ref, out, width, rtol, moved=0):
+    """assert_equivalent with the absolute floors above; counts exact or within ``moved`` samples."""
+    if "hist_counts" in ref:
+        a = np.concatenate([ref["hist_under"].values[:, None], ref["hist_counts"].values,
+                            ref["hist_over"].values[:, None]], axis=1)
+        b = np.concatenate([out["hist_under"].values[:, None], out["hist_counts"].values,
+                            out["hist_over"].values[:, None]], axis=1)
+        assert (a.sum(axis=1) == b.sum(axis=1)).all()
+        assert np.abs(a - b).sum() <= 2 * moved, f"histogram counts differ by {np.abs(a - b).sum()}"
+        keep = [v for v in HIST if v in ref]
+        ref, out = ref.drop_vars(keep), out.drop_vars(keep)
+    assert_equivalent(ref, out, rtol=rtol, atol=0.0, atol_by_var=tolerances(ref, width, rtol))
+
+
+def rtol_f32(legs: int, height: int) -> float:
+    return 32 * (legs - 1) * height * U32
+
+
+# -- float64 --------------------------------------------------------------------------------------
+
+def test_warp_f64_periodic_N2_uniform_matches_numpy(monkeypatch):
+    sc = scene(16, 12, 2, {"family": "uniform"}, fields=True)
+    ref, out = run_both(sc, monkeypatch)
+    check(ref, out, 16, 1e-12)
+    # batch-size invariance and run-to-run determinism: the same bits with batch 32
+    again = grainstress.run(sc.replace(**{"run.backend": "warp", "run.device": "cpu", "ensemble.batch": 32}))
+    assert_equivalent(out, again.dataset, rtol=0.0, atol=0.0)
+
+
+def test_warp_f64_open_N3_uniform_random_overload_matches_numpy(monkeypatch):
+    sc = scene(13, 10, 3, {"family": "uniform"}, boundary="open",
+               overload={"kind": "random", "A0": 0.5, "mean": 1.0})
+    ref, out = run_both(sc, monkeypatch)
+    check(ref, out, 13, 1e-12)
+
+
+def test_warp_f64_periodic_N5_power_matches_numpy(monkeypatch):
+    # W = 11 is not a multiple of the 2 columns of a float64 Philox call
+    sc = scene(11, 9, 5, {"family": "power", "gamma": 0.5}, realisations=40, batch=32, corr=False)
+    ref, out = run_both(sc, monkeypatch)
+    check(ref, out, 11, 1e-12)
+
+
+def test_warp_f64_rows_open_N5_bounded_uniform_overload_matches_numpy(monkeypatch):
+    sc = scene(19, 10, 5, {"family": "bounded", "q_max": 0.4}, boundary="open",
+               overload={"kind": "uniform", "B0": 2.0})
+    ref, out = run_both(sc, monkeypatch, scheme="rows", strip_calls=3, chunk=3)
+    check(ref, out, 19, 1e-12)
+
+
+def test_warp_f64_rows_periodic_N3_arching_bounded_matches_numpy(monkeypatch):
+    # W = 17: the wrapped halo of the first/last strip straddles two Philox blocks
+    sc = scene(17, 10, 3, {"family": "arching", "p_arch": 0.3, "base": {"family": "bounded", "q_max": 0.8}},
+               fields=True)
+    ref, out = run_both(sc, monkeypatch, scheme="rows", strip_calls=1, chunk=4)
+    check(ref, out, 17, 1e-12)
+
+
+def test_warp_f64_rows_open_N2_binary_point_overload_matches_numpy(monkeypatch):
+    sc = scene(18, 12, 2, {"family": "binary"}, boundary="open",
+               overload={"kind": "point", "column": 3, "magnitude": 2.5})
+    ref, out = run_both(sc, monkeypatch, scheme="rows", strip_calls=2, chunk=5)
+    check(ref, out, 18, 1e-12)
+
+
+def test_warp_fixed_q_draws_no_random_number_and_matches_numpy(monkeypatch):
+    sc = scene(12, 8, 3, {"family": "fixed"}, overload={"kind": "point", "column": 5, "magnitude": 3.0},
+               realisations=40, batch=32)
+    ref, out = run_both(sc, monkeypatch)
+    check(ref, out, 12, 1e-12)
+    warp_sc = sc.replace(**{"run.backend": "warp", "run.device": "cpu"})
+    k = make_kernel(warp_sc, plan_from_scene(warp_sc))
+    assert k.run_batch(0, 40).rng_calls == 0
+    assert k.rng_calls == 0
+
+
+def test_warp_rows_fixed_q_draws_no_random_number(monkeypatch):
+    monkeypatch.setattr(wq.QKernel, "sweep_max_width", 0)
+    monkeypatch.setattr(wq.QKernel, "rows_strip_calls", 2)
+    sc = scene(10, 6, 2, {"family": "fixed"}, boundary="open", overload={"kind": "uniform", "B0": 1.5},
+               realisations=40, batch=32, corr=False)
+    ref = grainstress.run(sc).dataset
+    warp_sc = sc.replace(**{"run.backend": "warp", "run.device": "cpu"})
+    out = grainstress.run(warp_sc).dataset
+    check(ref, out, 10, 1e-12)
+    k = make_kernel(warp_sc, plan_from_scene(warp_sc))
+    assert k.run_batch(0, 40).rng_calls == 0
+
+
+# -- float32 --------------------------------------------------------------------------------------
+
+def test_warp_f32_periodic_N2_uniform_matches_numpy_and_calls_philox_once_per_4_columns(monkeypatch):
+    R, W, H = 100, 32, 40
+    sc = scene(W, H, 2, {"family": "uniform"}, precision="float32", realisations=R, depths=[1, 20, H])
+    ref, out = run_both(sc, monkeypatch)
+    check(ref, out, W, 1e-12)
+    warp_sc = sc.replace(**{"run.backend": "warp", "run.device": "cpu"})
+    k = make_kernel(warp_sc, plan_from_scene(warp_sc))
+    # one Philox call per block of 4 parents per row (N = 2 uniform: one draw per grain)
+    assert k.run_batch(0, R).rng_calls == R * (H - 1) * (W // 4)
+
+
+def test_warp_f32_open_N3_uniform_matches_numpy_within_log_rounding(monkeypatch):
+    sc = scene(15, 20, 3, {"family": "uniform"}, boundary="open", precision="float32")
+    ref, out = run_both(sc, monkeypatch)
+    check(ref, out, 15, rtol_f32(3, 20), moved=2)
+
+
+def test_warp_f32_rows_periodic_N5_arching_power_random_overload_within_log_rounding(monkeypatch):
+    # W = 21 is not a multiple of the 4 columns of a float32 Philox call
+    sc = scene(21, 12, 5, {"family": "arching", "p_arch": 0.25, "base": {"family": "power", "gamma": 1.5}},
+               precision="float32", overload={"kind": "random", "A0": 0.4, "mean": 0.5})
+    ref, out = run_both(sc, monkeypatch, scheme="rows", strip_calls=1, chunk=4)
+    check(ref, out, 21, rtol_f32(5, 12), moved=2)
+
+
+def test_warp_f32_rows_open_N2_arching_uniform_matches_numpy(monkeypatch):
+    sc = scene(20, 14, 2, {"family": "arching", "p_arch": 0.4, "base": {"family": "uniform"}},
+               boundary="open", precision="float32", overload={"kind": "point", "column": 0, "magnitude": 4.0},
+               fields=True)
+    ref, out = run_both(sc, monkeypatch, scheme="rows", strip_calls=2, chunk=6)
+    check(ref, out, 20, 1e-12)
