@@ -43,6 +43,7 @@ class Results:
     fields: dict[int, np.ndarray] = field(default_factory=dict)
     provenance: dict[str, Any] = field(default_factory=dict)
     path: str | None = None
+    tree: Any = None    # the MergeTree behind ``state`` (what --resume continues)
 
     @property
     def dataset(self) -> xr.Dataset:

@@ -45,6 +45,8 @@ def write(res, path: str | Path) -> None:
                 for k, v in var.attrs.items():
                     d.attrs[k] = v
             f.create_dataset("scene_toml", data=res.scene.to_toml(), dtype=h5py.string_dtype())
+            if res.tree is not None:
+                _write_tree(f.create_group("merge_tree"), res.tree)
             for k, v in ds.attrs.items():
                 f.attrs[k] = json.dumps(v) if isinstance(v, (list, dict)) else v
             f.attrs["format"] = FORMAT
@@ -54,6 +56,34 @@ def write(res, path: str | Path) -> None:
     except OSError as err:
         _cleanup(tmp)
         raise ResultsFileError(f"cannot write results to {path}: {err.strerror or err}") from None
+
+
+def _write_tree(g, tree) -> None:
+    """The merge tree's completed blocks: exactly the state ``--resume`` continues from."""
+    g.attrs["granules"] = tree.count
+    for i, (level, node) in enumerate(tree.nodes):
+        ng = g.create_group(f"node_{i:03d}")
+        ng.attrs["level"] = level
+        for key, v in node.items():
+            if isinstance(v, Moments):
+                ng[f"{key}/n"] = np.broadcast_to(v.n, v.mean.shape)
+                ng[f"{key}/mean"] = v.mean
+                ng[f"{key}/m2"] = v.m2
+            else:
+                ng[f"{key}/counts"] = v
+
+
+def _read_tree(g) -> list:
+    nodes = []
+    for name in sorted(g):
+        ng = g[name]
+        node = {}
+        for key in ng:
+            d = ng[key]
+            node[key] = (Moments(d["n"][()].astype(np.int64), d["mean"][()], d["m2"][()]) if "mean" in d
+                         else d["counts"][()].astype(np.int64))
+        nodes.append((int(ng.attrs["level"]), node))
+    return nodes
 
 
 def _compress(var):
@@ -106,9 +136,11 @@ def read_raw(path: str | Path) -> dict:
                 g = f["field_g"][()] if "field_g" in f else None
                 for j, r in enumerate(idx):
                     fields[int(r)] = np.stack([w[j]] + ([g[j]] if g is not None else []))
+            tree_nodes = _read_tree(f["merge_tree"]) if "merge_tree" in f else []
         except (KeyError, OSError, ValueError) as err:
             raise ResultsFileError(f"{path} is incomplete or corrupt: {err}") from None
-    return {"attrs": attrs, "scene_toml": scene_toml, "state": state, "samples": samples, "fields": fields}
+    return {"attrs": attrs, "scene_toml": scene_toml, "state": state, "samples": samples, "fields": fields,
+            "tree_nodes": tree_nodes}
 
 
 def _attr(v):

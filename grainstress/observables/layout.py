@@ -12,7 +12,7 @@ import numpy as np
 from ..formulae import lattice
 from ..models.qmodel import QPlan
 
-LAYOUT_VERSION = 1
+LAYOUT_VERSION = 2   # 2: the merge tree (resume state) is stored in /merge_tree
 
 # key -> dims of one granule's summary (the per-granule leading axis dropped)
 MOMENT_DIMS = {

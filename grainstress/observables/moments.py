@@ -84,3 +84,84 @@ def merge(a, b):
     if isinstance(a, dict):
         return {k: merge(a[k], b[k]) for k in a}
     return a + b  # integer counts add exactly
+
+
+# -- a batch of granule summaries, stacked --------------------------------------------
+# ``stacked`` maps each observable key to Moments (or integer counts) whose leading
+# axis is the granule; kernels may return it instead of a list of per-granule dicts.
+
+def stack(granules) -> dict:
+    """A list of per-granule dicts -> one stacked dict (a stacked dict passes through)."""
+    if isinstance(granules, dict):
+        return granules
+    out = {}
+    for key, first in granules[0].items():
+        if isinstance(first, Moments):
+            out[key] = Moments(np.stack([np.broadcast_to(g[key].n, g[key].mean.shape) for g in granules]),
+                               np.stack([g[key].mean for g in granules]), np.stack([g[key].m2 for g in granules]))
+        else:
+            out[key] = np.stack([g[key] for g in granules])
+    return out
+
+
+def n_stacked(stacked: dict) -> int:
+    v = next(iter(stacked.values()))
+    return (v.mean if isinstance(v, Moments) else v).shape[0]
+
+
+def _take(stacked: dict, sel) -> dict:
+    return {k: (Moments(np.broadcast_to(v.n, v.mean.shape)[sel], v.mean[sel], v.m2[sel])
+                if isinstance(v, Moments) else v[sel]) for k, v in stacked.items()}
+
+
+def _pairwise(stacked: dict) -> dict:
+    """Merge granules (2j, 2j+1) for every j at once (Chan, element-wise): one tree level."""
+    return {k: (_take({k: v}, np.s_[0::2])[k].merge(_take({k: v}, np.s_[1::2])[k])
+                if isinstance(v, Moments) else v[0::2] + v[1::2]) for k, v in stacked.items()}
+
+
+class MergeTree:
+    """Granule summaries merged by a binary tree over their *global* granule index.
+
+    Granule g is a leaf; aligned blocks [j·2^L, (j+1)·2^L) merge pairwise, left
+    before right, and ``nodes`` holds the completed blocks like a binary counter
+    of the number of granules seen.  The tree depends only on the granule
+    indices, never on how granules were grouped into batches or workers, so
+    results are bit-identical for any batch size; and an aligned block is merged
+    level by level with vectorised Chan updates (log2 of the batch's granules
+    steps instead of one Python step per granule).  ``nodes`` is the state a
+    results file keeps for ``--resume``.
+    """
+
+    def __init__(self, nodes: list | None = None, count: int = 0):
+        self.nodes: list[tuple[int, dict]] = list(nodes or [])   # (level, summary) oldest first
+        self.count = count                                        # granules merged so far
+
+    def push(self, granules) -> None:
+        """Merge the next granules (a list of dicts or a stacked dict), in order."""
+        stacked = stack(granules)
+        m, i = n_stacked(stacked), 0
+        while i < m:
+            g = self.count + i
+            L = 0
+            while g % (2 << L) == 0 and (2 << L) <= m - i:
+                L += 1
+            block = _take(stacked, np.s_[i:i + (1 << L)])
+            for _ in range(L):
+                block = _pairwise(block)
+            self._insert(L, _take(block, 0))
+            i += 1 << L
+        self.count += m
+
+    def _insert(self, level: int, node: dict) -> None:
+        while self.nodes and self.nodes[-1][0] == level:
+            node = merge(self.nodes.pop()[1], node)
+            level += 1
+        self.nodes.append((level, node))
+
+    def result(self) -> dict:
+        """All granules so far, merged: the completed blocks folded oldest first."""
+        acc = self.nodes[0][1]
+        for _, node in self.nodes[1:]:
+            acc = merge(acc, node)
+        return acc

@@ -19,7 +19,7 @@ from ..io import hdf5
 from ..io.provenance import provenance, scene_hash
 from ..kernels.registry import make_kernel, resolve
 from ..models.qmodel import plan_from_scene
-from ..observables.moments import GRANULE, fold
+from ..observables.moments import GRANULE, MergeTree
 from ..results import Results
 from ..scene import Scene
 from .batching import auto_batch
@@ -60,11 +60,11 @@ def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, ov
         log.info("ensemble.batch = auto -> %d realisations per batch", batch)
     batch = max(GRANULE, (batch // GRANULE) * GRANULE)  # whole granules: batch-size invariance
 
-    state, samples, fields, done, wall0 = None, {}, {}, 0, 0.0
+    tree, samples, fields, done, wall0 = MergeTree(), {}, {}, 0, 0.0
     out = Path(out) if out is not None else None
     if out is not None and out.exists():
         if resume:
-            state, samples, fields, done, wall0 = _resume_from(out, scene)
+            tree, samples, fields, done, wall0 = _resume_from(out, scene)
         elif not overwrite:
             raise FileExistsError(f"{out} exists; pass --resume to continue it or --overwrite to replace it")
     elif resume and out is not None:
@@ -73,7 +73,8 @@ def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, ov
         _check_writable(out)
 
     prov = provenance(scene, backend, device, plan.effects())
-    res = Results(scene, plan, state or {}, done, samples, fields, prov, str(out) if out else None)
+    res = Results(scene, plan, tree.result() if tree.nodes else {}, done, samples, fields, prov,
+                  str(out) if out else None, tree)
     t0 = time.perf_counter()
     bar = _Progress(R, done, enabled=sys.stderr.isatty() if progress is None else progress)
     ranges = [(r0, min(R, r0 + batch)) for r0 in range(done, R, batch)]
@@ -91,14 +92,15 @@ def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, ov
         with bar:
             for b in source:
                 r0, r1 = b.r0, b.r1
-                state = fold(state, b.granules) if state is not None else fold(b.granules[0], b.granules[1:])
+                tree.push(b.granules)
+                state = tree.result()
                 samples.update(b.samples)
                 fields.update(b.fields)
                 wall = wall0 + time.perf_counter() - t0
                 res = Results(scene, plan, state, r1, samples, fields,
                               {**prov, "wall_time_s": wall, "realisations_completed": r1,
                                "batch_size": batch, "site_updates": r1 * plan.width * plan.height},
-                              str(out) if out else None)
+                              str(out) if out else None, tree)
                 if out is not None:
                     hdf5.write(res, out)
                 if on_batch is not None:
@@ -150,7 +152,8 @@ def _resume_from(out: Path, scene: Scene):
     if done % GRANULE and done != scene.ensemble.realisations:
         raise hdf5.ResultsFileError(f"{out}: {done} completed realisations is not a whole number of "
                                     f"granules ({GRANULE}); the file is inconsistent")
-    return raw["state"] or None, raw["samples"], raw["fields"], done, float(raw["attrs"].get("wall_time_s", 0.0))
+    tree = MergeTree(raw["tree_nodes"], -(-done // GRANULE))
+    return tree, raw["samples"], raw["fields"], done, float(raw["attrs"].get("wall_time_s", 0.0))
 
 
 def open_results(path: str | Path) -> Results:
@@ -159,8 +162,9 @@ def open_results(path: str | Path) -> Results:
     scene = Scene.from_toml_text(raw["scene_toml"])
     attrs = raw["attrs"]
     prov = {k: v for k, v in attrs.items() if k not in ("format", "layout_version")}
-    return Results(scene, plan_from_scene(scene), raw["state"], int(attrs.get("realisations_completed", 0)),
-                   raw["samples"], raw["fields"], prov, str(path))
+    done = int(attrs.get("realisations_completed", 0))
+    return Results(scene, plan_from_scene(scene), raw["state"], done, raw["samples"], raw["fields"], prov,
+                   str(path), MergeTree(raw["tree_nodes"], -(-done // GRANULE)))
 
 
 def _rate_column_class():

@@ -41,9 +41,12 @@ batch x width x height      precision  scheme    device G sites/s
 64 x 2^20 x 32              float64    ROWS       50
 ==========================  =========  ========  ================
 
-End to end, building one dict of Moments per 32 realisations (the
-``granules`` contract) and folding them in the runner costs ~50-250 ms per
-262144 realisations on the host, more than the kernels.
+End to end, building one dict of Moments per 32 realisations and folding
+them one by one in the runner cost ~50-250 ms per 262144 realisations on the
+host, more than the kernels (measured above).  ``run_batch`` now returns the
+summaries stacked (leading granule axis), and the runner's
+:class:`~grainstress.observables.moments.MergeTree` merges them in log2 steps;
+that end-to-end path has not been re-measured on a GPU yet.
 """
 
 import os
@@ -280,14 +283,12 @@ class QKernel:
 
         sizes = np.array([min(GRANULE, B - GRANULE * i) for i in range(G)], np.int64)
         L = p.corr_max_lag
-        table = {}   # key -> (n, mean, m2) with a leading granule axis
+        table = {}   # key -> Moments / counts with a leading granule axis
 
         def add(key, src, per, sel=np.s_[...]):
             mean, m2 = host[src][0][sel], host[src][1][sel]
-            # one count array per granule size, shared by the granules of that size (never mutated:
-            # merging makes new arrays)
-            shared = {int(z): np.full(mean.shape[1:], z * per, np.int64) for z in set(sizes.tolist())}
-            table[key] = ([shared[int(z)] for z in sizes], mean, m2)
+            n = np.broadcast_to((sizes * per).reshape((G,) + (1,) * (mean.ndim - 1)), mean.shape)
+            table[key] = Moments(n, mean, m2)
 
         if p.profile:
             add("profile", "prof", W, np.s_[:, :, 0])
@@ -303,12 +304,11 @@ class QKernel:
             add("corr_mean", "corr", 1, np.s_[:, :, L + 1])
         if s.outflow:
             add("outflow", "out", 1)
-        granules = []
-        for i in range(G):
-            d = {key: Moments(n[i], mean[i], m2[i]) for key, (n, mean, m2) in table.items()}
-            if s.hist:
-                d["hist_counts"] = counts[i]
-            granules.append(d)
+        if s.hist:
+            table["hist_counts"] = counts
+        # stacked summaries (leading granule axis): no per-granule Python assembly; the runner's
+        # MergeTree merges them level by level
+        granules = table
 
         samples, fields = {}, {}
         ns = max(0, min(r1, p.response_samples) - r0)
