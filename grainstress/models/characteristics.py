@@ -1,0 +1,174 @@
+"""The characteristics network (section ``numerics``) as one kernel plan.
+
+State per realisation and point i of the current generation n (shapes
+(batch, width) on NumPy, (width, batch) on Warp): the offsets (ξ, η) of the
+point from its undisordered place (i + n/2, n·τ0), τ0 = a/(2c0), the force
+(F_x, F_t) of the loaded channel (grain weight w_g added to F_t of every
+child) and, when a response is observed, (g_x, g_t) of the weightless
+response channel (a unit vertical force on point ``response_source`` of
+generation 0), which shares the network and the speeds.
+
+Generation ↔ depth: depth d (the ``depth`` coordinate of every output) is
+generation n = d - 1; its nominal physical depth is n·a/(2c0) (exact without
+disorder); the measured mean depth of the points is the ``gen_depth``
+observable.  A restart every n_D = round(2c0·t_D/a) generations re-lays
+generations n_D, 2n_D, ... on the regular lattice (:mod:`..formulae.characteristics`),
+*before* they are observed and before they give birth.
+
+Random stream: ``STREAM_SPEED`` (4, the 4th Philox counter word) draws one
+uniform per point per generation: counter (i // K, n, 0, 4), key (seed,
+realisation), K columns per call as in :mod:`grainstress.formulae.uniform`.
+Stream 4 is used by no other model (0: q, 1: top overload, 2: three-leg p,
+3: de Gennes noises).  With Δ = 0 no number is drawn (c = c0 exactly).
+The random top overload uses ``STREAM_OVERLOAD`` (1) as every model does.
+
+Readings of section ``numerics`` (where the text leaves a choice):
+
+* the non-intersecting cones (figure ``reseau`` (b)): the child coincides
+  with the *later* parent ((x'', t'') in the figure; the mirror case is
+  mirrored), which keeps x -> -x symmetry and depth increasing;
+* the restart's "averaging over the nearest neighbours": a conservative
+  cloud-in-cell deposit of every old point on its two nearest regular sites
+  (so both force components are conserved), onto the undisordered positions
+  of the same generation, at its nominal depth;
+* the response is binned on x per generation (columns centred on the
+  undisordered positions j + h_n); the histogram is of F_t/<F_t>_d with
+  <F_t>_d = d·w_g + mean overload (exact), the negatives counted in the
+  under-flow bin (``hist_negative_fraction``) and removed in
+  ``hist_positive_density``.
+
+What the scheme gives (tests/characteristics/): the force update depends on
+the speeds only (the geometry enters through the restarts and the binning),
+and with independent speeds from one generation to the next the second
+moment of the forces grows by about (1 + <c²><c⁻²>)/2 per generation along
+each characteristic: slowly for Δ = 0.1 (the histogram with t_D = 10a
+still broadens at 3000a), exponentially for Δ = 0.2 (with t_D = 10a the
+relative width of F_t doubles every ~150 generations beyond ~300; without
+restarts the response blows up between 50 and 100), and for large Δ the forces
+overflow within a few hundred generations (overflowed values are binned as
+over-flow).  For t_D = 10a, Δ = 0.1 the tail exponent is 2.02 ± 0.01 at
+1000a (u >= 2), not the paper's 1.6 (see test_tail_exponent_td10.py).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+from ..scene import Scene
+from .qmodel import STREAM_OVERLOAD
+
+STREAM_SPEED = 4
+
+
+@dataclass(frozen=True)
+class CPlan:
+    """Everything a characteristics kernel is specialised on, derived from a scene.  Hashable."""
+
+    width: int
+    height: int                 # generations (rows)
+    precision: str
+    grain_weight: float
+    overload: tuple
+    seed: int
+    c0: float
+    delta: float
+    restart_depth: float        # t_D in a (0: never)
+    restart_generations: int    # n_D (0: never)
+    profile: bool
+    hist_depths: tuple[int, ...]
+    hist_bins: int
+    hist_umax: float
+    response: bool
+    response_source: int
+    response_depths: tuple[int, ...]
+    response_samples: int
+
+    characteristics = True
+    periodic = True
+    legs = 2                    # two children per parent; row_shift(2, n) = h_n, the half-column stagger
+    corr_depths = ()
+    corr_max_lag = 0
+    outflow = False
+    fields = False
+
+    @property
+    def tau0(self) -> float:
+        """a/(2c0): the depth of one generation without disorder."""
+        return 0.5 / self.c0
+
+    @property
+    def random(self) -> bool:
+        return self.delta > 0.0
+
+    @property
+    def uses_rng(self) -> bool:
+        return self.random or self.overload[0] == "random"
+
+    def restarts_at(self, n: int) -> bool:
+        """Generation n (>= 1) is re-laid on the regular lattice."""
+        return self.restart_generations > 0 and n > 0 and n % self.restart_generations == 0
+
+    @cached_property
+    def nominal_means(self) -> tuple[float, ...]:
+        """<F_t> at every depth 1..height: exact, since F_t is conserved and each child adds w_g."""
+        ov = self.overload
+        mean_ov = 0.0 if ov[0] == "none" else ov[-1] / (self.width if ov[0] == "point" else 1)
+        return tuple(d * self.grain_weight + mean_ov for d in range(1, self.height + 1))
+
+    def derived_variables(self, state: dict) -> dict:
+        from ..observables.characteristics import derived_variables
+        return derived_variables(state, self)
+
+    def effects(self) -> list[str]:
+        """The effects compiled into the kernels, for ``validate`` and provenance."""
+        out = [f"characteristics network (section numerics): c0={self.c0:g}, Delta={self.delta:g}, "
+               f"generation depth a/(2c0)={self.tau0:g}",
+               "vector forces (F_x, F_t) along the characteristics (+-c, 1), local arching (fig. reseau b)",
+               "boundary=periodic",
+               f"precision={self.precision}",
+               f"gravity={'on' if self.grain_weight else 'off'}",
+               f"overload={self.overload[0]}",
+               f"rng={'philox4x32-10' if self.uses_rng else 'none'}"]
+        if self.random:
+            out.append(f"speed c0*tan(pi/4+theta), theta uniform in +-Delta*pi/4, per point and generation "
+                       f"(stream {STREAM_SPEED})")
+        if self.restart_generations:
+            out.append(f"restart on the regular lattice every {self.restart_generations} generations "
+                       f"(t_D={self.restart_depth:g} a), cloud-in-cell deposit")
+        if self.response:
+            out.append(f"response channel (g_x, g_t) (source point {self.response_source}, depths "
+                       f"{list(self.response_depths)}, samples {self.response_samples}, binned on x, centroid)")
+        if self.profile:
+            out.append("profile (F_t, F_x, point depth and arching fraction at every generation)")
+        if self.hist_depths:
+            out.append(f"histogram of F_t/<F_t> at depths {list(self.hist_depths)} ({self.hist_bins} bins on "
+                       f"[0, {self.hist_umax:g}), negatives counted)")
+        return out
+
+
+def plan_from_scene(scene: Scene) -> CPlan:
+    m = scene.model
+    ov = scene.load.overload
+    overload = {"none": lambda: ("none",),
+                "uniform": lambda: ("uniform", float(ov.B0)),
+                "random": lambda: ("random", float(ov.A0), float(ov.mean)),
+                "point": lambda: ("point", int(ov.column), float(ov.magnitude))}[ov.kind]()
+    obs = scene.observe
+    hist, resp = obs.histogram, obs.response
+    return CPlan(
+        width=scene.silo.width, height=scene.silo.height, precision=scene.run.precision,
+        grain_weight=float(scene.load.grain_weight), overload=overload, seed=scene.ensemble.seed,
+        c0=float(m.c0), delta=float(m.delta),
+        restart_depth=float(m.restart_depth or 0.0), restart_generations=m.restart_generations,
+        profile=obs.profile,
+        hist_depths=tuple(obs.depths) if hist else (),
+        hist_bins=hist.bins if hist else 0,
+        hist_umax=hist.u_max if hist else 0.0,
+        response=resp is not None,
+        response_source=scene.response_source,
+        response_depths=tuple(resp.depths) if resp else (),
+        response_samples=min(resp.samples, scene.ensemble.realisations) if resp else 0,
+    )
+
+
+__all__ = ["CPlan", "plan_from_scene", "STREAM_SPEED", "STREAM_OVERLOAD"]
