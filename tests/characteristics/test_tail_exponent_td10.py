@@ -78,10 +78,10 @@ def test_tail_exponent_td10_delta01_ci_size():
 
 
 @pytest.mark.slow
-def test_tail_exponent_td10_delta01_full(full):
-    """512 realisations on the CPU (about 5 minutes), 4096 on a GPU (Warp, CUDA); only with --full."""
-    if not full:
-        pytest.skip("512 realisations take ~5 min on the NumPy reference: run with --full")
+def test_tail_exponent_td10_delta01_full():
+    """512 realisations on the CPU (about 5 minutes), 4096 on a GPU (Warp, CUDA).
+
+    Marked slow: deselected in CI (-m "not slow"); run with -m slow on the GPU machine."""
     gpu = cuda_present()
     R = 4096 if gpu else 512
     fit, neg = tail_beta(R, seed=1, backend="warp" if gpu else "numpy", device="cuda" if gpu else "cpu")
