@@ -19,10 +19,23 @@ def main(argv=None):
     a.add_argument("--out", default="benchmarks/results")
     a.add_argument("--backend", default="auto")
     a.add_argument("--studies", default=None, help="comma-separated subset of the studies")
+    r = sub.add_parser("runner", help="runner overhead per batch and Dask worker scaling")
+    r.add_argument("--columns", type=int, default=64)
+    r.add_argument("--rows", type=int, default=256)
+    r.add_argument("--realisations", type=int, default=4096)
+    r.add_argument("--batch", type=int, default=256)
+    r.add_argument("--backend", default="numpy")
+    r.add_argument("--precision", default="float64")
+    r.add_argument("--workers", default="1,2")
+    r.add_argument("--gpu", action="store_true")
+    r.add_argument("--out", default="benchmarks/results")
     args = ap.parse_args(argv)
     if args.what == "kernels":
         from .kernels import run_kernels
         run_kernels(args)
+    elif args.what == "runner":
+        from .runner import run_runner
+        run_runner(args)
     elif args.what == "accuracy":
         from .accuracy import run_accuracy
         run_accuracy(args)
