@@ -55,6 +55,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 from ..scene import Scene
+from .common import nominal_means, overload_tuple
 from .qmodel import STREAM_OVERLOAD
 
 STREAM_SPEED = 4
@@ -111,9 +112,7 @@ class CPlan:
     @cached_property
     def nominal_means(self) -> tuple[float, ...]:
         """<F_t> at every depth 1..height: exact, since F_t is conserved and each child adds w_g."""
-        ov = self.overload
-        mean_ov = 0.0 if ov[0] == "none" else ov[-1] / (self.width if ov[0] == "point" else 1)
-        return tuple(d * self.grain_weight + mean_ov for d in range(1, self.height + 1))
+        return nominal_means(self.overload, self.grain_weight, self.width, self.height)
 
     def derived_variables(self, state: dict) -> dict:
         from ..observables.characteristics import derived_variables
@@ -148,11 +147,7 @@ class CPlan:
 
 def plan_from_scene(scene: Scene) -> CPlan:
     m = scene.model
-    ov = scene.load.overload
-    overload = {"none": lambda: ("none",),
-                "uniform": lambda: ("uniform", float(ov.B0)),
-                "random": lambda: ("random", float(ov.A0), float(ov.mean)),
-                "point": lambda: ("point", int(ov.column), float(ov.magnitude))}[ov.kind]()
+    overload = overload_tuple(scene.load)
     obs = scene.observe
     hist, resp = obs.histogram, obs.response
     return CPlan(

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 from ..scene import Scene, nominal_mean
+from .common import base_effects, nominal_means, overload_tuple
 
 STREAM_Q = 0
 STREAM_OVERLOAD = 1
@@ -122,18 +123,12 @@ class QPlan:
     @cached_property
     def nominal_means(self) -> tuple[float, ...]:
         """<w> at every depth 1..height (exact for periodic sides)."""
-        ov = self.overload
-        mean_ov = 0.0 if ov[0] == "none" else ov[-1] / (self.width if ov[0] == "point" else 1)
-        return tuple(d * self.grain_weight + mean_ov for d in range(1, self.height + 1))
+        return nominal_means(self.overload, self.grain_weight, self.width, self.height)
 
     def effects(self) -> list[str]:
         """The effects compiled into the kernels, for ``validate`` and provenance."""
         out = [f"q-model N={self.legs}, q={self.family.describe()}, draws/grain={self.family.draws}",
-               f"boundary={'periodic' if self.periodic else 'open'}",
-               f"precision={self.precision}",
-               f"gravity={'on' if self.grain_weight else 'off'}",
-               f"overload={self.overload[0]}",
-               f"rng={'philox4x32-10' if self.uses_rng else 'none'}"]
+               *base_effects(self)]
         if self.response:
             out.append(f"response channel (source column {self.response_source}, "
                        f"depths {list(self.response_depths)}, samples {self.response_samples}, centroid)")
@@ -158,11 +153,7 @@ def plan_from_scene(scene: Scene) -> QPlan:
     if scene.model.kind != "q":  # the tensorial models have their own plan (models/tensorial.py)
         from .tensorial import plan_from_scene as tensorial_plan
         return tensorial_plan(scene)
-    ov = scene.load.overload
-    overload = {"none": lambda: ("none",),
-                "uniform": lambda: ("uniform", float(ov.B0)),
-                "random": lambda: ("random", float(ov.A0), float(ov.mean)),
-                "point": lambda: ("point", int(ov.column), float(ov.magnitude))}[ov.kind]()
+    overload = overload_tuple(scene.load)
     obs = scene.observe
     hist = obs.histogram
     resp = obs.response

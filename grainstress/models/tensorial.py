@@ -37,6 +37,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 from ..scene import Scene
+from .common import base_effects, nominal_means, overload_tuple
 from ..scene.tensorial import COEFFICIENTS
 from .qmodel import STREAM_OVERLOAD
 
@@ -172,9 +173,7 @@ class TPlan:
     @cached_property
     def nominal_means(self) -> tuple[float, ...]:
         """<F_t> at every depth 1..height (exact for periodic sides: vertical force is conserved)."""
-        ov = self.overload
-        mean_ov = 0.0 if ov[0] == "none" else ov[-1] / (self.width if ov[0] == "point" else 1)
-        return tuple(d * self.grain_weight + mean_ov for d in range(1, self.height + 1))
+        return nominal_means(self.overload, self.grain_weight, self.width, self.height)
 
     def effects(self) -> list[str]:
         """The effects compiled into the kernels, for ``validate`` and provenance."""
@@ -187,11 +186,7 @@ class TPlan:
                      + f", spread_t={self.spread_t:g}, spread_x={self.spread_x:g}, tan_psi={self.tan_psi:g}")
         out = [model,
                "tensorial state (F_t, F_x) per grain, conservative emission to 3 children",
-               f"boundary={'periodic' if self.periodic else 'open'}",
-               f"precision={self.precision}",
-               f"gravity={'on' if self.grain_weight else 'off'}",
-               f"overload={self.overload[0]}",
-               f"rng={'philox4x32-10' if self.uses_rng else 'none'}"]
+               *base_effects(self)]
         if self.noise_slots:
             out.append(f"noise slots {list(self.noise_slots)} (stream {STREAM_COEF}), correlation "
                        f"{self.corr_columns} columns x {self.corr_rows} rows")
@@ -216,11 +211,7 @@ class TPlan:
 
 def plan_from_scene(scene: Scene) -> TPlan:
     m = scene.model
-    ov = scene.load.overload
-    overload = {"none": lambda: ("none",),
-                "uniform": lambda: ("uniform", float(ov.B0)),
-                "random": lambda: ("random", float(ov.A0), float(ov.mean)),
-                "point": lambda: ("point", int(ov.column), float(ov.magnitude))}[ov.kind]()
+    overload = overload_tuple(scene.load)
     W = scene.silo.width
     if m.kind == "three_leg":
         p_law = m.p.kind

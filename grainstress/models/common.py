@@ -1,0 +1,33 @@
+"""Pieces every model plan shares: the top load as a hashable tuple, the nominal
+mean force per depth, and the effects every kernel lists first."""
+from __future__ import annotations
+
+
+def overload_tuple(load) -> tuple:
+    """("none",) | ("uniform", B0) | ("random", A0, mean) | ("point", column, magnitude)."""
+    ov = load.overload
+    if ov.kind == "uniform":
+        return ("uniform", float(ov.B0))
+    if ov.kind == "random":
+        return ("random", float(ov.A0), float(ov.mean))
+    if ov.kind == "point":
+        return ("point", int(ov.column), float(ov.magnitude))
+    return ("none",)
+
+
+def nominal_means(overload: tuple, grain_weight: float, width: int, height: int) -> tuple[float, ...]:
+    """<vertical force> at depths 1..height: d·w_g plus the mean overload per column.
+
+    Exact for periodic sides, where the vertical force is conserved row by row.
+    """
+    mean_ov = 0.0 if overload[0] == "none" else overload[-1] / (width if overload[0] == "point" else 1)
+    return tuple(d * grain_weight + mean_ov for d in range(1, height + 1))
+
+
+def base_effects(plan) -> list[str]:
+    """The effects listed first for every model: sides, precision, gravity, overload, RNG."""
+    return [f"boundary={'periodic' if plan.periodic else 'open'}",
+            f"precision={plan.precision}",
+            f"gravity={'on' if plan.grain_weight else 'off'}",
+            f"overload={plan.overload[0]}",
+            f"rng={'philox4x32-10' if plan.uses_rng else 'none'}"]
