@@ -38,6 +38,14 @@ def resolve(scene: Scene) -> tuple[str, str]:
     if scene.model.kind != "q":
         return _resolve_tensorial(scene)
     backend, device = scene.run.backend, scene.run.device
+    feats = plan_from_scene(scene).features()
+    if feats:   # section 2.5 effects exist on the NumPy reference only (so far)
+        if backend not in ("auto", "numpy"):
+            raise ValueError(f"run.backend: {backend!r} does not implement {', '.join(sorted(feats))} yet; "
+                             "use 'numpy' or 'auto'")
+        if device == "cuda":
+            raise ValueError(f"run.device: {', '.join(sorted(feats))} run on the CPU (numpy) only, got 'cuda'")
+        return "numpy", "cpu"
     if device == "auto":
         device = "cuda" if cuda_present() and backend in ("auto", "warp", "taichi") else "cpu"
     if backend == "auto":

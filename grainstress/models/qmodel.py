@@ -111,6 +111,14 @@ class QPlan:
     corr_max_lag: int
     outflow: bool
     fields: bool
+    # section 2.5 geometry and texture (numpy reference only for now; see ``features``)
+    boundary: str = "periodic"          # periodic | open | reflecting | absorbing
+    pile_c: float = 0.0                 # pile edge speed in columns per row (0: no pile)
+    pile_cap: int = 0
+    pile_center: float = 0.0            # x of the pile axis / bias axis, in columns
+    bias_v0: float = 0.0                # Edwards drift V0 (lattice units a per row)
+    bias_noise: float = 0.0
+    pressure_depths: tuple[int, ...] = ()
 
     @property
     def legs(self) -> int:
@@ -118,7 +126,20 @@ class QPlan:
 
     @property
     def uses_rng(self) -> bool:
-        return self.family.draws > 0 or self.overload[0] == "random"
+        return self.family.draws > 0 or self.overload[0] == "random" or self.bias_noise > 0
+
+    def features(self) -> set[str]:
+        """Optional effects a backend must implement to run this plan (empty: the core model)."""
+        out = set()
+        if self.boundary == "reflecting":
+            out.add("reflecting walls")
+        if self.pile_c:
+            out.add("sandpile")
+        if self.bias_v0:
+            out.add("Edwards bias")
+        if self.pressure_depths:
+            out.add("pressure profile")
+        return out
 
     @cached_property
     def nominal_means(self) -> tuple[float, ...]:
@@ -140,7 +161,14 @@ class QPlan:
         if self.corr_depths:
             out.append(f"correlation C(x) at depths {list(self.corr_depths)}, lags 0..{self.corr_max_lag}")
         if self.outflow:
-            out.append("outflow through open sides")
+            out.append("outflow through open sides" if self.boundary == "open" else "load carried by the walls")
+        if self.pile_c:
+            out.append(f"sandpile: edge speed {self.pile_c:g} columns/row, cap {self.pile_cap}, "
+                       f"axis x = {self.pile_center:g}")
+        if self.bias_v0:
+            out.append(f"Edwards bias V0 = {self.bias_v0:g} sign(x), noise {self.bias_noise:g} (draw 0 of stream 0)")
+        if self.pressure_depths:
+            out.append(f"pressure profile w(x) at depths {list(self.pressure_depths)}")
         if self.fields:
             out.append("full fields (first realisations)")
         return out
@@ -178,7 +206,23 @@ def plan_from_scene(scene: Scene) -> QPlan:
         corr_max_lag=corr.max_lag if corr else 0,
         outflow=obs.outflow,
         fields=obs.fields,
+        **_geometry(scene),
     )
+
+
+def _geometry(scene: Scene) -> dict:
+    import math
+
+    m, pile = scene.model, scene.pile
+    a = (m.legs - 1) / 2.0                  # the lattice unit: largest leg displacement, in columns
+    centre = scene.silo.width // 2 if pile is None or pile.center is None else pile.center
+    out = {"boundary": scene.silo.boundary, "pile_center": float(centre),
+           "pressure_depths": tuple(scene.observe.depths) if scene.observe.pressure else ()}
+    if pile is not None:
+        out.update(pile_c=a / math.tan(math.radians(pile.slope_deg)), pile_cap=pile.cap)
+    if m.bias is not None:
+        out.update(bias_v0=m.bias.V0, bias_noise=m.bias.noise)
+    return out
 
 
 __all__ = ["QPlan", "QFamily", "plan_from_scene", "resolve_family", "nominal_mean",

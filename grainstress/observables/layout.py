@@ -24,6 +24,7 @@ MOMENT_DIMS = {
     "corr": ("corr_depth", "lag"),
     "corr_mean": ("corr_depth",),
     "outflow": ("outflow_depth", "side"),
+    "pressure": ("pressure_depth", "x"),
 }
 COUNT_DIMS = {"hist_counts": ("hist_depth", "hist_bin_ext")}
 
@@ -36,6 +37,7 @@ UNITS = {
     "corr": "grain weight^2",
     "corr_mean": "grain weight",
     "outflow": "grain weight per row",
+    "pressure": "grain weight",
 }
 
 DESCRIPTIONS = {
@@ -47,6 +49,7 @@ DESCRIPTIONS = {
     "corr": "a(x) = mean_i dw_i dw_{i+x}, dw = w - <w>_d, per realisation",
     "corr_mean": "mean_i dw_i per realisation",
     "outflow": "weight leaving through the open sides below each depth (side 0 left, 1 right)",
+    "pressure": "w(x) over realisations at the pressure depths (pressure profile, e.g. under a pile)",
 }
 
 # -- the tensorial models (grainstress/models/tensorial.py): w is σzz = F_t in the keys above ----
@@ -109,6 +112,7 @@ def coords(plan: QPlan) -> dict[str, np.ndarray]:
         "outflow_depth": np.arange(1, plan.height),
         "side": np.array([0, 1]),
         "sample": np.arange(plan.response_samples),
+        "pressure_depth": np.asarray(getattr(plan, "pressure_depths", ()), dtype=np.int64),
         # tensorial models
         "half": np.array([-1, 1]),
         "sxz_bin": -plan.hist_umax + (np.arange(plan.hist_bins) + 0.5) * 2.0 * du,

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, Optional
 
 from pydantic import Field, ValidationError, model_validator
 
@@ -26,7 +26,7 @@ import tomli_w
 
 from .base import Section
 from .errors import SceneError, format_validation_error
-from .sections import Ensemble, Load, Model, Observe, QModel, Run, Silo
+from .sections import Ensemble, Load, Model, Observe, Pile, QModel, Run, Silo
 from .tensorial import tensorial_checks
 from .characteristics import characteristics_checks
 
@@ -47,6 +47,7 @@ class Scene(Section):
     ensemble: Ensemble
     observe: Observe = Field(default_factory=Observe)
     run: Run = Field(default_factory=Run)
+    pile: Optional[Pile] = None
 
     @model_validator(mode="before")
     @classmethod
@@ -158,11 +159,55 @@ def _cross_checks(s: Scene):
         if s.load.grain_weight == 0.0 and _mean_overload(s) == 0.0:
             yield ("observe.histogram: the mean weight is zero (load.grain_weight = 0 and no mean "
                    "overload), so w/<w> is undefined")
-    if s.observe.outflow and s.silo.boundary != "open":
-        yield "observe.outflow: needs silo.boundary = 'open' (periodic sides lose nothing)"
+    if s.observe.outflow and s.silo.boundary not in ("open", "absorbing"):
+        yield (f"observe.outflow: needs silo.boundary = 'open' or 'absorbing' ({s.silo.boundary!r} sides lose "
+               "nothing)")
+    yield from _geometry_checks(s)
     if s.observe.fields and W * H * min(s.ensemble.realisations, 64) > 1 << 28:
         yield (f"observe.fields: storing full fields needs width*height*realisations <= 2^28 "
                f"(at most 64 realisations are stored), got {W}*{H}*{min(s.ensemble.realisations, 64)}")
+
+
+def _geometry_checks(s: Scene):
+    """Walls, sandpile and bias (section 2.5): q-model only, within the lattice cone."""
+    walls = s.silo.boundary in ("reflecting", "absorbing")
+    if s.model.kind != "q":
+        if walls:
+            yield (f"silo.boundary: {s.silo.boundary!r} walls are implemented for model.kind = 'q' only; "
+                   "use 'periodic' or 'open'")
+        if s.pile is not None:
+            yield "pile: the sandpile geometry is implemented for model.kind = 'q' only"
+        if s.observe.pressure:
+            yield "observe.pressure: implemented for model.kind = 'q' only"
+        return
+    if s.observe.pressure and not s.observe.depths:
+        yield "observe.pressure: needs observe.depths (the depths at which w(x) is recorded)"
+    b = s.model.bias
+    if b is not None:
+        if s.model.legs != 2:
+            yield f"model.bias: Edwards' biased model is defined for legs = 2 (q± = (1 ± v)/2), got {s.model.legs}"
+        if b.V0 + b.noise > 1.0:
+            yield (f"model.bias: V0 + noise must be <= 1 so that every q stays in [0, 1], got "
+                   f"{b.V0!r} + {b.noise!r} = {b.V0 + b.noise!r}")
+        if s.model.q.family != "fixed":
+            yield ("model.q: with model.bias the disorder is bias.noise; set model.q = { family = 'fixed' }, "
+                   f"got {s.model.q.family!r}")
+    p = s.pile
+    if p is None:
+        return
+    import math
+    c = 1.0 / math.tan(math.radians(p.slope_deg))
+    if c < 1.0:
+        yield (f"pile.slope_deg: must be <= 45 (the lattice cone, c = 1/tan(phi) >= 1 lattice unit per row), "
+               f"got {p.slope_deg!r} (c = {c:.4g})")
+    if s.silo.boundary != "periodic":
+        yield f"silo.boundary: a pile sits in an unbounded periodic box; use 'periodic', got {s.silo.boundary!r}"
+    a = (s.model.legs - 1) / 2.0
+    centre = s.silo.width // 2 if p.center is None else p.center
+    half = c * (s.silo.height - 1 + p.cap) * a
+    if centre - half < 0 or centre + half > s.silo.width - 1:
+        yield (f"silo.width: the pile's base spans columns {centre - half:.1f}..{centre + half:.1f}; the silo "
+               f"must contain it (width >= {math.ceil(2 * half) + 2} centred), got width {s.silo.width}")
 
 
 def _mean_overload(s: Scene) -> float:

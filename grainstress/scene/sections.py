@@ -21,12 +21,48 @@ class Silo(Section):
     """Lattice geometry: ``width`` columns by ``height`` rows.
 
     ``periodic`` sides wrap around; ``open`` sides lose the weight that
-    leaves them, which is counted as outflow (an observable).
+    leaves them, which is counted as outflow (an observable).  Silo walls
+    (q-model): ``reflecting`` (frictionless) walls return to the edge column
+    the weight that would leave; ``absorbing`` (fully rough) walls carry it
+    away like open sides, and the weight they carry per row is the outflow
+    observable.
     """
 
     width: int = Field(ge=2, le=1 << 26)
     height: int = Field(ge=1, le=1 << 24)
-    boundary: Literal["periodic", "open"] = "periodic"
+    boundary: Literal["periodic", "open", "reflecting", "absorbing"] = "periodic"
+
+
+class Bias(Section):
+    """Edwards' biased scalar model (section 2.5, eq. ``epe``), N = 2 only.
+
+    q± = (1 ± v)/2 with v = V0·sign(x - x_c) + noise·(2u - 1): the mean drift
+    is V0·sign(x) lattice units a per row (a = half a column for N = 2), away
+    from the axis x_c (the pile's centre, else the middle column); ``noise``
+    is the usual disorder.  |v| <= V0 + noise <= 1 keeps every q in [0, 1].
+    V0 < 1 <= c (the pile's edge speed, at least the lattice cone) also keeps
+    the drift slower than the slope, as eq. ``eps`` needs (V0 < c).
+    """
+
+    V0: float = Field(gt=0.0, lt=1.0)
+    noise: float = Field(default=0.0, ge=0.0, le=1.0)
+
+
+class Pile(Section):
+    """A sandpile built from a point source: row t spans |x - x_c| <= c·(t + cap)·a.
+
+    c = 1/tan φ with φ = ``slope_deg`` the angle of the slope with the
+    horizontal (eq. ``eps``), in lattice units a = (N-1)/2 columns (the
+    largest leg displacement), so that the lattice cone is c = 1: a slope
+    steeper than 45° would lose weight through its surface and is refused.
+    ``cap`` rows are cut off the apex, so the heap's top row already spans
+    |x| <= c·cap·a (a heap on a base).  Grains, and their weight, exist only
+    inside the pile.
+    """
+
+    slope_deg: float = Field(gt=0.0, lt=90.0)
+    cap: int = Field(default=0, ge=0)
+    center: Optional[int] = Field(default=None, ge=0)
 
 
 class QModel(Section):
@@ -40,6 +76,7 @@ class QModel(Section):
     kind: Literal["q"] = "q"
     legs: int = Field(default=2, ge=2, le=16)
     q: QDistribution = Field(default_factory=Uniform)
+    bias: Optional[Bias] = None
 
 
 # the tensorial models (three_leg, de_gennes and its presets) live in :mod:`.tensorial`
@@ -144,6 +181,7 @@ class Observe(Section):
     response: Optional[Response] = None
     correlation: Optional[Correlation] = None
     outflow: bool = False
+    pressure: bool = False      # w(x) over realisations at observe.depths (the pressure under a pile)
     fields: bool = False
 
 

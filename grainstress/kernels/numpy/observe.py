@@ -57,6 +57,8 @@ class RowObservers:
             self._histogram(w64 / p.nominal_means[t])
         if d in p.corr_depths:
             self._correlation(w64 - p.nominal_means[t])
+        if d in p.pressure_depths:
+            self._add("pressure", granule_moments(w64))
         if p.response:
             g64 = g.astype(np.float64)
             x = _O.centred_x(self.cols, lattice.row_shift(p.legs, t), p.response_source,

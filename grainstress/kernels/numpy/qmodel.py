@@ -62,7 +62,7 @@ class QKernel:
         """Row 0 (depth 1): w = w_g + overload; g = δ(i - source). Shapes (B, W)."""
         p, real = self.plan, self.real
         B = len(rs)
-        w = np.full((B, p.width), p.grain_weight, dtype=real)
+        w = np.broadcast_to(self.body(0), (B, p.width)).astype(real)
         ov = p.overload
         if ov[0] == "uniform":
             w += real(ov[1])
@@ -77,10 +77,34 @@ class QKernel:
             g[:, p.response_source] = real(1.0)
         return w, g
 
+    def x_phys(self, t: int) -> np.ndarray:
+        """x of every column of row t relative to the pile (or bias) axis, in columns."""
+        p = self.plan
+        return np.arange(p.width) + lattice.row_shift(p.legs, t) - p.pile_center
+
+    def body(self, t: int) -> np.ndarray:
+        """Grain weight of every column of row t: w_g, or w_g inside the pile and 0 outside."""
+        p, real = self.plan, self.real
+        if not p.pile_c:
+            return np.full(p.width, p.grain_weight, dtype=real)
+        inside = np.abs(self.x_phys(t)) <= p.pile_c * (t + p.pile_cap) + 1e-9
+        return np.where(inside, real(p.grain_weight), real(0.0))
+
     # -- fractions q_k of every grain of a row --------------------------------
     def fractions(self, rs: np.ndarray, t: int) -> list:
         """q_0..q_{N-2} for the grains of row t (the last leg takes the remainder)."""
+        if self.plan.bias_v0:
+            return self._biased(rs, t)
         return self._fractions(self.plan.family, rs, t, 0)
+
+    def _biased(self, rs, t):
+        """Edwards' model (eq. ``epe``): q_0 = (1 - v)/2, v = V0 sign(x) + noise (2u - 1)."""
+        p, real = self.plan, self.real
+        v = real(p.bias_v0) * np.sign(self.x_phys(t)).astype(real)[None, :]
+        if p.bias_noise:
+            u = self._uniforms(rs, t, 0, STREAM_Q)
+            v = v + real(p.bias_noise) * (real(2.0) * u - real(1.0))
+        return [real(0.5) * (real(1.0) - v) * np.ones((len(rs), 1), dtype=real)]
 
     def _fractions(self, fam: QFamily, rs, t, d0):
         F, real, N = self.F, self.real, fam.legs
@@ -126,25 +150,33 @@ class QKernel:
         return T
 
     # -- emission to the next row ---------------------------------------------
-    def emit(self, T: list, t: int, body: float):
-        """Row t+1 from the amounts T of row t's parents.
+    def emit(self, T: list, t: int, body):
+        """Row t+1 from the amounts T of row t's parents; ``body`` is row t+1's own weight.
 
         Returns (new row, outflow (B, 2) to the left/right sides or None).
+        Reflecting walls put what would leave back into the edge column.
         """
         p, real = self.plan, self.real
         B, W = T[0].shape
-        new = np.full((B, W), body, dtype=real)
+        new = np.broadcast_to(np.asarray(body, dtype=real), (B, W)).copy()
         lost = np.zeros((B, 2)) if not p.periodic else None
+        reflect = p.boundary == "reflecting"
         for k, Tk in enumerate(T):
             off = lattice.leg_offset(k, p.legs, t)
             if p.periodic:
                 new += np.roll(Tk, off, axis=1)
             elif off > 0:
                 new[:, off:] += Tk[:, :W - off]
-                lost[:, 1] += Tk[:, W - off:].sum(axis=1, dtype=np.float64)
+                if reflect:
+                    new[:, W - 1] += Tk[:, W - off:].sum(axis=1)
+                else:
+                    lost[:, 1] += Tk[:, W - off:].sum(axis=1, dtype=np.float64)
             elif off < 0:
                 new[:, :off] += Tk[:, -off:]
-                lost[:, 0] += Tk[:, :-off].sum(axis=1, dtype=np.float64)
+                if reflect:
+                    new[:, 0] += Tk[:, :-off].sum(axis=1)
+                else:
+                    lost[:, 0] += Tk[:, :-off].sum(axis=1, dtype=np.float64)
             else:
                 new += Tk
         return new, lost
@@ -162,7 +194,7 @@ class QKernel:
                 break
             q = self.fractions(rs, t)
             T = self.split(q, w)
-            w, lost = self.emit(T, t, p.grain_weight)
+            w, lost = self.emit(T, t, self.body(t + 1))
             obs.outflow(t, lost)
             if g is not None:
                 g, _ = self.emit(self.split(q, g), t, 0.0)
