@@ -62,7 +62,7 @@ BAD = [
     ("precision", with_(run__precision="float16"), "run.precision: must be one of 'float32' or 'float64', got 'float16'"),
     ("realisations-missing", {"silo": {"width": 8, "height": 4}}, "ensemble: is required"),
     ("outflow-needs-open", with_(observe__outflow=True),
-     "observe.outflow: needs silo.boundary = 'open' (periodic sides lose nothing)"),
+     "observe.outflow: needs silo.boundary = 'open' or 'absorbing' ('periodic' sides lose nothing)"),
     ("name-with-path", {**GOOD, "name": "../../etc/evil"},
      "name: must match ^[A-Za-z0-9][A-Za-z0-9_.-]*$ (letters, digits, '_', '.', '-'; no path separators), "
      "got '../../etc/evil'"),
