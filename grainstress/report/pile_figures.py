@@ -3,7 +3,8 @@
 Theory: the D0 = 0 profile (eq. ``eps``) and its smoothing from a numerical
 solution of eq. ``epe`` (V0/c = 0.4, two D0 a factor 10 apart), stresses
 rescaled by the height t; insets: w(0,t) ∝ 1/V0² and independent of t.
-Until the biased sandpile is simulated the figure shows theory only.
+The lattice pile (Edwards' bias V0 sign(x) with noise, N = 2) is overlaid:
+its mean profile is the lattice version of eq. ``epe`` with D0 = (1-V0²)/2.
 """
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import Scene, run
 from ..theory import pile_profile_eps, solve_epe
 from ..theory.pile import epe_center_weight
 from .figure import Figure, axes, save
@@ -26,6 +28,24 @@ def pep(size: str, out: Path) -> Figure:
         sol = solve_epe(np.array([t]), V0, D0, c=c, n_cells=800)
         ax[0, 0].plot(sol.x[0] / t, sol.w[0] / t, style, lw=1, label=f"D0 = {D0:g} (eq. epe)")
         data[f"epe_x_{D0:g}"], data[f"epe_w_{D0:g}"] = sol.x[0] / t, sol.w[0] / t
+    # the biased lattice pile (Edwards' model, eq. epe on the lattice: D0 = (1 - V0²)/2 a²/row)
+    H = int(t) + 1
+    W = 2 * H + 20
+    sc = Scene.from_dict({"name": "pep", "silo": {"width": W, "height": H},
+                          "model": {"q": {"family": "fixed"}, "bias": {"V0": V0, "noise": 0.3}},
+                          "pile": {"slope_deg": 45}, "ensemble": {"realisations": 64 if size == "ci" else 1024,
+                                                                   "seed": 2},
+                          "observe": {"depths": [H], "pressure": True, "profile": False}, "run": {"backend": "auto"}})
+    ds = run(sc).dataset
+    xa = 2.0 * (np.arange(W) + 0.5 * ((H - 1) % 2) - W // 2)          # x in lattice units a
+    sim = ds.pressure_mean.sel(pressure_depth=H).values / 2.0          # weight per unit a (rho0 = 1/2)
+    keep = sim > 0
+    ax[0, 0].plot(xa[keep] / t, sim[keep] / (0.5 * t), "o", ms=2, label="lattice, noise 0.3 (mean)")
+    D0_lat = (1 - V0 ** 2) / 2
+    lat = solve_epe(np.array([t]), V0, D0_lat, c=c, rho0=0.5, n_cells=800)
+    ax[0, 0].plot(lat.x[0] / t, lat.w[0] / (0.5 * t), "k:", lw=1, label=f"eq. epe, lattice D0 = {D0_lat:.2f}")
+    data.update({"sim_x_over_t": xa[keep] / t, "sim_w_over_t": sim[keep] / (0.5 * t),
+                 "epe_lattice_x": lat.x[0] / t, "epe_lattice_w": lat.w[0] / (0.5 * t)})
     ax[0, 0].set_xlabel("x / t")
     ax[0, 0].set_ylabel("w / t")
     ax[0, 0].legend(fontsize=7)
@@ -44,4 +64,5 @@ def pep(size: str, out: Path) -> Figure:
     path = save(plt, fig, out / "pep.png")
     return Figure("pep", path, "Biased scalar model in a sandpile, V0/c = 0.4: the D0 = 0 profile (eq. eps) and "
                   "its smoothing (eq. epe, D0 = 1 and 0.1). Middle: w(0,t) ∝ 1/V0²; right: w(0,t) is "
-                  "independent of t. The local weight has a minimum at x = 0 (the dip).", data, simulated=False)
+                  "independent of t. The local weight has a minimum at x = 0 (the dip). Points: the biased lattice "
+                  "sandpile (mean over realisations), against eq. epe at the lattice's D0 (dotted).", data)

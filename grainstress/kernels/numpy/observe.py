@@ -57,7 +57,7 @@ class RowObservers:
             self._histogram(w64 / p.nominal_means[t])
         if d in p.corr_depths:
             self._correlation(w64 - p.nominal_means[t])
-        if d in p.pressure_depths:
+        if d in getattr(p, "pressure_depths", ()):   # q-model plans only
             self._add("pressure", granule_moments(w64))
         if p.response:
             g64 = g.astype(np.float64)
