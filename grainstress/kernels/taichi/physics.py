@@ -1,0 +1,154 @@
+"""The q-model row step as ``ti.func``: top row, emission, gathering, outflow.
+
+State: ``S`` at logical index (b, ch, parity, i) holds row t of realisation
+b at parity t % 2 (rows are double-buffered); ``T`` at (b, ch, k, p) the
+amount parent p of the current row sends down leg k (both stored flat, see
+:mod:`.index`).  Channel 0 is the loaded weight w, channel 1
+(only with a response) the weightless response g, which shares the q's.
+
+Summation order, as in the NumPy reference: a child starts from w_g (0 for
+g) and adds its parents' legs in increasing k; a parent's last leg takes the
+remainder (:func:`grainstress.formulae.qsplit.last_leg_amount`).  Gathering
+(each child pulls its N contributions) keeps that order and is race-free,
+and a parent's q is computed once, in :func:`emit_block`, for all its
+children.
+"""
+
+import math
+import types
+
+import taichi as ti
+
+from ...models.qmodel import STREAM_OVERLOAD, STREAM_Q, QPlan
+from .draws import lane_draws, make_draws
+from .family import make_fractions
+from .prims import physics, real_type
+from .spec import Spec
+
+
+def make_physics(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
+    F = physics(plan.precision)
+    real = real_type(plan.precision)
+    W, N, K, CH = sp.W, sp.N, sp.K, sp.CH
+    gw = plan.grain_weight
+    periodic = plan.periodic
+    ov = plan.overload
+    ov_kind = ov[0]
+    top_draws = 1 if ov_kind == "random" else 0
+    q_draws = make_draws(plan.precision, sp.D, STREAM_Q)
+    ov_draws = make_draws(plan.precision, top_draws, STREAM_OVERLOAD)
+    fractions = make_fractions(plan.family, plan.precision)
+    ragged = W % K != 0                      # the last Philox block is partial
+    B0 = ov[1] if ov_kind == "uniform" else 0.0
+    A0s3 = ov[1] * math.sqrt(3.0) if ov_kind == "random" else 0.0
+    ov_mean = ov[2] if ov_kind == "random" else 0.0
+    pt_col = ov[1] if ov_kind == "point" else -1
+    pt_mag = ov[2] if ov_kind == "point" else 0.0
+    src = plan.response_source
+    one_wrap = W >= N                        # a leg offset wraps at most once
+
+    @ti.func
+    def top_column(S: ti.template(), b, i, u, lane: ti.template()):
+        w = real(gw)
+        if ti.static(ov_kind == "uniform"):
+            w = w + real(B0)
+        if ti.static(ov_kind == "random"):
+            w = w + (real(ov_mean) + real(A0s3) * (real(2.0) * u[lane, 0] - real(1.0)))
+        if ti.static(ov_kind == "point"):
+            if i == pt_col:
+                w = w + real(pt_mag)
+        S[ix.s(b, 0, 0, i)] = w
+        if ti.static(CH == 2):
+            S[ix.s(b, 1, 0, i)] = ti.select(i == src, real(1.0), real(0.0))
+
+    @ti.func
+    def top_block(S: ti.template(), b, r, blk, seed):
+        """Row 0 (depth 1) of columns blk·K..: w = w_g + overload, g = δ(i - source)."""
+        u = ov_draws(seed, r, 0, blk)
+        for lane in ti.static(range(K)):
+            i = blk * K + lane
+            if ti.static(ragged):
+                if i < W:
+                    top_column(S, b, i, u, lane)
+            else:
+                top_column(S, b, i, u, lane)
+
+    @ti.func
+    def leg_amounts(w, q):
+        """T_0..T_{N-1} of a parent holding w; the last leg takes the remainder."""
+        T = ti.Vector.zero(real, N)
+        T[0] = F.leg_amount(q[0], w)
+        emitted = T[0]
+        for k in ti.static(range(1, N - 1)):
+            T[k] = F.leg_amount(q[k], w)
+            emitted = emitted + T[k]
+        T[N - 1] = F.last_leg_amount(w, emitted)
+        return T
+
+    @ti.func
+    def emit_parent(S: ti.template(), T: ti.template(), b, par, p, u, lane: ti.template()):
+        q = fractions(lane_draws(u, lane))
+        for ch in ti.static(range(CH)):
+            amounts = leg_amounts(S[ix.s(b, ch, par, p)], q)
+            for k in ti.static(range(N)):
+                T[ix.t(b, ch, k, p)] = amounts[k]
+
+    @ti.func
+    def emit_block(S: ti.template(), T: ti.template(), b, r, t, blk, seed):
+        """Amounts T_k of the parents blk·K.. of row t: q from one Philox call per draw."""
+        par = t % 2
+        u = q_draws(seed, r, t, blk)
+        for lane in ti.static(range(K)):
+            p = blk * K + lane
+            if ti.static(ragged):
+                if p < W:
+                    emit_parent(S, T, b, par, p, u, lane)
+            else:
+                emit_parent(S, T, b, par, p, u, lane)
+
+    @ti.func
+    def gather_child(S: ti.template(), T: ti.template(), b, t, i):
+        """Child i of row t+1: w_g, then leg k of parent i - offset(k, t) for k = 0..N-1."""
+        dst = 1 - t % 2
+        for ch in ti.static(range(CH)):
+            acc = real(0.0)
+            if ti.static(ch == 0):
+                acc = real(gw)
+            for k in ti.static(range(N)):
+                p = i - F.leg_offset(k, N, t)
+                if ti.static(periodic):
+                    if ti.static(one_wrap):
+                        p = ti.select(p < 0, p + W, ti.select(p >= W, p - W, p))
+                    else:
+                        p = p % W
+                    acc = acc + T[ix.t(b, ch, k, p)]
+                else:
+                    if (p >= 0) & (p < W):
+                        acc = acc + T[ix.t(b, ch, k, p)]
+            S[ix.s(b, ch, dst, i)] = acc
+
+    @ti.func
+    def outflow(T: ti.template(), b, t):
+        """Weight leaving row t's parents through the left and right sides (float64).
+
+        Per leg, the lost amounts are summed over parents in decreasing p (the
+        order of :mod:`.window`), then the legs in increasing k.
+        """
+        left = ti.f64(0.0)
+        right = ti.f64(0.0)
+        for k in ti.static(range(N)):
+            off = F.leg_offset(k, N, t)
+            s = ti.f64(0.0)
+            if off > 0:
+                for m in range(off):
+                    s += ti.f64(T[ix.t(b, 0, k, W - 1 - m)])
+                right += s
+            elif off < 0:
+                for m in range(-off):
+                    s += ti.f64(T[ix.t(b, 0, k, -off - 1 - m)])
+                left += s
+        return left, right
+
+    return types.SimpleNamespace(top_block=top_block, emit_block=emit_block, gather_child=gather_child,
+                                 outflow=outflow, top_draws=top_draws,
+                                 leg_amounts=leg_amounts, q_draws=q_draws, fractions=fractions)

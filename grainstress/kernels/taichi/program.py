@@ -1,0 +1,66 @@
+"""Kernel factories, cached on the plan: everything a :class:`QKernel` launches.
+
+A program (a namespace) holds the compiled-on-first-call kernels of one plan, one
+device and one design.  The cache key is the plan with its seed cleared: the
+seed is a launch argument (Philox key word 0), not a specialisation, so
+scenes that differ only in their seed share compiled kernels.  Every other
+plan constant is baked in through ``ti.static``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import types
+from collections import OrderedDict
+
+from ...models.qmodel import QPlan
+from .index import make_index
+from .observe import make_observe
+from .physics import make_physics
+from .reduce import make_reduce
+from .rows import make_rows
+from .spec import Spec, spec_of
+from .sweep import make_sweep
+from .window import make_window, usable
+
+DESIGNS = ("sweep", "rows")
+CPU_GRAIN = 1        # realisations per CPU work item of the sweep (each is a whole silo)
+CUDA_BLOCK = 128     # threads per CUDA block of the sweep
+_CACHE: "OrderedDict[tuple, types.SimpleNamespace]" = OrderedDict()
+_CACHE_SIZE = 32
+
+
+def b_last(device: str, design: str) -> bool:
+    """Realisation index last (coalesced per-thread rows) for the CUDA sweep only."""
+    return device == "cuda" and design == "sweep"
+
+
+def program(plan: QPlan, device: str, design: str) -> types.SimpleNamespace:
+    if design not in DESIGNS:
+        raise ValueError(f"unknown Taichi kernel design {design!r}; choose from {DESIGNS}")
+    key = (dataclasses.replace(plan, seed=0), device, design)
+    prog = _CACHE.get(key)
+    if prog is None:
+        prog = _build(key[0], device, design)
+        _CACHE[key] = prog
+        while len(_CACHE) > _CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    else:
+        _CACHE.move_to_end(key)
+    return prog
+
+
+def _build(plan: QPlan, device: str, design: str) -> types.SimpleNamespace:
+    sp: Spec = spec_of(plan)
+    ix = make_index(b_last(device, design), sp.CH, sp.N, sp.W)
+    phys = make_physics(plan, sp, ix)
+    obs = make_observe(plan, sp, ix)
+    red = make_reduce(plan, sp, ix)
+    prog = types.SimpleNamespace(spec=sp, ix=ix, design=design, device=device,
+                                 reduce_rows=red.reduce_rows, finish=red.finish)
+    if design == "sweep":
+        window = make_window(plan, sp, ix, phys) if usable(plan, sp) else None
+        prog.windowed = window is not None
+        prog.sweep = make_sweep(plan, sp, phys, obs, ix, CUDA_BLOCK if device == "cuda" else CPU_GRAIN, window)
+    else:
+        prog.top, prog.row = make_rows(plan, sp, phys, obs, ix, fine=device == "cuda")
+    return prog

@@ -1,0 +1,178 @@
+"""The scalar q-model (eq. ``liudiscret``) on Taichi, CPU (multi-threaded) or CUDA.
+
+Same contract as :class:`grainstress.kernels.numpy.qmodel.QKernel`: the same
+random numbers (Philox4x32-10, one call per K neighbouring columns), the
+same arithmetic in the same order, and per-granule summaries with the same
+keys, shapes and meaning.  Two kernel designs, chosen per batch by
+:meth:`QKernel.design_for`; both give the same bits:
+
+* ``sweep`` (:mod:`.sweep`): a thread per realisation sweeps its rows inside
+  one launch; for narrow silos, where a realisation's rows live in L1;
+* ``rows`` (:mod:`.rows`): one launch per row, parallel over (realisation,
+  tile); for wide silos with too few realisations to fill the cores.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ...models.qmodel import QPlan
+from ...observables.moments import GRANULE, Moments
+from ..numpy.qmodel import BatchResult
+from . import runtime
+from .buffers import Buffers
+from .program import b_last, program
+from .spec import MAX_FIELDS, TILE, spec_of
+from .sweep import spread_for
+
+SWEEP_MAX_WIDTH_CUDA = 1 << 11      # a CUDA thread per realisation only for narrow silos
+MIN_SWEEP_REALISATIONS_CUDA = 16384  # ... and only with enough realisations to fill the GPU
+BATCH_BUDGET_BYTES = {"cpu": 256 << 20, "cuda": 2 << 30}
+
+
+class QKernel:
+    """Taichi q-model kernel specialised on a :class:`QPlan`, on ``device`` 'cpu' or 'cuda'."""
+
+    backend = "taichi"
+
+    def __init__(self, plan: QPlan, device: str = "cpu", design: str | None = None):
+        missing = plan.features() if hasattr(plan, "features") else set()
+        if missing:   # effects that exist on the NumPy reference only
+            raise NotImplementedError(f"the taichi backend does not implement {', '.join(sorted(missing))}; "
+                                      "use run.backend = 'numpy'")
+        self.device = runtime.ensure(device)
+        self.backend_version = runtime.version()
+        self.plan = plan
+        self.spec = spec_of(plan)
+        self.design = design          # None: chosen per batch
+        self.batch_budget_bytes = BATCH_BUDGET_BYTES[self.device]
+        self.rng_calls = 0            # Philox4x32-10 evaluations, counted in the kernels
+        self._bufs: dict[str, Buffers] = {}
+
+    # -- design -----------------------------------------------------------------
+    def design_for(self, nb: int) -> str:
+        """The kernel design for a batch of ``nb`` realisations (both give the same bits).
+
+        CPU: ``sweep`` (a thread per realisation, rows streamed through L1, the leg amounts
+        never stored) runs ~1.9x faster per core than ``rows`` (measured on 4 x 2^20 x 64,
+        float64: 180 vs 96 M site-updates/s per core), so ``rows`` is used only when a row
+        spans several tiles and there are at least 3 threads per realisation (e.g. one silo
+        of 10^6 columns on a many-core host).  CUDA: ``sweep`` needs many realisations of
+        narrow silos to fill the GPU; otherwise ``rows`` parallelises over columns too.
+        """
+        if self.design is not None:
+            return self.design
+        W = self.plan.width
+        if self.device == "cpu":
+            return "rows" if W > TILE and 3 * nb <= runtime.cpu_threads() else "sweep"
+        ok = W <= SWEEP_MAX_WIDTH_CUDA and nb >= MIN_SWEEP_REALISATIONS_CUDA
+        return "sweep" if ok else "rows"
+
+    def _buffers(self, design: str, nb: int) -> Buffers:
+        buf = self._bufs.get(design)
+        if buf is None or buf.cap < nb:
+            cap = -(-nb // GRANULE) * GRANULE
+            windowed = design == "sweep" and program(self.plan, self.device, design).windowed
+            buf = Buffers(self.plan, self.spec, cap, b_last(self.device, design), leg_amounts=not windowed)
+            self._bufs = {design: buf}   # one live set of buffers per kernel
+        return buf
+
+    # -- one batch --------------------------------------------------------------
+    def run_batch(self, r0: int, r1: int) -> BatchResult:
+        p, sp = self.plan, self.spec
+        nb = r1 - r0
+        design = self.design_for(nb)
+        prog = program(p, self.device, design)
+        buf = self._buffers(design, nb)
+        buf.RC.fill(0)
+        if sp.hist_slots:
+            buf.HC.fill(0)
+        H, hc = sp.H, buf.rows_per_chunk
+        args = (buf.S, buf.T, buf.PR, buf.PH, buf.PC, buf.RS, buf.FW, buf.HC, buf.RC, buf.DX, nb, r0, p.seed)
+        threads = runtime.cpu_threads() if self.device == "cpu" else 1
+        if design == "sweep":
+            spread = spread_for(nb, threads, self.device)
+            for t0 in range(0, H, hc):
+                t1 = min(H, t0 + hc)
+                prog.sweep(*args, t0, t1, spread)
+                if sp.NPR:
+                    prog.reduce_rows(buf.PR, buf.AD, nb, t0, t1 - t0)
+        else:
+            prog.top(buf.S, buf.RC, nb, r0, p.seed)
+            spread = spread_for(nb * sp.NT, threads, self.device)
+            for t0 in range(0, H, hc):
+                t1 = min(H, t0 + hc)
+                for t in range(t0, t1):
+                    prog.row(*args, t, t - t0, spread)
+                if sp.NPR:
+                    prog.reduce_rows(buf.PR, buf.AD, nb, t0, t1 - t0)
+        if sp.hist_slots or sp.corr_slots or sp.resp_slots:
+            prog.finish(buf.PH, buf.PC, buf.RS, buf.AH, buf.AC, buf.AR, nb)
+        calls = int(self._per_real(buf.RC, design)[:nb].sum())
+        self.rng_calls += calls
+        res = BatchResult(r0, r1, self._granules(buf, nb), *self._rows_kept(buf, design, r0, r1))
+        res.rng_calls = calls
+        return res
+
+    # -- results ----------------------------------------------------------------
+    def _per_real(self, arr, design: str) -> np.ndarray:
+        """A per-realisation buffer on the host, realisation axis first."""
+        a = arr.to_numpy()
+        return np.moveaxis(a, -1, 0) if b_last(self.device, design) else a
+
+    def _granules(self, buf: Buffers, nb: int) -> list[dict]:
+        p, sp = self.plan, self.spec
+        ng = -(-nb // GRANULE)
+        counts = [min(GRANULE, nb - GRANULE * g) for g in range(ng)]
+        W, H, L = sp.W, sp.H, p.corr_max_lag
+        AD = buf.AD.to_numpy() if sp.NAD else None
+        AH = buf.AH.to_numpy() if sp.hist_slots else None
+        HC = buf.HC.to_numpy() if sp.hist_slots else None
+        AC = buf.AC.to_numpy() if sp.corr_slots else None
+        AR = buf.AR.to_numpy() if sp.resp_slots else None
+        out = []
+        for g, c in enumerate(counts):
+            d = {}
+            if p.profile:
+                d["profile"] = mom(c * W, AD[g, :, sp.A_PROF], AD[g, :, sp.A_PROF + 1])
+            if sp.hist_slots:
+                d["hist_counts"] = HC[g].astype(np.int64)
+                d["hist_u"] = mom(c * W, AH[g, :, 0], AH[g, :, 1])
+            if sp.corr_slots:
+                d["corr"] = mom(c, AC[g, :, :L + 1, 0], AC[g, :, :L + 1, 1])
+                d["corr_mean"] = mom(c, AC[g, :, L + 1, 0], AC[g, :, L + 1, 1])
+            if p.response:
+                a = sp.A_CEN
+                d["centroid"] = mom(c, AD[g, :, a], AD[g, :, a + 1])
+                d["centroid2"] = mom(c, AD[g, :, a + 2], AD[g, :, a + 3])
+                if sp.resp_slots:
+                    d["response"] = mom(c, AR[g, :, :, 0], AR[g, :, :, 1])
+            if p.outflow and H > 1:          # as the reference: no parent row, no outflow
+                a = sp.A_OUT
+                d["outflow"] = mom(c, AD[g, :H - 1][:, [a, a + 2]], AD[g, :H - 1][:, [a + 1, a + 3]])
+            out.append(d)
+        return out
+
+    def _rows_kept(self, buf: Buffers, design: str, r0: int, r1: int):
+        """Unaveraged response samples and full fields of the first realisations."""
+        p, sp = self.plan, self.spec
+        samples, fields = {}, {}
+        if p.response_samples and r0 < p.response_samples:
+            RS = self._per_real(buf.RS, design) if sp.resp_slots else None
+            rd = p.response_depths
+            for r in range(r0, min(r1, p.response_samples)):
+                s = np.zeros((len(rd), p.width))
+                for j, dep in enumerate(rd):
+                    if rd.index(dep) == j:       # as the reference: the first listing of a depth
+                        s[j] = RS[r - r0, sp.resp_slots.index(dep)]
+                samples[r] = s
+        if p.fields and r0 < MAX_FIELDS:
+            FW = buf.FW.to_numpy()
+            for r in range(r0, min(r1, MAX_FIELDS)):
+                fields[r] = FW[r - r0].copy()
+        return samples, fields
+
+
+def mom(n: int, mean, m2) -> Moments:
+    """Moments of n values per element (the count broadcast to the shape of the mean)."""
+    mean = np.array(mean, dtype=np.float64)
+    return Moments(np.full(mean.shape, n, np.int64), mean, np.array(m2, dtype=np.float64))

@@ -1,0 +1,81 @@
+"""Design "rows": one launch per row, parallel over (realisation, tile) pairs.
+
+For wide silos (few realisations of 10^5-10^7 columns) a thread per
+realisation leaves cores idle, so each row is one launch whose parallel
+loops run over (realisation, tile of TILE columns): first every tile is
+observed and emits its parents' leg amounts, then every tile gathers its
+children (a second loop of the same launch, so that all amounts of the row
+exist before any child reads its neighbours' parents).  On CUDA (``fine``)
+emission runs per (realisation, Philox block) and gathering per
+(realisation, column), to give the GPU enough threads.  The per-tile
+partial results are the same as in :mod:`.sweep`, so both designs give the
+same bits.
+"""
+
+import taichi as ti
+
+from ...models.qmodel import QPlan
+from .prims import real_type
+from .spec import TILE, Spec
+
+nd = ti.types.ndarray
+
+
+def make_rows(plan: QPlan, sp: Spec, phys, observe_tile, ix, fine: bool):
+    real = real_type(plan.precision)
+    W, H, NT, NBLK, D, TB = sp.W, sp.H, sp.NT, sp.NBLK, sp.D, sp.TB
+    TOPD = phys.top_draws
+    SD = ix.state_ndim
+    outflow, C_OUT = plan.outflow, sp.C_OUT
+
+    @ti.kernel
+    def top(S: nd(dtype=real, ndim=SD), RC: nd(dtype=ti.i64, ndim=2), nb: ti.i32, r0: ti.i64, seed: ti.u32):
+        for b, blk in ti.ndrange(nb, NBLK):
+            phys.top_block(S, b, r0 + b, blk, seed)
+            if ti.static(TOPD > 0):
+                RC[ix.ix2(b, blk // TB)] += TOPD
+
+    @ti.kernel
+    def row(S: nd(dtype=real, ndim=SD), T: nd(dtype=real, ndim=SD), PR: nd(dtype=ti.f64, ndim=4),
+            PH: nd(dtype=ti.f64, ndim=4), PC: nd(dtype=ti.f64, ndim=4), RS: nd(dtype=ti.f64, ndim=3),
+            FW: nd(dtype=ti.f64, ndim=4), HC: nd(dtype=ti.i64, ndim=3), RC: nd(dtype=ti.i64, ndim=2),
+            DX: nd(dtype=ti.i32, ndim=2), nb: ti.i32, r0: ti.i64, seed: ti.u32, t: ti.i32, tt: ti.i32,
+            spread: ti.i32):
+        if ti.static(fine):
+            for b, tl in ti.ndrange(nb, NT):
+                observe_tile(S, PR, PH, PC, RS, FW, HC, DX, b, r0 + b, t, tt, tl)
+            for b, blk in ti.ndrange(nb, NBLK):
+                if t < H - 1:
+                    phys.emit_block(S, T, b, r0 + b, t, blk, seed)
+                    if ti.static(D > 0):
+                        RC[ix.ix2(b, blk // TB)] += D
+            for b, i in ti.ndrange(nb, W):
+                if t < H - 1:
+                    phys.gather_child(S, T, b, t, i)
+        else:   # CPU: one item per (realisation, tile), spread over Taichi's 512-iteration tasks
+            for q in range(nb * NT * spread):
+                if q % spread == 0:
+                    b = q // (NT * spread)
+                    tl = q // spread - b * NT
+                    observe_tile(S, PR, PH, PC, RS, FW, HC, DX, b, r0 + b, t, tt, tl)
+                    if t < H - 1:
+                        blk_a = tl * TB
+                        blk_b = ti.min(blk_a + TB, NBLK)
+                        for blk in range(blk_a, blk_b):
+                            phys.emit_block(S, T, b, r0 + b, t, blk, seed)
+                        RC[ix.ix2(b, tl)] += D * (blk_b - blk_a)
+            for q in range(nb * NT * spread):
+                if q % spread == 0:
+                    b = q // (NT * spread)
+                    tl = q // spread - b * NT
+                    if t < H - 1:
+                        for i in range(tl * TILE, ti.min(W, tl * TILE + TILE)):
+                            phys.gather_child(S, T, b, t, i)
+        if ti.static(outflow):
+            for b in range(nb):
+                if t < H - 1:
+                    left, right = phys.outflow(T, b, t)
+                    PR[ix.ix4(b, tt, 0, C_OUT)] = left
+                    PR[ix.ix4(b, tt, 0, C_OUT + 1)] = right
+
+    return top, row

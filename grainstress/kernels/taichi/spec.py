@@ -1,0 +1,82 @@
+"""Compile-time constants of the Taichi kernels, derived once from a :class:`QPlan`.
+
+Everything here is a plain Python value that the kernels read through
+``ti.static``: an effect the plan leaves out compiles to nothing.
+
+Column tiles.  Row reductions (moments of w and u, the centroid sum, the
+correlation sums) are computed per *tile* of ``TILE`` columns and then
+merged in a fixed order: realisation, then tile.  The tiling depends on the
+width only, so both kernel designs (:mod:`.sweep`, :mod:`.rows`) perform the
+same floating-point operations in the same order and give the same bits,
+whatever the batch size or thread count.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ...formulae.uniform import COLUMNS_PER_CALL
+from ...models.qmodel import QPlan
+from ...observables.moments import GRANULE
+from ..numpy.observe import MAX_FIELDS
+
+TILE = 1024  # columns per reduction tile (a multiple of 4, the widest Philox block)
+
+
+@dataclass(frozen=True)
+class Spec:
+    W: int
+    H: int
+    N: int
+    K: int               # columns served by one Philox call (4 in float32, 2 in float64)
+    D: int               # uniforms per grain (q draws)
+    CH: int              # channels: 1 (w) or 2 (w and the response g)
+    NBLK: int            # Philox blocks per row
+    NT: int              # reduction tiles per row
+    TB: int              # Philox blocks per tile
+    # partial-result channels of PR (per realisation, row and tile)
+    C_PROF: int          # profile mean, M2 at C_PROF, C_PROF+1 (or -1)
+    C_CX: int            # centroid sum (or -1)
+    C_OUT: int           # outflow left, right at C_OUT, C_OUT+1 (tile 0 only; or -1)
+    NPR: int
+    # accumulator channels of AD (per granule and depth)
+    A_PROF: int
+    A_CEN: int           # centroid mean, M2, centroid² mean, M2
+    A_OUT: int           # outflow left mean, M2, right mean, M2
+    NAD: int
+    hist_slots: tuple    # sorted unique depths of each kind (slot = index, the reference's row order)
+    corr_slots: tuple
+    resp_slots: tuple
+    mean_overload: float
+
+
+def spec_of(plan: QPlan) -> Spec:
+    W, N = plan.width, plan.legs
+    K = COLUMNS_PER_CALL[plan.precision]
+    nblk = -(-W // K)
+    nt = -(-W // TILE)
+    c = 0
+    c_prof = c if plan.profile else -1
+    c += 2 if plan.profile else 0
+    c_cx = c if plan.response else -1
+    c += 1 if plan.response else 0
+    c_out = c if plan.outflow else -1
+    c += 2 if plan.outflow else 0
+    a = 0
+    a_prof = a if plan.profile else -1
+    a += 2 if plan.profile else 0
+    a_cen = a if plan.response else -1
+    a += 4 if plan.response else 0
+    a_out = a if plan.outflow else -1
+    a += 4 if plan.outflow else 0
+    ov = plan.overload
+    mean_ov = 0.0 if ov[0] == "none" else ov[-1] / (W if ov[0] == "point" else 1)
+    return Spec(W=W, H=plan.height, N=N, K=K, D=plan.family.draws, CH=2 if plan.response else 1,
+                NBLK=nblk, NT=nt, TB=TILE // K, C_PROF=c_prof, C_CX=c_cx, C_OUT=c_out, NPR=c,
+                A_PROF=a_prof, A_CEN=a_cen, A_OUT=a_out, NAD=a,
+                hist_slots=tuple(sorted(set(plan.hist_depths))),
+                corr_slots=tuple(sorted(set(plan.corr_depths))),
+                resp_slots=tuple(sorted(set(plan.response_depths))) if plan.response else (),
+                mean_overload=mean_ov)
+
+
+__all__ = ["Spec", "spec_of", "TILE", "GRANULE", "MAX_FIELDS"]
