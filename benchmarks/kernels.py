@@ -30,6 +30,15 @@ def _devices(backend):
 
 
 def _time_grainstress(backend, device, precision, shape, repeat):
+    if backend == "taichi":
+        # Taichi holds one architecture per process: every (device, precision) runs in a fresh child
+        import multiprocessing as mp
+        with mp.get_context("spawn").Pool(1) as pool:
+            return pool.apply(_time_in_process, (backend, device, precision, shape, repeat))
+    return _time_in_process(backend, device, precision, shape, repeat)
+
+
+def _time_in_process(backend, device, precision, shape, repeat):
     from grainstress.kernels.registry import make_kernel
 
     silos, cols, rows = shape

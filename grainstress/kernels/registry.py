@@ -19,9 +19,11 @@ BACKENDS = {
     "taichi": "grainstress.kernels.taichi.qmodel",
 }
 
-# The CPU backend that measured fastest on the narrow-silo benchmark
-# (benchmarks/RESULTS.md).  Until the compiled backends land, the reference.
-FASTEST_CPU = "numpy"
+# The CPU backend that measured fastest on the narrow-silo benchmark on this
+# project's 2-core machines (benchmarks/RESULTS.md): Taichi's multi-threaded
+# CPU sweep, 7.3x (float32) and 11.5x (float64) the NumPy reference; Warp's
+# CPU backend is single-threaded.
+FASTEST_CPU = "taichi"
 
 
 def cuda_present() -> bool:

@@ -165,6 +165,11 @@ class Response(Section):
     depths: tuple[int, ...] = ()
     samples: int = Field(default=3, ge=0, le=1024)
 
+    @field_validator("depths", mode="after")
+    @classmethod
+    def _sorted(cls, v):
+        return tuple(sorted(set(v)))
+
 
 class Correlation(Section):
     """Connected two-point correlation C(x, d) for lags 0..max_lag at ``observe.depths``."""
@@ -177,6 +182,12 @@ class Observe(Section):
 
     depths: tuple[int, ...] = ()
     histogram: Optional[Histogram] = None
+
+    @field_validator("depths", mode="after")
+    @classmethod
+    def _sorted(cls, v):
+        # stored in increasing order, once each: every backend labels rows by these values
+        return tuple(sorted(set(v)))
     profile: bool = True
     response: Optional[Response] = None
     correlation: Optional[Correlation] = None
