@@ -116,3 +116,10 @@ def test_other_layout_version_is_refused(scene_factory, tmp_path):
 def test_unwritable_path_gives_clear_error(scene_factory, tmp_path):
     with pytest.raises(ResultsFileError, match="does not exist"):
         grainstress.run(scene_factory(**FULL), tmp_path / "no" / "such" / "dir" / "r.h5")
+
+
+def test_a_scene_that_observes_nothing_still_runs(scene_factory, tmp_path):
+    s = scene_factory(ensemble={"realisations": 70}, observe={"profile": False})
+    res = grainstress.run(s, tmp_path / "r.h5")
+    assert res.completed == 70 and res.state == {}
+    assert grainstress.open(tmp_path / "r.h5").completed == 70

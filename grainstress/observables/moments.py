@@ -137,8 +137,14 @@ class MergeTree:
         self.nodes: list[tuple[int, dict]] = list(nodes or [])   # (level, summary) oldest first
         self.count = count                                        # granules merged so far
 
-    def push(self, granules) -> None:
-        """Merge the next granules (a list of dicts or a stacked dict), in order."""
+    def push(self, granules, n: int | None = None) -> None:
+        """Merge the next ``n`` granules (a list of dicts or a stacked dict), in order.
+
+        A scene that observes nothing has empty summaries: only the count advances.
+        """
+        if not granules or (isinstance(granules, list) and not granules[0]):
+            self.count += n if n is not None else len(granules)
+            return
         stacked = stack(granules)
         m, i = n_stacked(stacked), 0
         while i < m:
@@ -161,6 +167,8 @@ class MergeTree:
 
     def result(self) -> dict:
         """All granules so far, merged: the completed blocks folded oldest first."""
+        if not self.nodes:
+            return {}
         acc = self.nodes[0][1]
         for _, node in self.nodes[1:]:
             acc = merge(acc, node)

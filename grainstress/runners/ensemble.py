@@ -19,6 +19,7 @@ from ..io import hdf5
 from ..io.provenance import provenance, scene_hash
 from ..kernels.registry import make_kernel, resolve
 from ..models.qmodel import plan_from_scene
+from ..observables.granules import n_granules
 from ..observables.moments import GRANULE, MergeTree
 from ..results import Results
 from ..scene import Scene
@@ -92,7 +93,7 @@ def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, ov
         with bar:
             for b in source:
                 r0, r1 = b.r0, b.r1
-                tree.push(b.granules)
+                tree.push(b.granules, n_granules(b.r1 - b.r0))
                 state = tree.result()
                 samples.update(b.samples)
                 fields.update(b.fields)
