@@ -45,6 +45,9 @@ def _run(d, backend):
 
     d = {**d, "run": {**d.get("run", {}), "backend": backend}}
     s = grainstress.Scene.from_dict(d)
+    # warm-up with one granule: compiled kernels are cached on the plan, so the timed run below
+    # measures the simulation, not Taichi/Warp compilation
+    grainstress.run(s.replace(**{"ensemble.realisations": 32}))
     t0 = time.perf_counter()
     res = grainstress.run(s)
     return res, time.perf_counter() - t0
