@@ -5,15 +5,9 @@ import pytest
 
 from grainstress.kernels.numpy.prims import philox4x32_10, u01_f32, u01_f64
 from grainstress.kernels.numpy.rng import row_uniforms
+from grainstress.testing.kat import PHILOX4X32_10_KAT  # noqa: E402
 
-KAT = [  # (counter, key, output) from Random123's kat_vectors, philox4x32 with 10 rounds
-    ((0x00000000, 0x00000000, 0x00000000, 0x00000000), (0x00000000, 0x00000000),
-     (0x6627E8D5, 0xE169C58D, 0xBC57AC4C, 0x9B00DBD8)),
-    ((0xFFFFFFFF, 0xFFFFFFFF, 0xFFFFFFFF, 0xFFFFFFFF), (0xFFFFFFFF, 0xFFFFFFFF),
-     (0x408F276D, 0x41C83B0E, 0xA20BC7C6, 0x6D5451FD)),
-    ((0x243F6A88, 0x85A308D3, 0x13198A2E, 0x03707344), (0xA4093822, 0x299F31D0),
-     (0xD16CFE09, 0x94FDCCEB, 0x5001E420, 0x24126EA1)),
-]
+KAT = PHILOX4X32_10_KAT  # Random123's kat_vectors (grainstress.testing.kat)
 
 
 @pytest.mark.parametrize("ctr,key,expected", KAT)

@@ -46,19 +46,10 @@ from ...formulae.bind import bind_modules
 from ...formulae.uniform import COLUMNS_PER_CALL
 from ...models.characteristics import STREAM_OVERLOAD, STREAM_SPEED
 
-REAL = {"float32": wp.float32, "float64": wp.float64}
+from .prims import REAL, _floor_int, _select  # shared with the q-model kernels
+
 MODULE_OPTIONS = {"fuse_fp": False, "enable_backward": False, "max_unroll": 1}
 ROW_SLOTS = ("ft_s", "ft_m2", "fx_s", "fx_m2", "t_s", "t_m2", "arch", "cx")
-
-
-@wp.func
-def _select(c: bool, a: typing.Any, b: typing.Any):
-    return wp.where(c, a, b)
-
-
-@wp.func
-def _floor_int(x: typing.Any):
-    return int(wp.floor(x))
 
 
 def _namespace(precision: str) -> dict:
