@@ -12,7 +12,9 @@ mkdir -p "$OUT"
 } > "$OUT/env.txt" 2>&1
 cat "$OUT/env.txt"
 # CUDA equivalence against the NumPy reference (the kernels' own CUDA tests)
-timeout 300 python3 -m pytest -q -x -p no:cacheprovider tests/kernels -m "gpu" 2>&1 | tail -30 | tee "$OUT/cuda_tests.txt"
+GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 300 python3 -m pytest -q -p no:cacheprovider \
+  tests/kernels/test_warp_equivalence.py tests/characteristics/test_warp_matches_numpy.py 2>&1 | tail -30 | tee "$OUT/cuda_tests.txt"
+timeout 300 python3 -m pytest -q -p no:cacheprovider tests/kernels -m gpu 2>&1 | tail -20 | tee -a "$OUT/cuda_tests.txt"
 if [ "$what" = smoke ]; then
   timeout 240 python3 -m benchmarks kernels --size gpu --backends warp,taichi --repeat 2 --out "$OUT" 2>&1 | tail -40
   exit 0

@@ -24,6 +24,7 @@ standard deviation of the same quantity, so that means that cancel, like
   arching) may then differ only for a value within that distance of a bin
   edge or of the arching threshold: none occurred; at most 2 are allowed.
 """
+import os
 import numpy as np
 import pytest
 
@@ -37,6 +38,9 @@ COUNTS = ("hist_counts", "hist_under", "hist_over", "arch_total")
 
 def devices():
     wp.init()
+    only = os.environ.get("GRAINSTRESS_WARP_TEST_DEVICE")   # the GPU session sets "cuda"
+    if only:
+        return [only]
     return ["cpu"] + (["cuda"] if wp.is_cuda_available() else [])
 
 

@@ -34,11 +34,16 @@ Tolerances (|warp - numpy| <= atol + rtol·|numpy|, element-wise):
   samples per scene here): at most 2 samples may move to a neighbouring bin.
 """
 import math
+import os
 
 import numpy as np
 import pytest
 
 warp = pytest.importorskip("warp")
+
+# "cpu" here and in CI; the GPU session (benchmarks/gpu_run.sh) runs this file with
+# GRAINSTRESS_WARP_TEST_DEVICE=cuda (its Warp bundle has no CPU compiler)
+DEVICE = os.environ.get("GRAINSTRESS_WARP_TEST_DEVICE", "cpu")
 
 import grainstress  # noqa: E402
 from grainstress.kernels.registry import make_kernel  # noqa: E402
@@ -90,8 +95,8 @@ def run_both(sc, monkeypatch, scheme="sweep", strip_calls=2, chunk=None):
     if chunk:
         monkeypatch.setattr(wq.QKernel, "max_rows_per_chunk", chunk)
     ref = grainstress.run(sc).dataset
-    out = grainstress.run(sc.replace(**{"run.backend": "warp", "run.device": "cpu"})).dataset
-    assert (ref.attrs["backend"], out.attrs["backend"], out.attrs["device"]) == ("numpy", "warp", "cpu")
+    out = grainstress.run(sc.replace(**{"run.backend": "warp", "run.device": DEVICE})).dataset
+    assert (ref.attrs["backend"], out.attrs["backend"], out.attrs["device"]) == ("numpy", "warp", DEVICE)
     return ref, out
 
 
@@ -120,7 +125,7 @@ def test_warp_f64_periodic_N2_uniform_matches_numpy(monkeypatch):
     ref, out = run_both(sc, monkeypatch)
     check(ref, out, 16, 1e-12)
     # batch-size invariance and run-to-run determinism: the same bits with batch 32
-    again = grainstress.run(sc.replace(**{"run.backend": "warp", "run.device": "cpu", "ensemble.batch": 32}))
+    again = grainstress.run(sc.replace(**{"run.backend": "warp", "run.device": DEVICE, "ensemble.batch": 32}))
     assert_equivalent(out, again.dataset, rtol=0.0, atol=0.0)
 
 
@@ -165,7 +170,7 @@ def test_warp_fixed_q_draws_no_random_number_and_matches_numpy(monkeypatch):
                realisations=40, batch=32)
     ref, out = run_both(sc, monkeypatch)
     check(ref, out, 12, 1e-12)
-    warp_sc = sc.replace(**{"run.backend": "warp", "run.device": "cpu"})
+    warp_sc = sc.replace(**{"run.backend": "warp", "run.device": DEVICE})
     k = make_kernel(warp_sc, plan_from_scene(warp_sc))
     assert k.run_batch(0, 40).rng_calls == 0
     assert k.rng_calls == 0
@@ -177,7 +182,7 @@ def test_warp_rows_fixed_q_draws_no_random_number(monkeypatch):
     sc = scene(10, 6, 2, {"family": "fixed"}, boundary="open", overload={"kind": "uniform", "B0": 1.5},
                realisations=40, batch=32, corr=False)
     ref = grainstress.run(sc).dataset
-    warp_sc = sc.replace(**{"run.backend": "warp", "run.device": "cpu"})
+    warp_sc = sc.replace(**{"run.backend": "warp", "run.device": DEVICE})
     out = grainstress.run(warp_sc).dataset
     check(ref, out, 10, 1e-12)
     k = make_kernel(warp_sc, plan_from_scene(warp_sc))
@@ -191,7 +196,7 @@ def test_warp_f32_periodic_N2_uniform_matches_numpy_and_calls_philox_once_per_4_
     sc = scene(W, H, 2, {"family": "uniform"}, precision="float32", realisations=R, depths=[1, 20, H])
     ref, out = run_both(sc, monkeypatch)
     check(ref, out, W, 1e-12)
-    warp_sc = sc.replace(**{"run.backend": "warp", "run.device": "cpu"})
+    warp_sc = sc.replace(**{"run.backend": "warp", "run.device": DEVICE})
     k = make_kernel(warp_sc, plan_from_scene(warp_sc))
     # one Philox call per block of 4 parents per row (N = 2 uniform: one draw per grain)
     assert k.run_batch(0, R).rng_calls == R * (H - 1) * (W // 4)
