@@ -21,7 +21,15 @@ raises instead.
 """
 from __future__ import annotations
 
-import taichi as ti
+import os
+
+# Quiet unless asked: the CLI shows a progress bar on a terminal and nothing otherwise, so
+# Taichi's import banner and "Starting on arch" line stay off (GRAINSTRESS_TAICHI_VERBOSE=1 keeps them).
+_VERBOSE = bool(os.environ.get("GRAINSTRESS_TAICHI_VERBOSE"))
+if not _VERBOSE:
+    os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "false")
+
+import taichi as ti  # noqa: E402
 
 _ARCH: dict[str, str] = {}  # {"device": "cpu" | "cuda"} once initialised
 DEVICES = ("cpu", "cuda")
@@ -46,8 +54,13 @@ def ensure(device: str) -> str:
             f"switch to {device!r} (ti.init would destroy every live kernel and field). Run the "
             f"{device!r} scene in a separate process.")
     arch = ti.cuda if device == "cuda" else ti.cpu
-    ti.init(arch=arch, default_fp=ti.f64, default_ip=ti.i32, fast_math=False,
-            log_level=ti.WARN, offline_cache=True)
+    import contextlib
+    import io
+
+    # ti.init prints "[Taichi] Starting on arch=..." unconditionally; keep stdout clean
+    with contextlib.redirect_stdout(io.StringIO()) if not _VERBOSE else contextlib.nullcontext():
+        ti.init(arch=arch, default_fp=ti.f64, default_ip=ti.i32, fast_math=False,
+                log_level=ti.WARN, offline_cache=True)
     got = ti.lang.impl.current_cfg().arch
     if device == "cuda" and got != ti.cuda:
         _ARCH["device"] = "cpu"  # Taichi fell back to the CPU: that runtime stays usable
