@@ -52,37 +52,22 @@ over-flow).  For t_D = 10a, Δ = 0.1 the tail exponent is 2.02 ± 0.01 at
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 
 from ..scene import Scene
-from .common import nominal_means, overload_tuple
+from .common import ObservedPlan, overload_tuple
 from .qmodel import STREAM_OVERLOAD
 
 STREAM_SPEED = 4
 
 
 @dataclass(frozen=True)
-class CPlan:
+class CPlan(ObservedPlan):
     """Everything a characteristics kernel is specialised on, derived from a scene.  Hashable."""
 
-    width: int
-    height: int                 # generations (rows)
-    precision: str
-    grain_weight: float
-    overload: tuple
-    seed: int
     c0: float
     delta: float
     restart_depth: float        # t_D in a (0: never)
     restart_generations: int    # n_D (0: never)
-    profile: bool
-    hist_depths: tuple[int, ...]
-    hist_bins: int
-    hist_umax: float
-    response: bool
-    response_source: int
-    response_depths: tuple[int, ...]
-    response_samples: int
 
     characteristics = True
     periodic = True
@@ -109,10 +94,6 @@ class CPlan:
         """Generation n (>= 1) is re-laid on the regular lattice."""
         return self.restart_generations > 0 and n > 0 and n % self.restart_generations == 0
 
-    @cached_property
-    def nominal_means(self) -> tuple[float, ...]:
-        """<F_t> at every depth 1..height: exact, since F_t is conserved and each child adds w_g."""
-        return nominal_means(self.overload, self.grain_weight, self.width, self.height)
 
     def derived_variables(self, state: dict) -> dict:
         from ..observables.characteristics import derived_variables

@@ -2,6 +2,9 @@
 mean force per depth, and the effects every kernel lists first."""
 from __future__ import annotations
 
+from dataclasses import dataclass
+from functools import cached_property
+
 
 def overload_tuple(load) -> tuple:
     """("none",) | ("uniform", B0) | ("random", A0, mean) | ("point", column, magnitude)."""
@@ -31,3 +34,31 @@ def base_effects(plan) -> list[str]:
             f"gravity={'on' if plan.grain_weight else 'off'}",
             f"overload={plan.overload[0]}",
             f"rng={'philox4x32-10' if plan.uses_rng else 'none'}"]
+
+
+@dataclass(frozen=True)
+class ObservedPlan:
+    """What every model's kernel plan holds: geometry, load, seed and the observables asked for.
+
+    Depths are 1-based (depth d is row d-1).  Frozen and hashable: kernels are cached on plans.
+    """
+
+    width: int
+    height: int
+    precision: str
+    grain_weight: float
+    overload: tuple            # see :func:`overload_tuple`
+    seed: int
+    profile: bool
+    hist_depths: tuple[int, ...]
+    hist_bins: int
+    hist_umax: float
+    response: bool
+    response_source: int
+    response_depths: tuple[int, ...]
+    response_samples: int
+
+    @cached_property
+    def nominal_means(self) -> tuple[float, ...]:
+        """<vertical force> at every depth 1..height (exact for periodic sides)."""
+        return nominal_means(self.overload, self.grain_weight, self.width, self.height)

@@ -13,10 +13,9 @@ Random streams (the 4th Philox counter word):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 
 from ..scene import Scene, nominal_mean
-from .common import base_effects, nominal_means, overload_tuple
+from .common import ObservedPlan, base_effects, overload_tuple
 
 STREAM_Q = 0
 STREAM_OVERLOAD = 1
@@ -79,7 +78,7 @@ def resolve_family(q, legs: int) -> QFamily:
 
 
 @dataclass(frozen=True)
-class QPlan:
+class QPlan(ObservedPlan):
     """Everything a q-model kernel is specialised on, derived from a scene.
 
     Hashable: kernels are cached on it.  Depths are 1-based (depth d is row
@@ -91,22 +90,8 @@ class QPlan:
     * correlation: (len(corr_depths), max_lag + 1)
     """
 
-    width: int
-    height: int
     periodic: bool
     family: QFamily
-    precision: str
-    grain_weight: float
-    overload: tuple            # ("none",) | ("uniform", B0) | ("random", A0, mean) | ("point", col, mag)
-    seed: int
-    profile: bool
-    hist_depths: tuple[int, ...]
-    hist_bins: int
-    hist_umax: float
-    response: bool
-    response_source: int
-    response_depths: tuple[int, ...]
-    response_samples: int
     corr_depths: tuple[int, ...]
     corr_max_lag: int
     outflow: bool
@@ -141,10 +126,6 @@ class QPlan:
             out.add("pressure profile")
         return out
 
-    @cached_property
-    def nominal_means(self) -> tuple[float, ...]:
-        """<w> at every depth 1..height (exact for periodic sides)."""
-        return nominal_means(self.overload, self.grain_weight, self.width, self.height)
 
     def effects(self) -> list[str]:
         """The effects compiled into the kernels, for ``validate`` and provenance."""

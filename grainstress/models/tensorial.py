@@ -34,10 +34,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
 
 from ..scene import Scene
-from .common import base_effects, nominal_means, overload_tuple
+from .common import ObservedPlan, base_effects, overload_tuple
 from ..scene.tensorial import COEFFICIENTS
 from .qmodel import STREAM_OVERLOAD
 
@@ -99,7 +98,7 @@ def resolve_coef(name: str, c, width: int) -> Coef:
 
 
 @dataclass(frozen=True)
-class TPlan:
+class TPlan(ObservedPlan):
     """Everything a tensorial kernel is specialised on, derived from a scene.  Hashable.
 
     Shapes: F_t, F_x, g_t, g_x: (batch, width).  Observables as in
@@ -107,13 +106,7 @@ class TPlan:
     :mod:`grainstress.observables.layout`.
     """
 
-    width: int
-    height: int
     periodic: bool
-    precision: str
-    grain_weight: float
-    overload: tuple
-    seed: int
     kind: str
     tan_psi: float
     spread_t: float            # d_t (three-leg with random p: its mean 1 - p_M/2; drawn per grain)
@@ -123,14 +116,6 @@ class TPlan:
     p_value: float             # fixed p, or p_M
     corr_rows: int
     corr_columns: int
-    profile: bool
-    hist_depths: tuple[int, ...]
-    hist_bins: int
-    hist_umax: float
-    response: bool
-    response_source: int
-    response_depths: tuple[int, ...]
-    response_samples: int
     corr_depths: tuple[int, ...]
     corr_max_lag: int
     outflow: bool
@@ -170,10 +155,6 @@ class TPlan:
         c = self.coef
         return math.sqrt(max(c["eta"].mean * c["eta_prime"].mean, 0.0))
 
-    @cached_property
-    def nominal_means(self) -> tuple[float, ...]:
-        """<F_t> at every depth 1..height (exact for periodic sides: vertical force is conserved)."""
-        return nominal_means(self.overload, self.grain_weight, self.width, self.height)
 
     def effects(self) -> list[str]:
         """The effects compiled into the kernels, for ``validate`` and provenance."""
