@@ -54,7 +54,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..scene import Scene
-from .common import ObservedPlan, overload_tuple
+from .common import ObservedPlan, observed_fields
 from .qmodel import STREAM_OVERLOAD
 
 STREAM_SPEED = 4
@@ -128,22 +128,10 @@ class CPlan(ObservedPlan):
 
 def plan_from_scene(scene: Scene) -> CPlan:
     m = scene.model
-    overload = overload_tuple(scene.load)
-    obs = scene.observe
-    hist, resp = obs.histogram, obs.response
     return CPlan(
-        width=scene.silo.width, height=scene.silo.height, precision=scene.run.precision,
-        grain_weight=float(scene.load.grain_weight), overload=overload, seed=scene.ensemble.seed,
+        **observed_fields(scene),
         c0=float(m.c0), delta=float(m.delta),
         restart_depth=float(m.restart_depth or 0.0), restart_generations=m.restart_generations,
-        profile=obs.profile,
-        hist_depths=tuple(obs.depths) if hist else (),
-        hist_bins=hist.bins if hist else 0,
-        hist_umax=hist.u_max if hist else 0.0,
-        response=resp is not None,
-        response_source=scene.response_source,
-        response_depths=tuple(resp.depths) if resp else (),
-        response_samples=min(resp.samples, scene.ensemble.realisations) if resp else 0,
     )
 
 

@@ -62,3 +62,21 @@ class ObservedPlan:
     def nominal_means(self) -> tuple[float, ...]:
         """<vertical force> at every depth 1..height (exact for periodic sides)."""
         return nominal_means(self.overload, self.grain_weight, self.width, self.height)
+
+
+def observed_fields(scene) -> dict:
+    """The :class:`ObservedPlan` fields of ``scene``, as keyword arguments."""
+    obs = scene.observe
+    hist, resp = obs.histogram, obs.response
+    return dict(
+        width=scene.silo.width, height=scene.silo.height, precision=scene.run.precision,
+        grain_weight=float(scene.load.grain_weight), overload=overload_tuple(scene.load),
+        seed=scene.ensemble.seed, profile=obs.profile,
+        hist_depths=tuple(obs.depths) if hist else (),
+        hist_bins=hist.bins if hist else 0,
+        hist_umax=hist.u_max if hist else 0.0,
+        response=resp is not None,
+        response_source=scene.response_source,
+        response_depths=tuple(resp.depths) if resp else (),
+        response_samples=min(resp.samples, scene.ensemble.realisations) if resp else 0,
+    )

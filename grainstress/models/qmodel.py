@@ -15,7 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..scene import Scene, nominal_mean
-from .common import ObservedPlan, base_effects, overload_tuple
+from .common import ObservedPlan, base_effects, observed_fields
 
 STREAM_Q = 0
 STREAM_OVERLOAD = 1
@@ -162,27 +162,12 @@ def plan_from_scene(scene: Scene) -> QPlan:
     if scene.model.kind != "q":  # the tensorial models have their own plan (models/tensorial.py)
         from .tensorial import plan_from_scene as tensorial_plan
         return tensorial_plan(scene)
-    overload = overload_tuple(scene.load)
     obs = scene.observe
-    hist = obs.histogram
-    resp = obs.response
     corr = obs.correlation
     return QPlan(
-        width=scene.silo.width, height=scene.silo.height,
+        **observed_fields(scene),
         periodic=scene.silo.boundary == "periodic",
         family=resolve_family(scene.model.q, scene.model.legs),
-        precision=scene.run.precision,
-        grain_weight=float(scene.load.grain_weight),
-        overload=overload,
-        seed=scene.ensemble.seed,
-        profile=obs.profile,
-        hist_depths=tuple(obs.depths) if hist else (),
-        hist_bins=hist.bins if hist else 0,
-        hist_umax=hist.u_max if hist else 0.0,
-        response=resp is not None,
-        response_source=scene.response_source,
-        response_depths=tuple(resp.depths) if resp else (),
-        response_samples=min(resp.samples, scene.ensemble.realisations) if resp else 0,
         corr_depths=tuple(obs.depths) if corr else (),
         corr_max_lag=corr.max_lag if corr else 0,
         outflow=obs.outflow,

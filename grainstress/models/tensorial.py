@@ -36,7 +36,7 @@ import math
 from dataclasses import dataclass
 
 from ..scene import Scene
-from .common import ObservedPlan, base_effects, overload_tuple
+from .common import ObservedPlan, base_effects, observed_fields
 from ..scene.tensorial import COEFFICIENTS
 from .qmodel import STREAM_OVERLOAD
 
@@ -192,7 +192,6 @@ class TPlan(ObservedPlan):
 
 def plan_from_scene(scene: Scene) -> TPlan:
     m = scene.model
-    overload = overload_tuple(scene.load)
     W = scene.silo.width
     if m.kind == "three_leg":
         p_law = m.p.kind
@@ -205,21 +204,12 @@ def plan_from_scene(scene: Scene) -> TPlan:
         corr_rows, corr_columns = m.corr_rows, m.corr_columns
     coefs = tuple(resolve_coef(n, c, W) for n, c in m.coefficients().items())
     obs = scene.observe
-    hist, resp, corr = obs.histogram, obs.response, obs.correlation
+    corr = obs.correlation
     return TPlan(
-        width=W, height=scene.silo.height, periodic=scene.silo.boundary == "periodic",
-        precision=scene.run.precision, grain_weight=float(scene.load.grain_weight), overload=overload,
-        seed=scene.ensemble.seed, kind=m.kind, tan_psi=float(m.tan_psi),
+        **observed_fields(scene), periodic=scene.silo.boundary == "periodic",
+        kind=m.kind, tan_psi=float(m.tan_psi),
         spread_t=spread_t, spread_x=spread_x, coefs=coefs, p_law=p_law, p_value=p_value,
         corr_rows=corr_rows, corr_columns=corr_columns,
-        profile=obs.profile,
-        hist_depths=tuple(obs.depths) if hist else (),
-        hist_bins=hist.bins if hist else 0,
-        hist_umax=hist.u_max if hist else 0.0,
-        response=resp is not None,
-        response_source=scene.response_source,
-        response_depths=tuple(resp.depths) if resp else (),
-        response_samples=min(resp.samples, scene.ensemble.realisations) if resp else 0,
         corr_depths=tuple(obs.depths) if corr else (),
         corr_max_lag=corr.max_lag if corr else 0,
         outflow=obs.outflow,
