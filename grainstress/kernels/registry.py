@@ -34,30 +34,46 @@ def cuda_present() -> bool:
 
 
 def resolve(scene: Scene) -> tuple[str, str]:
-    """(backend, device) for ``run.backend``/``run.device``, resolving ``auto``."""
-    if scene.model.kind == "characteristics":
-        return _resolve_characteristics(scene)
-    if scene.model.kind != "q":
-        return _resolve_tensorial(scene)
+    """(backend, device) for ``run.backend``/``run.device``, resolving ``auto``.
+
+    A backend qualifies when it has a kernel for the scene's model (the tables
+    below); ``auto`` is the first GPU backend on CUDA, else the fastest CPU one.
+    """
+    table = _table(scene.model.kind)
+    if scene.model.kind == "q":
+        feats = plan_from_scene(scene).features()
+        if feats:   # section 2.5 effects exist on the NumPy reference only (so far)
+            backend, device = scene.run.backend, scene.run.device
+            if backend not in ("auto", "numpy"):
+                raise ValueError(f"run.backend: {backend!r} does not implement {', '.join(sorted(feats))} yet; "
+                                 "use 'numpy' or 'auto'")
+            if device == "cuda":
+                raise ValueError(f"run.device: {', '.join(sorted(feats))} run on the CPU (numpy) only, got 'cuda'")
+            return "numpy", "cpu"
+    return _resolve(scene, table)
+
+
+def _resolve(scene: Scene, table: dict) -> tuple[str, str]:
     backend, device = scene.run.backend, scene.run.device
-    feats = plan_from_scene(scene).features()
-    if feats:   # section 2.5 effects exist on the NumPy reference only (so far)
-        if backend not in ("auto", "numpy"):
-            raise ValueError(f"run.backend: {backend!r} does not implement {', '.join(sorted(feats))} yet; "
-                             "use 'numpy' or 'auto'")
-        if device == "cuda":
-            raise ValueError(f"run.device: {', '.join(sorted(feats))} run on the CPU (numpy) only, got 'cuda'")
-        return "numpy", "cpu"
+    gpu = [b for b in ("warp", "taichi") if b in table]
     if device == "auto":
-        device = "cuda" if cuda_present() and backend in ("auto", "warp", "taichi") else "cpu"
+        device = "cuda" if cuda_present() and (backend in gpu or (backend == "auto" and gpu)) else "cpu"
     if backend == "auto":
-        backend = "warp" if device == "cuda" and "warp" in BACKENDS else FASTEST_CPU
+        backend = gpu[0] if device == "cuda" else (FASTEST_CPU if FASTEST_CPU in table else "numpy")
     if backend == "numpy" and device == "cuda":
         raise ValueError("run.device: the numpy backend runs on the CPU only, got 'cuda'")
-    if backend not in BACKENDS:
-        raise ValueError(f"run.backend: {backend!r} is not available in this build; available: "
-                         f"{', '.join(sorted(BACKENDS))}")
+    if backend not in table:
+        raise ValueError(f"run.backend: {backend!r} has no kernel for model.kind = {scene.model.kind!r} in this "
+                         f"build; available: {', '.join(sorted(table))}")
     return backend, device
+
+
+def _table(kind: str) -> dict:
+    if kind == "q":
+        return BACKENDS
+    if kind == "characteristics":
+        return CHARACTERISTICS_BACKENDS
+    return TENSORIAL_BACKENDS
 
 
 @lru_cache(maxsize=32)
@@ -81,22 +97,6 @@ TENSORIAL_BACKENDS = {
 }
 
 
-def _resolve_tensorial(scene: Scene) -> tuple[str, str]:
-    """``resolve`` for a tensorial model: only backends listed in TENSORIAL_BACKENDS qualify."""
-    backend, device = scene.run.backend, scene.run.device
-    gpu = [b for b in ("warp", "taichi") if b in TENSORIAL_BACKENDS]
-    if device == "auto":
-        device = "cuda" if cuda_present() and ((backend == "auto" and gpu) or backend in gpu) else "cpu"
-    if backend == "auto":
-        backend = gpu[0] if device == "cuda" else (FASTEST_CPU if FASTEST_CPU in TENSORIAL_BACKENDS else "numpy")
-    if backend == "numpy" and device == "cuda":
-        raise ValueError("run.device: the numpy backend runs on the CPU only, got 'cuda'")
-    if backend not in TENSORIAL_BACKENDS:
-        raise ValueError(f"run.backend: {backend!r} has no kernel for model.kind = {scene.model.kind!r} in this "
-                         f"build; available: {', '.join(sorted(TENSORIAL_BACKENDS))}")
-    return backend, device
-
-
 @lru_cache(maxsize=32)
 def _tensorial_class(backend: str):
     return importlib.import_module(TENSORIAL_BACKENDS[backend]).TKernel
@@ -108,21 +108,6 @@ CHARACTERISTICS_BACKENDS = {
     "numpy": "grainstress.kernels.numpy.characteristics",
     "warp": "grainstress.kernels.warp.characteristics",
 }
-
-
-def _resolve_characteristics(scene: Scene) -> tuple[str, str]:
-    """``resolve`` for model.kind = 'characteristics': auto is Warp on CUDA, else the NumPy reference."""
-    backend, device = scene.run.backend, scene.run.device
-    if device == "auto":
-        device = "cuda" if cuda_present() and backend in ("auto", "warp") else "cpu"
-    if backend == "auto":
-        backend = "warp" if device == "cuda" else "numpy"
-    if backend == "numpy" and device == "cuda":
-        raise ValueError("run.device: the numpy backend runs on the CPU only, got 'cuda'")
-    if backend not in CHARACTERISTICS_BACKENDS:
-        raise ValueError(f"run.backend: {backend!r} has no kernel for model.kind = 'characteristics' in this "
-                         f"build; available: {', '.join(sorted(CHARACTERISTICS_BACKENDS))}")
-    return backend, device
 
 
 @lru_cache(maxsize=8)
