@@ -4,7 +4,7 @@ Each :class:`Comparison` holds the simulated curve, its standard error and
 the theory curve on the same points; residuals are in units of the
 statistical error.  Only exact or asymptotically exact results are used:
 
-* ``profile``: <w>(d) = d·w_g + mean overload (weight conservation; periodic sides);
+* ``profile`` (every model): <w>(d) = d·w_g + mean overload (conservation of the vertical force; periodic sides);
 * ``response``: the averaged response equals the bare lattice kernel G0
   (eq. ``Q2``, Itô) for any q family with <q_k> = 1/N;
 * ``centroid2``: <[x]²>(t) of the exact pair-walk result
@@ -58,14 +58,14 @@ def comparisons(res) -> list[Comparison]:
 
     ds, scene, plan = res.dataset, res.scene, res.plan
     out: list[Comparison] = []
-    if scene.model.kind != "q":
-        return out
-    N, fam = plan.legs, scene.model.q.family
-    if "profile_mean" in ds and plan.periodic:
+    if "profile_mean" in ds and plan.periodic:     # every model: the vertical force is conserved
         d = ds.depth.values
         out.append(Comparison("profile <w>(d)", "weight conservation: d w_g + mean overload", d, "depth",
                               ds.profile_mean.values, ds.profile_sem.values / np.sqrt(plan.width),
                               np.asarray(plan.nominal_means), exact=True))
+    if scene.model.kind != "q":
+        return out
+    N, fam = plan.legs, scene.model.q.family
     if "response_mean" in ds and plan.periodic:
         for dep in ds.response_depth.values:
             g = np.zeros(plan.width)
