@@ -21,7 +21,6 @@ import xarray as xr
 
 from .models.qmodel import QPlan
 from .observables.layout import COUNT_DIMS, DESCRIPTIONS, MOMENT_DIMS, UNITS, coords
-from .observables.moments import Moments
 from .scene import Scene
 
 
