@@ -120,6 +120,11 @@ class TPlan(ObservedPlan):
     corr_max_lag: int
     outflow: bool
     fields: bool
+    # sandpile geometry (a = 1 column: the legs reach i-1, i, i+1) and pressure profile
+    pile_c: float = 0.0             # pile edge speed in columns per row (0: no pile)
+    pile_cap: int = 0
+    pile_center: float = 0.0
+    pressure_depths: tuple[int, ...] = ()
 
     tensorial = True
     legs = 3                   # three children per parent (used for batch sizing and row shifts)
@@ -187,6 +192,11 @@ class TPlan(ObservedPlan):
             out.append("outflow of F_t and F_x through open sides")
         if self.fields:
             out.append("full fields of F_t (and g_t) (first realisations)")
+        if self.pile_c:
+            out.append(f"sandpile: edge speed {self.pile_c:g} columns/row, cap {self.pile_cap}, "
+                       f"axis x = {self.pile_center:g}")
+        if self.pressure_depths:
+            out.append(f"pressure profile F_t(x) at depths {list(self.pressure_depths)}")
         return out
 
 
@@ -214,7 +224,20 @@ def plan_from_scene(scene: Scene) -> TPlan:
         corr_max_lag=corr.max_lag if corr else 0,
         outflow=obs.outflow,
         fields=obs.fields,
+        **_pile(scene),
     )
+
+
+def _pile(scene: Scene) -> dict:
+    import math
+
+    pile = scene.pile
+    centre = scene.silo.width // 2 if pile is None or pile.center is None else pile.center
+    out = {"pile_center": float(centre),
+           "pressure_depths": tuple(scene.observe.depths) if scene.observe.pressure else ()}
+    if pile is not None:
+        out.update(pile_c=1.0 / math.tan(math.radians(pile.slope_deg)), pile_cap=pile.cap)
+    return out
 
 
 __all__ = ["TPlan", "Coef", "plan_from_scene", "STREAM_OVERLOAD", "STREAM_P", "STREAM_COEF", "SLOTS",

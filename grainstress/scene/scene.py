@@ -169,19 +169,31 @@ def _cross_checks(s: Scene):
 
 
 def _geometry_checks(s: Scene):
-    """Walls, sandpile and bias (section 2.5): q-model only, within the lattice cone."""
+    """Walls, sandpile and bias (section 2.5), within the lattice cone.
+
+    Walls: q-model only.  Sandpile and pressure profile: the q-model and the
+    lattice tensorial models (three-leg, de Gennes and presets), whose legs
+    reach one column per row (a = 1 column), so a pile edge c >= 1 keeps every
+    emission inside (stability already bounds the stress cone by the lattice
+    cone).
+    """
     walls = s.silo.boundary in ("reflecting", "absorbing")
+    lattice_tensorial = s.model.kind in ("three_leg", "de_gennes", "random_symmetric", "mu_model", "double_scalar")
     if s.model.kind != "q":
         if walls:
             yield (f"silo.boundary: {s.silo.boundary!r} walls are implemented for model.kind = 'q' only; "
                    "use 'periodic' or 'open'")
-        if s.pile is not None:
-            yield "pile: the sandpile geometry is implemented for model.kind = 'q' only"
-        if s.observe.pressure:
-            yield "observe.pressure: implemented for model.kind = 'q' only"
-        return
+        if not lattice_tensorial:
+            if s.pile is not None:
+                yield f"pile: the sandpile geometry is not implemented for model.kind = {s.model.kind!r}"
+            if s.observe.pressure:
+                yield f"observe.pressure: not implemented for model.kind = {s.model.kind!r}"
+            return
     if s.observe.pressure and not s.observe.depths:
         yield "observe.pressure: needs observe.depths (the depths at which w(x) is recorded)"
+    if s.model.kind != "q":
+        yield from _pile_checks(s, a=1.0)
+        return
     b = s.model.bias
     if b is not None:
         if s.model.legs != 2:
@@ -192,6 +204,11 @@ def _geometry_checks(s: Scene):
         if s.model.q.family != "fixed":
             yield ("model.q: with model.bias the disorder is bias.noise; set model.q = { family = 'fixed' }, "
                    f"got {s.model.q.family!r}")
+    yield from _pile_checks(s, a=(s.model.legs - 1) / 2.0)
+
+
+def _pile_checks(s: Scene, a: float):
+    """``a``: the lattice unit in columns (largest leg displacement)."""
     p = s.pile
     if p is None:
         return
@@ -202,7 +219,6 @@ def _geometry_checks(s: Scene):
                f"got {p.slope_deg!r} (c = {c:.4g})")
     if s.silo.boundary != "periodic":
         yield f"silo.boundary: a pile sits in an unbounded periodic box; use 'periodic', got {s.silo.boundary!r}"
-    a = (s.model.legs - 1) / 2.0
     centre = s.silo.width // 2 if p.center is None else p.center
     half = c * (s.silo.height - 1 + p.cap) * a
     if centre - half < 0 or centre + half > s.silo.width - 1:

@@ -62,7 +62,7 @@ class QKernel:
         """Row 0 (depth 1): w = w_g + overload; g = δ(i - source). Shapes (B, W)."""
         p, real = self.plan, self.real
         B = len(rs)
-        w = np.broadcast_to(self.body(0), (B, p.width)).astype(real)
+        w = np.ascontiguousarray(np.broadcast_to(self.body(0), (B, p.width)), dtype=real)  # C order: fixed sums
         ov = p.overload
         if ov[0] == "uniform":
             w += real(ov[1])

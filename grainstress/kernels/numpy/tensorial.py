@@ -84,7 +84,7 @@ class TKernel:
         """Row 0: F_t = w_g + overload, F_x = 0; response g_t = δ(i - source), g_x = 0.  Shapes (B, W)."""
         p, real = self.plan, self.real
         B = len(rs)
-        ft = np.full((B, p.width), p.grain_weight, dtype=real)
+        ft = np.ascontiguousarray(np.broadcast_to(self.body(0), (B, p.width)), dtype=real)  # C order: fixed sums
         ov = p.overload
         if ov[0] == "uniform":
             ft += real(ov[1])
@@ -100,6 +100,14 @@ class TKernel:
             gt[:, p.response_source] = real(1.0)
             g = (gt, np.zeros((B, p.width), dtype=real))
         return (ft, fx), g
+
+    def body(self, t: int):
+        """Grain weight of every column of row t: w_g, or w_g inside the pile |i - x_c| <= c (t + cap)."""
+        p, real = self.plan, self.real
+        if not p.pile_c:
+            return np.full(p.width, p.grain_weight, dtype=real)
+        inside = np.abs(np.arange(p.width) - p.pile_center) <= p.pile_c * (t + p.pile_cap) + 1e-9
+        return np.where(inside, real(p.grain_weight), real(0.0))
 
     # -- coefficients of every grain of a row ---------------------------------
     def coefficients(self, rs: np.ndarray, t: int) -> SimpleNamespace:
@@ -141,7 +149,7 @@ class TKernel:
         return F.coefficient(real(c.mean), real(c.scale), v)
 
     # -- emission to the next row ---------------------------------------------
-    def emit(self, state, c, body: float):
+    def emit(self, state, c, body):
         """Row t+1 of one channel from its parents' state and coefficients.
 
         Returns ((F_t, F_x) of the children, lost) with lost = (outflow of F_t, outflow of F_x),
@@ -152,7 +160,7 @@ class TKernel:
         rft = F.scaled_flux(r, c.etap, fx) if c.mup is None else F.scaled_flux2(r, c.etap, fx, c.mup, ft)
         rfx = F.scaled_flux(r, c.eta, ft) if c.mu is None else F.scaled_flux2(r, c.eta, ft, c.mu, fx)
         new, lost = [], []
-        for f, d, rf, b in ((ft, c.dt, rft, real(body)), (fx, c.dx, rfx, real(0.0))):
+        for f, d, rf, b in ((ft, c.dt, rft, np.asarray(body, dtype=real)), (fx, c.dx, rfx, real(0.0))):
             tp = F.emit_plus(d, f, rf)
             tm = F.emit_minus(d, f, rf)
             t0 = F.emit_rest(f, tp, tm)
@@ -182,7 +190,7 @@ class TKernel:
             if t == p.height - 1:
                 break
             c = self.coefficients(rs, t)
-            f, lost = self.emit(f, c, p.grain_weight)
+            f, lost = self.emit(f, c, self.body(t + 1))
             obs.outflow_tensor(t, lost)
             if g is not None:
                 g, _ = self.emit(g, c, 0.0)
