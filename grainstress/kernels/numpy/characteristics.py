@@ -13,22 +13,21 @@ backends agree to the rounding of ``tan`` alone.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 from typing import Optional
 
 import numpy as np
 
+from .base import ReferenceKernel
 from ...formulae import characteristics as chf
 from ...formulae import observe
 from ...formulae.bind import bind_modules
-from ...models.characteristics import STREAM_OVERLOAD, STREAM_SPEED, CPlan
+from ...models.characteristics import STREAM_SPEED, CPlan
 from ...observables.granules import granule_counts, granule_moments
 from ...runners.batching import NUMPY_BUDGET_BYTES
 from .observe import RowObservers
 from .prims import namespace
 from .qmodel import BatchResult
-from .rng import row_uniforms
 
 
 def char_namespace(precision: str) -> dict:
@@ -55,27 +54,18 @@ class Net:
     g: Optional[tuple]
 
 
-class CKernel:
+class CKernel(ReferenceKernel):
     """NumPy kernel of the characteristics network, specialised on a :class:`CPlan`."""
 
-    backend = "numpy"
-    device = "cpu"
     # ξ, η, c, two channels of two components and about ten temporaries per point
     batch_budget_bytes = NUMPY_BUDGET_BYTES // 2
 
     def __init__(self, plan: CPlan):
-        self.plan = plan
-        self.real = np.float32 if plan.precision == "float32" else np.float64
+        super().__init__(plan)
         self.F = _F[plan.precision]
-        self.rng_calls = 0
         self.cols = np.arange(plan.width)
 
     # -- random numbers -----------------------------------------------------
-    def _uniforms(self, rs, row, draw, stream):
-        self.rng_calls += 1
-        p = self.plan
-        return row_uniforms(p.seed, rs, row, p.width, draw, stream, p.precision)
-
     def speeds(self, rs: np.ndarray, n: int):
         """c of every point of generation n: (B, W), or the scalar c0 without disorder (nothing drawn)."""
         p, real = self.plan, self.real
@@ -88,21 +78,9 @@ class CKernel:
         """Regular points (ξ = η = 0), F_t = w_g + overload, F_x = 0; response g_t = δ(i - source), g_x = 0."""
         p, real = self.plan, self.real
         B, W = len(rs), p.width
-        ft = np.full((B, W), p.grain_weight, dtype=real)
-        ov = p.overload
-        if ov[0] == "uniform":
-            ft += real(ov[1])
-        elif ov[0] == "random":
-            u = self._uniforms(rs, 0, 0, STREAM_OVERLOAD)
-            ft += real(ov[2]) + real(ov[1] * math.sqrt(3.0)) * (real(2.0) * u - real(1.0))
-        elif ov[0] == "point":
-            ft[:, ov[1]] += real(ov[2])
+        ft = self.loaded_top(rs, np.full(W, p.grain_weight, dtype=real))
         zero = np.zeros((B, W), dtype=real)
-        g = None
-        if p.response:
-            gt = zero.copy()
-            gt[:, p.response_source] = real(1.0)
-            g = (zero.copy(), gt)
+        g = (zero.copy(), self.unit_source(B)) if p.response else None
         return Net(zero.copy(), zero.copy(), (zero.copy(), ft), g)
 
     # -- one generation -----------------------------------------------------------

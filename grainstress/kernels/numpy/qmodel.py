@@ -7,17 +7,16 @@ increasing k (see :func:`emit`).
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ...formulae import lattice, qsplit
 from ...formulae.bind import bind_modules
-from ...models.qmodel import STREAM_OVERLOAD, STREAM_Q, QFamily, QPlan
+from ...models.qmodel import STREAM_Q, QFamily, QPlan
+from .base import ReferenceKernel
 from .observe import RowObservers
 from .prims import namespace
-from .rng import row_uniforms
 
 _F = {p: bind_modules([qsplit], namespace(p)) for p in ("float32", "float64")}
 
@@ -39,43 +38,18 @@ class BatchResult:
     rng_calls: int = 0
 
 
-class QKernel:
+class QKernel(ReferenceKernel):
     """NumPy q-model kernel specialised on a :class:`QPlan`."""
 
-    backend = "numpy"
-    device = "cpu"
-
     def __init__(self, plan: QPlan):
-        self.plan = plan
-        self.real = np.float32 if plan.precision == "float32" else np.float64
+        super().__init__(plan)
         self.F = _F[plan.precision]
-        self.rng_calls = 0  # Philox row calls made (a deterministic scene makes none)
-
-    # -- random numbers -----------------------------------------------------
-    def _uniforms(self, rs, row, draw, stream):
-        self.rng_calls += 1
-        p = self.plan
-        return row_uniforms(p.seed, rs, row, p.width, draw, stream, p.precision)
 
     # -- the top row ----------------------------------------------------------
     def top(self, rs: np.ndarray):
         """Row 0 (depth 1): w = w_g + overload; g = δ(i - source). Shapes (B, W)."""
-        p, real = self.plan, self.real
-        B = len(rs)
-        w = np.ascontiguousarray(np.broadcast_to(self.body(0), (B, p.width)), dtype=real)  # C order: fixed sums
-        ov = p.overload
-        if ov[0] == "uniform":
-            w += real(ov[1])
-        elif ov[0] == "random":
-            u = self._uniforms(rs, 0, 0, STREAM_OVERLOAD)
-            w += real(ov[2]) + real(ov[1] * math.sqrt(3.0)) * (real(2.0) * u - real(1.0))
-        elif ov[0] == "point":
-            w[:, ov[1]] += real(ov[2])
-        g = None
-        if p.response:
-            g = np.zeros((B, p.width), dtype=real)
-            g[:, p.response_source] = real(1.0)
-        return w, g
+        w = self.loaded_top(rs, self.body(0))
+        return w, (self.unit_source(len(rs)) if self.plan.response else None)
 
     def x_phys(self, t: int) -> np.ndarray:
         """x of every column of row t relative to the pile (or bias) axis, in columns."""

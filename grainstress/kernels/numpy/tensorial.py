@@ -10,18 +10,17 @@ Noise draws follow the stream/draw allocation of
 """
 from __future__ import annotations
 
-import math
 from types import SimpleNamespace
 
 import numpy as np
 
+from .base import ReferenceKernel
 from ...formulae import noise, tensorial
 from ...formulae.bind import bind_modules
-from ...models.tensorial import STREAM_COEF, STREAM_OVERLOAD, STREAM_P, Coef, TPlan
+from ...models.tensorial import STREAM_COEF, STREAM_P, Coef, TPlan
 from ...runners.batching import NUMPY_BUDGET_BYTES
 from .prims import namespace
 from .qmodel import BatchResult
-from .rng import row_uniforms
 from .tobserve import TensorObservers
 
 
@@ -35,22 +34,18 @@ def tensor_namespace(precision: str) -> dict:
 _F = {p: bind_modules([tensorial, noise], tensor_namespace(p)) for p in ("float32", "float64")}
 
 
-class TKernel:
+class TKernel(ReferenceKernel):
     """NumPy kernel of every tensorial model, specialised on a :class:`TPlan`.
 
     State of one channel: ``(F_t, F_x)``, each (batch, width) in the plan's precision.
     """
 
-    backend = "numpy"
-    device = "cpu"
     # about twice the q-model's working set per channel: two components, six legs in flight
     batch_budget_bytes = NUMPY_BUDGET_BYTES // 2
 
     def __init__(self, plan: TPlan):
-        self.plan = plan
-        self.real = np.float32 if plan.precision == "float32" else np.float64
+        super().__init__(plan)
         self.F = _F[plan.precision]
-        self.rng_calls = 0
         real, W = self.real, plan.width
         self.r = real(plan.r)
         self.cols = np.arange(W)
@@ -61,11 +56,6 @@ class TKernel:
         self._cache: tuple | None = None
 
     # -- random numbers -----------------------------------------------------
-    def _uniforms(self, rs, row, draw, stream, width=None):
-        self.rng_calls += 1
-        p = self.plan
-        return row_uniforms(p.seed, rs, row, p.width if width is None else width, draw, stream, p.precision)
-
     def noise_uniforms(self, rs: np.ndarray, t: int) -> dict[int, np.ndarray]:
         """Uniforms of every draw index used on row t, expanded from blocks to columns: {draw: (B, W)}."""
         p = self.plan
@@ -82,23 +72,10 @@ class TKernel:
     # -- the top row ----------------------------------------------------------
     def top(self, rs: np.ndarray):
         """Row 0: F_t = w_g + overload, F_x = 0; response g_t = δ(i - source), g_x = 0.  Shapes (B, W)."""
-        p, real = self.plan, self.real
-        B = len(rs)
-        ft = np.ascontiguousarray(np.broadcast_to(self.body(0), (B, p.width)), dtype=real)  # C order: fixed sums
-        ov = p.overload
-        if ov[0] == "uniform":
-            ft += real(ov[1])
-        elif ov[0] == "random":
-            u = self._uniforms(rs, 0, 0, STREAM_OVERLOAD)
-            ft += real(ov[2]) + real(ov[1] * math.sqrt(3.0)) * (real(2.0) * u - real(1.0))
-        elif ov[0] == "point":
-            ft[:, ov[1]] += real(ov[2])
-        fx = np.zeros((B, p.width), dtype=real)
-        g = None
-        if p.response:
-            gt = np.zeros((B, p.width), dtype=real)
-            gt[:, p.response_source] = real(1.0)
-            g = (gt, np.zeros((B, p.width), dtype=real))
+        B, W = len(rs), self.plan.width
+        ft = self.loaded_top(rs, self.body(0))
+        fx = np.zeros((B, W), dtype=self.real)
+        g = (self.unit_source(B), np.zeros((B, W), dtype=self.real)) if self.plan.response else None
         return (ft, fx), g
 
     def body(self, t: int):
