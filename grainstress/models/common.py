@@ -27,6 +27,17 @@ def nominal_means(overload: tuple, grain_weight: float, width: int, height: int)
     return tuple(d * grain_weight + mean_ov for d in range(1, height + 1))
 
 
+def pile_effects(plan, quantity: str) -> list[str]:
+    """The sandpile and pressure-profile lines of ``effects`` (``quantity``: "w" or "F_t")."""
+    out = []
+    if plan.pile_c:
+        out.append(f"sandpile: edge speed {plan.pile_c:g} columns/row, cap {plan.pile_cap}, "
+                   f"axis x = {plan.pile_center:g}")
+    if plan.pressure_depths:
+        out.append(f"pressure profile {quantity}(x) at depths {list(plan.pressure_depths)}")
+    return out
+
+
 def base_effects(plan) -> list[str]:
     """The effects listed first for every model: sides, precision, gravity, overload, RNG."""
     return [f"boundary={'periodic' if plan.periodic else 'open'}",

@@ -15,7 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..scene import Scene, nominal_mean
-from .common import ObservedPlan, base_effects, observed_fields
+from .common import ObservedPlan, base_effects, pile_effects, observed_fields
 
 STREAM_Q = 0
 STREAM_OVERLOAD = 1
@@ -143,13 +143,9 @@ class QPlan(ObservedPlan):
             out.append(f"correlation C(x) at depths {list(self.corr_depths)}, lags 0..{self.corr_max_lag}")
         if self.outflow:
             out.append("outflow through open sides" if self.boundary == "open" else "load carried by the walls")
-        if self.pile_c:
-            out.append(f"sandpile: edge speed {self.pile_c:g} columns/row, cap {self.pile_cap}, "
-                       f"axis x = {self.pile_center:g}")
+        out += pile_effects(self, "w")
         if self.bias_v0:
             out.append(f"Edwards bias V0 = {self.bias_v0:g} sign(x), noise {self.bias_noise:g} (draw 0 of stream 0)")
-        if self.pressure_depths:
-            out.append(f"pressure profile w(x) at depths {list(self.pressure_depths)}")
         if self.fields:
             out.append("full fields (first realisations)")
         return out

@@ -36,7 +36,7 @@ import math
 from dataclasses import dataclass
 
 from ..scene import Scene
-from .common import ObservedPlan, base_effects, observed_fields
+from .common import ObservedPlan, base_effects, pile_effects, observed_fields
 from ..scene.tensorial import COEFFICIENTS
 from .qmodel import STREAM_OVERLOAD
 
@@ -192,11 +192,7 @@ class TPlan(ObservedPlan):
             out.append("outflow of F_t and F_x through open sides")
         if self.fields:
             out.append("full fields of F_t (and g_t) (first realisations)")
-        if self.pile_c:
-            out.append(f"sandpile: edge speed {self.pile_c:g} columns/row, cap {self.pile_cap}, "
-                       f"axis x = {self.pile_center:g}")
-        if self.pressure_depths:
-            out.append(f"pressure profile F_t(x) at depths {list(self.pressure_depths)}")
+        out += pile_effects(self, "F_t")
         return out
 
 
