@@ -7,7 +7,8 @@ every q family, N = 2, 3, 5, periodic and open sides, the point response, the
 four top overloads, float32 and float64, both kernel schemes (``sweep``:
 a thread per realisation; ``rows``: a thread per strip of columns, forced here on
 narrow silos with tiny strips and short row chunks so that halos, wrapped Philox
-blocks and chunk boundaries all occur), and batches that do not divide the ensemble.
+blocks and chunk boundaries all occur; ``reg``: ``sweep`` with the row in
+registers, what narrow silos run by default), and batches that do not divide the ensemble.
 
 Tolerances (|warp - numpy| <= atol + rtol·|numpy|, element-wise):
 
@@ -88,14 +89,18 @@ def tolerances(ref, width: int, rtol: float) -> dict:
     return atol
 
 
-def run_both(sc, monkeypatch, scheme="sweep", strip_calls=2, chunk=None):
+def run_both(sc, monkeypatch, scheme="reg", strip_calls=2, chunk=None):
+    if scheme == "sweep":
+        monkeypatch.setattr(wq.QKernel, "use_registers", False)
     if scheme == "rows":
         monkeypatch.setattr(wq.QKernel, "sweep_max_width", 0)
         monkeypatch.setattr(wq.QKernel, "rows_strip_calls", strip_calls)
     if chunk:
         monkeypatch.setattr(wq.QKernel, "max_rows_per_chunk", chunk)
     ref = grainstress.run(sc).dataset
-    out = grainstress.run(sc.replace(**{"run.backend": "warp", "run.device": DEVICE})).dataset
+    warp_sc = sc.replace(**{"run.backend": "warp", "run.device": DEVICE})
+    assert make_kernel(warp_sc).spec.scheme == scheme
+    out = grainstress.run(warp_sc).dataset
     assert (ref.attrs["backend"], out.attrs["backend"], out.attrs["device"]) == ("numpy", "warp", DEVICE)
     return ref, out
 
@@ -120,26 +125,29 @@ def rtol_f32(legs: int, height: int) -> float:
 
 # -- float64 --------------------------------------------------------------------------------------
 
-def test_warp_f64_periodic_N2_uniform_matches_numpy(monkeypatch):
+@pytest.mark.parametrize("scheme", ["reg", "sweep"])
+def test_warp_f64_periodic_N2_uniform_matches_numpy(monkeypatch, scheme):
     sc = scene(16, 12, 2, {"family": "uniform"}, fields=True)
-    ref, out = run_both(sc, monkeypatch)
+    ref, out = run_both(sc, monkeypatch, scheme)
     check(ref, out, 16, 1e-12)
     # batch-size invariance and run-to-run determinism: the same bits with batch 32
     again = grainstress.run(sc.replace(**{"run.backend": "warp", "run.device": DEVICE, "ensemble.batch": 32}))
     assert_equivalent(out, again.dataset, rtol=0.0, atol=0.0)
 
 
-def test_warp_f64_open_N3_uniform_random_overload_matches_numpy(monkeypatch):
+@pytest.mark.parametrize("scheme", ["reg", "sweep"])
+def test_warp_f64_open_N3_uniform_random_overload_matches_numpy(monkeypatch, scheme):
     sc = scene(13, 10, 3, {"family": "uniform"}, boundary="open",
                overload={"kind": "random", "A0": 0.5, "mean": 1.0})
-    ref, out = run_both(sc, monkeypatch)
+    ref, out = run_both(sc, monkeypatch, scheme)
     check(ref, out, 13, 1e-12)
 
 
-def test_warp_f64_periodic_N5_power_matches_numpy(monkeypatch):
+@pytest.mark.parametrize("scheme", ["reg", "sweep"])
+def test_warp_f64_periodic_N5_power_matches_numpy(monkeypatch, scheme):
     # W = 11 is not a multiple of the 2 columns of a float64 Philox call
     sc = scene(11, 9, 5, {"family": "power", "gamma": 0.5}, realisations=40, batch=32, corr=False)
-    ref, out = run_both(sc, monkeypatch)
+    ref, out = run_both(sc, monkeypatch, scheme)
     check(ref, out, 11, 1e-12)
 
 
@@ -165,10 +173,11 @@ def test_warp_f64_rows_open_N2_binary_point_overload_matches_numpy(monkeypatch):
     check(ref, out, 18, 1e-12)
 
 
-def test_warp_fixed_q_draws_no_random_number_and_matches_numpy(monkeypatch):
+@pytest.mark.parametrize("scheme", ["reg", "sweep"])
+def test_warp_fixed_q_draws_no_random_number_and_matches_numpy(monkeypatch, scheme):
     sc = scene(12, 8, 3, {"family": "fixed"}, overload={"kind": "point", "column": 5, "magnitude": 3.0},
                realisations=40, batch=32)
-    ref, out = run_both(sc, monkeypatch)
+    ref, out = run_both(sc, monkeypatch, scheme)
     check(ref, out, 12, 1e-12)
     warp_sc = sc.replace(**{"run.backend": "warp", "run.device": DEVICE})
     k = make_kernel(warp_sc, plan_from_scene(warp_sc))
@@ -191,10 +200,11 @@ def test_warp_rows_fixed_q_draws_no_random_number(monkeypatch):
 
 # -- float32 --------------------------------------------------------------------------------------
 
-def test_warp_f32_periodic_N2_uniform_matches_numpy_and_calls_philox_once_per_4_columns(monkeypatch):
+@pytest.mark.parametrize("scheme", ["reg", "sweep"])
+def test_warp_f32_periodic_N2_uniform_matches_numpy_and_calls_philox_once_per_4_columns(monkeypatch, scheme):
     R, W, H = 100, 32, 40
     sc = scene(W, H, 2, {"family": "uniform"}, precision="float32", realisations=R, depths=[1, 20, H])
-    ref, out = run_both(sc, monkeypatch)
+    ref, out = run_both(sc, monkeypatch, scheme)
     check(ref, out, W, 1e-12)
     warp_sc = sc.replace(**{"run.backend": "warp", "run.device": DEVICE})
     k = make_kernel(warp_sc, plan_from_scene(warp_sc))
@@ -202,9 +212,10 @@ def test_warp_f32_periodic_N2_uniform_matches_numpy_and_calls_philox_once_per_4_
     assert k.run_batch(0, R).rng_calls == R * (H - 1) * (W // 4)
 
 
-def test_warp_f32_open_N3_uniform_matches_numpy_within_log_rounding(monkeypatch):
+@pytest.mark.parametrize("scheme", ["reg", "sweep"])
+def test_warp_f32_open_N3_uniform_matches_numpy_within_log_rounding(monkeypatch, scheme):
     sc = scene(15, 20, 3, {"family": "uniform"}, boundary="open", precision="float32")
-    ref, out = run_both(sc, monkeypatch)
+    ref, out = run_both(sc, monkeypatch, scheme)
     check(ref, out, 15, rtol_f32(3, 20), moved=2)
 
 

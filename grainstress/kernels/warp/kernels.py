@@ -2,7 +2,9 @@
 
 * ``top``  (batch, strips): row 0 (depth 1): w = w_g + overload, g = δ(j - source);
 * ``sweep`` (batch): ``SWEEP`` scheme, one thread per realisation emits rows
-  t0+1..t1 in one launch (:func:`strip.row_emitters` ``whole_row``);
+  t0+1..t1 in one launch (:func:`strip.row_emitters` ``whole_row``); with the
+  ``REG`` scheme the same launch keeps the row in registers
+  (:mod:`.register`) and touches the state buffers only at t0 and t1;
 * ``emit`` (batch, strips): ``ROWS`` scheme, row t+1 from row t, one launch per row;
 * ``corr`` (batch, max_lag + 2): a(x) = mean_i δw_i·δw_{i+x} of one stored row
   (circular lags with periodic sides, the W-x pairs with open ones), and
@@ -22,9 +24,9 @@ from functools import lru_cache
 import warp as wp
 
 from ...models.qmodel import STREAM_OVERLOAD
-from . import philox, site, strip
+from . import philox, register, site, strip
 from .prims import REAL
-from .spec import PARAMS, ROWS, SWEEP, Spec
+from .spec import PARAMS, REG, ROWS, SWEEP, Spec
 
 # max_unroll = 1: only loops marked wp.static (legs, draws, K columns of a block) unroll;
 # the block loop and the correlation loops stay loops (unrolling them multiplies compile time)
@@ -111,6 +113,40 @@ def build(spec: Spec) -> types.SimpleNamespace:
                                    prm, counts, rbuf, fbuf)
                 write(acc, rows, t - t0, b, 0, hub, hd)
                 calls += wp.int64(c)
+            ncalls[b, 0] = ncalls[b, 0] + calls
+
+        out.sweep = sweep
+    elif spec.scheme == REG:
+        row0, row1 = register.row_function(spec, 0), register.row_function(spec, 1)
+        load_row, store_row = register.row_io(spec)
+        VW = register.vector_type(spec)
+
+        @kernel
+        def sweep(w: A3, g: A3, r0: int, t0: int, t1: int, prm: Params, nominal: R1, xshift: R1,
+                  hist_idx: I1, resp_idx: I1, nf: int, rows: F4, hub: F4, counts: C3, rbuf: F3, fbuf: F4,
+                  ncalls: N2, n_tiles: int):
+            b = wp.tid()
+            r = wp.uint32(r0 + b)
+            calls = wp.int64(0)
+            v = load_row(w, t0 % 2, b)
+            vg = VW()
+            if wp.static(resp):
+                vg = load_row(g, t0 % 2, b)
+            for t in range(t0, t1):
+                hd = hist_idx[t + 1]
+                acc = AV()
+                c = int(0)
+                if t % 2 == 0:
+                    v, vg, acc, c = row0(v, vg, b, r, t, nominal[t + 1], xshift[t + 1], hd, resp_idx[t + 1], nf,
+                                         prm, counts, rbuf, fbuf)
+                else:
+                    v, vg, acc, c = row1(v, vg, b, r, t, nominal[t + 1], xshift[t + 1], hd, resp_idx[t + 1], nf,
+                                         prm, counts, rbuf, fbuf)
+                write(acc, rows, t - t0, b, 0, hub, hd)
+                calls += wp.int64(c)
+            store_row(w, t1 % 2, b, v)
+            if wp.static(resp):
+                store_row(g, t1 % 2, b, vg)
             ncalls[b, 0] = ncalls[b, 0] + calls
 
         out.sweep = sweep

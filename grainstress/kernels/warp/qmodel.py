@@ -60,8 +60,8 @@ from ...observables.granules import n_granules
 from ...observables.moments import GRANULE, Moments
 from ..numpy.observe import MAX_FIELDS
 from ..numpy.qmodel import BatchResult
-from . import kernels, reduce, strip
-from .spec import ROWS, SWEEP, make_params, make_spec
+from . import kernels, reduce, register, strip
+from .spec import REG, ROWS, SWEEP, make_params, make_spec
 
 _DEVICES = {"cpu": "cpu", "cuda": "cuda"}
 
@@ -71,6 +71,9 @@ class QKernel:
 
     backend = "warp"
     sweep_max_width = 1024          # SWEEP up to this width, ROWS beyond
+    # narrow silos whose row fits in registers run REG (register.MAX_WIDTH); the environment
+    # variable GRAINSTRESS_WARP_SCHEME = sweep | reg | rows forces a scheme (benchmarks, tests)
+    use_registers = True
     rows_strip_calls = 16           # Philox blocks per ROWS strip (strip = 16·K columns)
     stats_budget_bytes = 16 << 20   # per-chunk partial sums (at least; see _rows_per_chunk)
     max_rows_per_chunk = None       # tests lower it to exercise chunking
@@ -89,7 +92,7 @@ class QKernel:
         self.wp_device = wp.get_device("cuda" if device == "cuda" else "cpu")
         self.backend_version = wp.config.version
         self.rng_calls = 0   # Philox evaluations made (a deterministic scene makes none)
-        scheme = SWEEP if plan.width <= self.sweep_max_width else ROWS
+        scheme = self._scheme(plan)
         K = 4 if plan.precision == "float32" else 2
         self.spec = make_spec(plan, scheme, self.rows_strip_calls * K)
         self.k = kernels.build(self.spec)
@@ -100,6 +103,20 @@ class QKernel:
         self._n_tiles = -(-plan.width // strip.TILE)
 
     # -- set-up ---------------------------------------------------------------
+    def _scheme(self, plan: QPlan) -> str:
+        forced = os.environ.get("GRAINSTRESS_WARP_SCHEME", "")
+        if forced:
+            if forced not in (SWEEP, REG, ROWS):
+                raise ValueError(f"GRAINSTRESS_WARP_SCHEME: must be one of sweep, reg, rows, got {forced!r}")
+            if forced == REG and not register.fits(plan.precision, plan.width, plan.response):
+                raise ValueError(f"GRAINSTRESS_WARP_SCHEME = 'reg': a {plan.precision} row of width {plan.width} "
+                                 f"(response {plan.response}) does not fit in registers "
+                                 f"(width·channels <= {register.MAX_WIDTH[plan.precision]})")
+            return forced
+        if plan.width > self.sweep_max_width:
+            return ROWS
+        return REG if self.use_registers and register.fits(plan.precision, plan.width, plan.response) else SWEEP
+
     def _budget(self) -> int:
         if self.device == "cuda":
             free = getattr(self.wp_device, "free_memory", 8 << 30)
@@ -146,7 +163,7 @@ class QKernel:
         G, H, W, S = n_granules(B), p.height, p.width, s.nstrips
         sl = s.slots
         rc = self._rows_per_chunk(B)
-        shape = (2, W, B) if s.scheme == SWEEP else (2, B, S * s.strip)
+        shape = (2, B, S * s.strip) if s.scheme == ROWS else (2, W, B)
 
         def f64(*shape):
             return wp.zeros(shape, dtype=wp.float64, device=dev)
@@ -218,7 +235,7 @@ class QKernel:
         cuts = [d - 1 for d in self.corr_rows if d > 1]
         while t < H - 1:
             t1 = min(H - 1, t + b["rc"], min([x for x in cuts if x > t], default=H))
-            if s.scheme == SWEEP:
+            if s.scheme != ROWS:
                 wp.launch(k.sweep, dim=B, inputs=[b["w"], b["g"], r0, t, t1, self.prm] + common + [self._n_tiles],
                           device=dev)
             else:

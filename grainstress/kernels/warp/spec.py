@@ -24,6 +24,7 @@ from ...models.qmodel import QFamily, QPlan
 
 SWEEP = "sweep"   # one thread per realisation, all rows in one launch
 ROWS = "rows"     # one thread per (realisation, strip of columns), one launch per row
+REG = "reg"       # SWEEP with the row in registers (narrow silos, kernels/warp/register.py)
 
 
 def family_shape(f: QFamily) -> QFamily:
@@ -49,7 +50,7 @@ class Spec:
     outflow: bool
     fields: bool
     corr: bool
-    scheme: str              # SWEEP | ROWS
+    scheme: str              # SWEEP | REG | ROWS
     strip: int               # columns per thread (ROWS); the width (SWEEP)
 
     @property
@@ -94,7 +95,7 @@ def make_spec(plan: QPlan, scheme: str, strip: int) -> Spec:
         profile=plan.profile, hist=bool(plan.hist_depths), response=plan.response,
         outflow=plan.outflow and not plan.periodic and plan.height > 1, fields=plan.fields,
         corr=bool(plan.corr_depths), scheme=scheme,
-        strip=plan.width if scheme == SWEEP else strip)
+        strip=strip if scheme == ROWS else plan.width)
 
 
 def _params_struct(real):

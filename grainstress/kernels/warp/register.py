@@ -1,0 +1,164 @@
+"""The register-resident row of narrow silos (scheme ``REG``).
+
+One thread per realisation, as in ``SWEEP``, but the row lives in registers:
+the W columns of w (and of the response g) are a local ``wp.vec`` of length
+W, every column index is a compile-time constant (all loops unrolled with
+``wp.static``), so the compiler keeps the vector in registers and a row
+costs no memory traffic at all.  The state is read from the
+[parity][column][realisation] buffers at the start of a chunk of rows and
+written back at its end (the correlation kernel and the next chunk read it
+there), so the buffers, the observers and the reductions are those of
+``SWEEP``.
+
+The emission is :func:`strip.row_emitters`' ``whole_row`` with the memory
+replaced by the vector: parents are visited in increasing column order in
+Philox blocks of K, the amounts T_k of the last N parents are kept in the
+ring R, and child j = P(j) + offset(0, t) is written in place as soon as
+its last parent P(j) is split.  In place is safe because offset(0, t) <= 0
+for every N and parity, so a child never overwrites a parent not yet read;
+the N-1 children that wrap round periodic sides are completed at the end
+from the ring saved after parent N-2, exactly as ``whole_row`` does.  The
+arithmetic, its order and the Philox counters are those of the NumPy
+reference (``kernels/numpy/qmodel.py``), site by site.
+
+The leg offsets depend on the row's parity (even N, figure ``liufig``), so
+there is one row function per parity, each with constant offsets.
+"""
+
+from functools import lru_cache
+
+import warp as wp
+
+from ...formulae import lattice
+from . import family, philox, site, strip
+from .prims import REAL
+from .spec import PARAMS, Spec
+
+# Widest silo run with rows in registers, per precision: W values of state
+# (2W with a response) must fit the 255 32-bit registers of a thread with the
+# ring, the Philox words and the observers; wider silos would spill to local
+# memory and are run by SWEEP.
+MAX_WIDTH = {"float32": 64, "float64": 64}
+
+
+def fits(precision: str, width: int, response: bool) -> bool:
+    """The row (and the response row) of this width fits in registers."""
+    return width * (2 if response else 1) <= MAX_WIDTH[precision]
+
+
+def vector_type(spec: Spec):
+    return wp.types.vector(length=spec.width, dtype=REAL[spec.precision])
+
+
+@lru_cache(maxsize=None)
+def row_function(spec: Spec, parity: int):
+    """``v, vg, acc, calls = row(v, vg, b, r, t, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)``.
+
+    v, vg: (W,) rows t of the loaded and response channels (vg unused
+    without a response); returns rows t+1, the row's observer sums (the
+    ``site.acc_type`` slots) and the number of Philox calls made.  ``t`` must
+    have the parity this function was built for.
+    """
+    real, N, W, K, D = REAL[spec.precision], spec.legs, spec.width, spec.K, spec.draws
+    NBLK, periodic, resp, outf = spec.nblk, spec.periodic, spec.response, spec.outflow
+    Params = PARAMS[spec.precision]
+    AV = site.acc_type(spec)
+    VW = vector_type(spec)
+    RM, TV, push, gather = strip._ring(spec)
+    load_words = philox.loader(D)
+    WM = philox.words_type(D)
+    q_of = family.fractions(spec.family, spec.precision, D)
+    split = family.amounts(N, spec.precision)
+    observe = site.observer(spec)
+    lost = site.outflow(spec)
+    off0 = lattice.leg_offset(0, N, parity)
+    PS = min(N - 2, W - 1)          # the parent after which the periodic ring is saved
+    C3 = wp.array3d(dtype=wp.int64)
+    F3 = wp.array3d(dtype=wp.float64)
+    F4 = wp.array4d(dtype=wp.float64)
+
+    @wp.func
+    def row(v: VW, vg: VW, b: int, r: wp.uint32, t: int, mu: wp.float64, xs: wp.float64,
+            hd: int, rd: int, nf: int, prm: Params, counts: C3, rbuf: F3, fbuf: F4):
+        x = VW(v)
+        xg = VW(vg)
+        body = prm.wg
+        acc = AV()
+        R = RM()
+        Rg = RM()
+        S = RM()
+        Sg = RM()
+        m = WM()
+        calls = int(0)
+        for c in range(wp.static(NBLK)):
+            if wp.static(D > 0):
+                m = load_words(prm.seed, r, c, t, 0)
+                calls += D
+            for s in range(wp.static(K)):
+                if wp.static(c * K + s < W):
+                    q = q_of(m, s, prm)
+                    T = split(q, x[wp.static(c * K + s)])
+                    R = push(R, T)
+                    if wp.static(resp):
+                        Rg = push(Rg, split(q, xg[wp.static(c * K + s)]))
+                    if wp.static(outf):
+                        acc = lost(acc, T, wp.static(c * K + s), t, True, True)
+                    if wp.static(periodic and c * K + s == PS):
+                        S = R
+                        Sg = Rg
+                    if wp.static((periodic and c * K + s >= N - 1) or (not periodic and c * K + s + off0 >= 0)):
+                        cw = gather(R, body)
+                        x[wp.static((c * K + s + off0) % W)] = cw
+                        cg = real(0.0)
+                        if wp.static(resp):
+                            cg = gather(Rg, real(0.0))
+                            xg[wp.static((c * K + s + off0) % W)] = cg
+                        acc = observe(acc, cw, cg, wp.static((c * K + s + off0) % W), b, t + 1, mu, xs, hd, rd,
+                                      nf, prm, counts, rbuf, fbuf)
+        # the N-1 virtual parents W..W+N-2: parents 0..N-2 again (periodic) or missing (open)
+        for i in range(wp.static(N - 1)):
+            T = TV()
+            Tg = TV()
+            if wp.static(periodic):
+                T = S[wp.static(PS - i % W)]
+                Tg = Sg[wp.static(PS - i % W)]
+            R = push(R, T)
+            if wp.static(resp):
+                Rg = push(Rg, Tg)
+            if wp.static((periodic and W + i >= N - 1) or (not periodic and W + i + off0 < W)):
+                cw = gather(R, body)
+                x[wp.static((W + i + off0) % W)] = cw
+                cg = real(0.0)
+                if wp.static(resp):
+                    cg = gather(Rg, real(0.0))
+                    xg[wp.static((W + i + off0) % W)] = cg
+                acc = observe(acc, cw, cg, wp.static((W + i + off0) % W), b, t + 1, mu, xs, hd, rd,
+                              nf, prm, counts, rbuf, fbuf)
+        return x, xg, acc, calls
+
+    return row
+
+
+@lru_cache(maxsize=None)
+def row_io(spec: Spec):
+    """``(load_row(w, par, b) -> (W,) vector, store_row(w, par, b, v))`` on the SWEEP layout."""
+    VW = vector_type(spec)
+    A3 = wp.array3d(dtype=REAL[spec.precision])
+    W = spec.width
+
+    @wp.func
+    def load_row(w: A3, par: int, b: int):
+        v = VW()
+        for j in range(wp.static(W)):
+            v[j] = w[par, j, b]
+        return v
+
+    @wp.func
+    def store_row(w: A3, par: int, b: int, v: VW):
+        for j in range(wp.static(W)):
+            w[par, j, b] = v[j]
+
+    return load_row, store_row
+
+
+__all__ = ["MAX_WIDTH", "fits", "row_function", "row_io", "vector_type"]
