@@ -14,6 +14,9 @@ def main(argv=None):
     k.add_argument("--out", default="benchmarks/results", help="folder for kernels.json and kernels.md")
     k.add_argument("--backends", default="numpy,warp,taichi,peers", help="comma-separated subset")
     k.add_argument("--repeat", type=int, default=3, help="timed repetitions (the best is reported)")
+    k.add_argument("--shapes", default=None, help="comma-separated subset of the size's shapes")
+    k.add_argument("--max-slow-sites", type=float, default=2e8,
+                   help="cap on the site-updates of a NumPy-speed run (the rate is per site either way)")
     a = sub.add_parser("accuracy", help="error against wall time for each knob, with the Pareto frontier")
     a.add_argument("--size", choices=["ci", "cpu", "gpu"], default=None)
     a.add_argument("--out", default="benchmarks/results")

@@ -14,8 +14,8 @@ exact or converged reference:
 * ``resolution``: the approach to the continuum limit — the averaged
   response at a fixed physical depth L on lattices of n rows per unit
   length against the continuum G0 (eq. ``realG0``); knob: n.
-* ``rng``: Philox rounds — only Philox4x32-10 is offered (no cheaper
-  variant), so this knob has a single point.
+* ``rng``: Philox rounds (``run.rng``): 10 (Random123's default) against 7
+  (the fewest that pass BigCrush), on the response width; knob: rounds.
 
 Each row: study, knob, value, error, its statistical error bar, wall time.
 The Pareto frontier of each study is the set of rows that no other row
@@ -62,16 +62,21 @@ def response_width(cfg, backend):
             res, wall = _run({"silo": {"width": W, "height": H}, "ensemble": {"realisations": R, "seed": 1},
                               "observe": {"profile": False, "response": {"depths": [H], "samples": 0}},
                               "run": {"precision": precision}}, backend)
-            ds = res.dataset
-            g = ds.response_mean.sel(response_depth=H).values
-            x = response_x(res.plan, H)
-            m1 = (g * x).sum()
-            var = (g * x * x).sum() - m1 ** 2                 # width² of the averaged kernel
-            sem = ds.response_sem.sel(response_depth=H).values
-            err_bar = float(np.sqrt(((x * x - var) ** 2 * sem ** 2).sum()))   # first-order propagation
+            var, err_bar = _response_width(res, H)
             rows.append(_row("response_width", f"realisations ({precision})", R, abs(var - exact) / exact,
                              err_bar / exact, wall, extra={"precision": precision}))
     return rows
+
+
+def _response_width(res, H):
+    """(width² of the averaged response at depth H, its error bar by first-order propagation)."""
+    ds = res.dataset
+    g = ds.response_mean.sel(response_depth=H).values
+    x = response_x(res.plan, H)
+    m1 = (g * x).sum()
+    var = (g * x * x).sum() - m1 ** 2
+    sem = ds.response_sem.sel(response_depth=H).values
+    return float(var), float(np.sqrt(((x * x - var) ** 2 * sem ** 2).sum()))
 
 
 def tail(cfg, backend):
@@ -133,10 +138,23 @@ def resolution(cfg, backend):
 
 
 def rng(cfg, backend):
-    _, wall = _run({"silo": {"width": cfg["W"], "height": cfg["H"]}, "ensemble": {"realisations": cfg["R"][1]},
-                     "observe": {"profile": False}}, backend)
-    return [_row("rng", "Philox rounds", 10, float("nan"), 0.0, wall,
-                 extra={"note": "only Philox4x32-10 is offered; no cheaper variant to trade"})]
+    """Philox rounds (``run.rng``): the response width at the same size with 10 and 7 rounds.
+
+    The error is against the exact lattice width, so a generator whose numbers were
+    correlated enough to matter would show up as an error beyond the error bar; the
+    wall time shows what the three saved rounds buy on this backend.
+    """
+    rows = []
+    H, W, R = cfg["H"], cfg["W"], cfg["R"][-2]
+    exact = (2 ** 2 - 1) / 12 * (H - 1)
+    for name, rounds in (("philox4x32-10", 10), ("philox4x32-7", 7)):
+        res, wall = _run({"silo": {"width": W, "height": H}, "ensemble": {"realisations": R, "seed": 1},
+                          "observe": {"profile": False, "response": {"depths": [H], "samples": 0}},
+                          "run": {"precision": "float32", "rng": name}}, backend)
+        var, err_bar = _response_width(res, H)
+        rows.append(_row("rng", "Philox rounds", rounds, abs(var - exact) / exact, err_bar / exact, wall,
+                         extra={"rng": name, "realisations": R}))
+    return rows
 
 
 STUDIES = {"response_width": response_width, "tail": tail, "conservation": conservation,

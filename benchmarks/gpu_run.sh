@@ -4,30 +4,45 @@
 #   ../shared/gpu/pack pydantic==2.13.4 pydantic-core==2.46.4 annotated-types==0.7.0 typing-inspection==0.4.2 \
 #     tomli-w==1.2.0 dask==2026.11.0 distributed==2026.11.0 partd==1.4.2 locket==1.0.0 tblib==3.2.2 \
 #     zict==3.0.0 tornado==6.6.2 dask-cuda==26.10.0
-# then make the three staging calls it prints; the last one runs this script.
-# Everything it measures lands in $OUT (logs, JSON, markdown).  Usage:
-#   bash .gpu/stage 3 3 bash benchmarks/gpu_run.sh [smoke|bench|full]
+# then make the three staging calls it prints; the last one runs the first phase of this script,
+# and each later call on the warm machine (bash .gpu/stage 0 3 bash benchmarks/gpu_run.sh PHASE) the next.
+# Each phase fits the device tool's 10-minute call; everything it measures lands in $OUT.
+#   kernels   CUDA equivalence tests, then `python -m benchmarks kernels --size gpu` with the JAX/CuPy peers
+#   extra     tensorial kernel rows, the accuracy benchmark on the GPU, runner scaling, `run --gpus`
+#   validate  the validation suite at --full size, and the characteristics scheme on CUDA
 set -uo pipefail
-what=${1:-bench}
+what=${1:-kernels}
 export PYTHONUNBUFFERED=1 MPLBACKEND=Agg NCCL_NVLS_ENABLE=0
 mkdir -p "$OUT"
-{
-  nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv
-  python3 -c "import warp as wp, taichi as ti, grainstress; wp.init(); print('warp', wp.config.version, 'cuda devices', wp.get_cuda_device_count(), 'taichi', ti.__version__)"
-} > "$OUT/env.txt" 2>&1
+nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv > "$OUT/env.txt" 2>&1
+python3 -c "import warp as wp, taichi as ti, grainstress; wp.init(); print('warp', wp.config.version, 'cuda devices', wp.get_cuda_device_count(), 'taichi', ti.__version__)" >> "$OUT/env.txt" 2>&1
 cat "$OUT/env.txt"
-# CUDA equivalence against the NumPy reference (the kernels' own CUDA tests)
-GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 300 python3 -m pytest -q -p no:cacheprovider \
-  tests/kernels/test_warp_equivalence.py tests/characteristics/test_warp_matches_numpy.py 2>&1 | tail -30 | tee "$OUT/cuda_tests.txt"
-timeout 300 python3 -m pytest -q -p no:cacheprovider tests/kernels -m gpu 2>&1 | tail -20 | tee -a "$OUT/cuda_tests.txt"
-if [ "$what" = smoke ]; then
-  timeout 240 python3 -m benchmarks kernels --size gpu --backends warp,taichi --repeat 2 --out "$OUT" 2>&1 | tail -40
-  exit 0
-fi
-timeout 420 python3 -m benchmarks kernels --size gpu --repeat 3 --out "$OUT" 2>&1 | tee "$OUT/kernels.log" | tail -60
-if [ "$what" = full ]; then
-  timeout 300 python3 -m benchmarks accuracy --size gpu --out "$OUT" 2>&1 | tail -30
-  timeout 240 python3 -m benchmarks runner --gpu --backend warp --columns 32 --rows 256 --realisations 1048576 \
-    --batch 262144 --workers 1 --out "$OUT" 2>&1 | tail -12
-  timeout 240 python3 -m grainstress run default --gpus -o "$OUT/gpus.h5" --overwrite -q 2>&1 | tail -5
-fi
+tests() {  # the CUDA cases of the given test files, quiet
+  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout "$1" python3 -m pytest -q -p no:cacheprovider -x "${@:2}" 2>&1 | tail -15
+}
+case "$what" in
+kernels)
+  ls tests/kernels/test_*.py > "$OUT/test_files.txt"
+  tests 200 tests/kernels/test_warp_equivalence.py tests/kernels/test_taichi_cuda.py \
+    $(ls tests/kernels/test_warp_*features*.py tests/kernels/test_warp_tensorial*.py 2>/dev/null) \
+    | tee "$OUT/cuda_tests.txt"
+  timeout 380 python3 -m benchmarks kernels --size gpu --shapes narrow,narrow32,medium,wide --repeat 3 \
+    --max-slow-sites 5e7 --out "$OUT/kernels" 2>&1 | tee "$OUT/kernels.log" | tail -70
+  ;;
+extra)
+  timeout 200 python3 -m benchmarks kernels --size gpu --model tensorial --backends numpy,warp,taichi \
+    --repeat 3 --max-slow-sites 5e7 --out "$OUT/tensorial" 2>&1 | tee "$OUT/tensorial.log" | tail -30
+  timeout 200 python3 -m benchmarks accuracy --size gpu --out "$OUT/accuracy" 2>&1 | tail -30
+  timeout 90 python3 -m benchmarks runner --gpu --backend warp --columns 32 --rows 256 --realisations 1048576 \
+    --batch 262144 --workers 1 --precision float32 --out "$OUT/runner" 2>&1 | tail -12
+  timeout 90 python3 -m grainstress run default --gpus -o "$OUT/gpus.h5" --overwrite -q 2>&1 | tail -5
+  ;;
+validate)
+  tests 150 tests/characteristics/test_warp_matches_numpy.py $(ls tests/kernels/test_taichi_*tensorial*.py 2>/dev/null) \
+    | tee "$OUT/cuda_tests_2.txt"
+  timeout 400 python3 -m pytest -q -p no:cacheprovider --full tests/validation -m "slow or not slow" \
+    --durations=15 2>&1 | tail -40 | tee "$OUT/validation_full.txt"
+  ;;
+*)
+  echo "gpu_run.sh: unknown phase $what (kernels | extra | validate)"; exit 2 ;;
+esac

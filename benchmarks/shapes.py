@@ -4,7 +4,8 @@ SHAPES = {
     # size: {shape name: (silos, columns, rows)}
     "ci": {"narrow": (256, 32, 64), "wide": (1, 1 << 20, 4)},
     "cpu": {"narrow": (4096, 32, 256), "wide": (2, 1 << 20, 16)},
-    "gpu": {"narrow": (131072, 64, 1024), "wide": (4, 1 << 22, 512)},
+    "gpu": {"narrow": (131072, 64, 1024), "narrow32": (262144, 32, 1024), "medium": (4096, 1024, 1024),
+            "wide": (4, 1 << 22, 512)},
 }
 
 

@@ -5,7 +5,8 @@ import pytest
 
 from grainstress.kernels.numpy.prims import philox4x32_10, u01_f32, u01_f64
 from grainstress.kernels.numpy.rng import row_uniforms
-from grainstress.testing.kat import PHILOX4X32_10_KAT  # noqa: E402
+from grainstress.kernels.numpy.prims import PHILOX
+from grainstress.testing.kat import PHILOX4X32_7_KAT, PHILOX4X32_10_KAT  # noqa: E402
 
 KAT = PHILOX4X32_10_KAT  # Random123's kat_vectors (grainstress.testing.kat)
 
@@ -15,6 +16,22 @@ def test_philox4x32_10_known_answer_vectors(ctr, key, expected):
     args = [np.array([v], dtype=np.uint32) for v in ctr + key]
     out = tuple(int(w[0]) for w in philox4x32_10(*args))
     assert out == expected
+
+
+@pytest.mark.parametrize("ctr,key,expected", PHILOX4X32_7_KAT)
+def test_philox4x32_7_known_answer_vectors(ctr, key, expected):
+    # run.rng = "philox4x32-7": the 7-round vectors of the same kat_vectors file
+    args = [np.array([v], dtype=np.uint32) for v in ctr + key]
+    assert tuple(int(w[0]) for w in PHILOX["philox4x32-7"](*args)) == expected
+
+
+def test_rng_knob_changes_the_numbers_not_the_word_allocation():
+    z = lambda v: np.array([v], dtype=np.uint32)
+    u7 = row_uniforms(9, np.array([3]), 5, 8, 0, 0, "float32", rng="philox4x32-7")
+    u10 = row_uniforms(9, np.array([3]), 5, 8, 0, 0, "float32")
+    w = PHILOX["philox4x32-7"](z(1), z(5), z(0), z(0), z(9), z(3))
+    assert u7[0, 4:].tolist() == [float(u01_f32(x)[0]) for x in w]
+    assert not np.array_equal(u7, u10)
 
 
 def test_u01_maps_are_exact_and_open_interval():

@@ -60,6 +60,11 @@ BAD = [
     ("batch-not-auto", with_(ensemble__batch="big"),
      "ensemble.batch: must be 'auto' or an integer in [1, 16777216], got 'big'"),
     ("precision", with_(run__precision="float16"), "run.precision: must be one of 'float32' or 'float64', got 'float16'"),
+    ("rng-unknown", with_(run__rng="mt19937"),
+     "run.rng: must be one of 'philox4x32-10' or 'philox4x32-7', got 'mt19937'"),
+    ("rng-7-q-only", with_(model={"kind": "three_leg", "p": 0.5}, run__rng="philox4x32-7"),
+     "run.rng: 'philox4x32-7' is offered for model.kind = 'q' only so far; use 'philox4x32-10' for "
+     "model.kind = 'three_leg'"),
     ("realisations-missing", {"silo": {"width": 8, "height": 4}}, "ensemble: is required"),
     ("outflow-needs-open", with_(observe__outflow=True),
      "observe.outflow: needs silo.boundary = 'open' or 'absorbing' ('periodic' sides lose nothing)"),

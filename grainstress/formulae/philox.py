@@ -9,6 +9,12 @@ so a random number depends only on (seed, realisation, row, column, draw),
 never on batch size, thread order or worker count.  One call yields four
 32-bit words; see :mod:`grainstress.formulae.uniform` for how they are spent.
 
+Two round counts are offered (scene key ``run.rng``): ten, Random123's
+default, and seven, the fewest rounds for which Salmon et al. (Table 2)
+found Philox4x32 "Crush-resistant" (it passes TestU01's BigCrush); ten
+keeps their safety margin of three rounds.  Seven rounds cost 30 % fewer
+multiplies; the accuracy benchmark's ``rng`` study shows what that buys.
+
 Free names: ``u32``, ``u64`` (unsigned casts that wrap modulo 2^32 / 2^64).
 """
 
@@ -67,3 +73,33 @@ def philox4x32_10(c0, c1, c2, c3, k0, k1):
     k1 = k1 + w1
     c0, c1, c2, c3 = philox_round(c0, c1, c2, c3, k0, k1)
     return c0, c1, c2, c3
+
+
+def philox4x32_7(c0, c1, c2, c3, k0, k1):
+    """Seven rounds (Random123 ``philox4x32_R(7, ...)``), the same key schedule; unrolled by hand."""
+    w0 = u32(PHILOX_W0)
+    w1 = u32(PHILOX_W1)
+    c0, c1, c2, c3 = philox_round(c0, c1, c2, c3, k0, k1)
+    k0 = k0 + w0
+    k1 = k1 + w1
+    c0, c1, c2, c3 = philox_round(c0, c1, c2, c3, k0, k1)
+    k0 = k0 + w0
+    k1 = k1 + w1
+    c0, c1, c2, c3 = philox_round(c0, c1, c2, c3, k0, k1)
+    k0 = k0 + w0
+    k1 = k1 + w1
+    c0, c1, c2, c3 = philox_round(c0, c1, c2, c3, k0, k1)
+    k0 = k0 + w0
+    k1 = k1 + w1
+    c0, c1, c2, c3 = philox_round(c0, c1, c2, c3, k0, k1)
+    k0 = k0 + w0
+    k1 = k1 + w1
+    c0, c1, c2, c3 = philox_round(c0, c1, c2, c3, k0, k1)
+    k0 = k0 + w0
+    k1 = k1 + w1
+    c0, c1, c2, c3 = philox_round(c0, c1, c2, c3, k0, k1)
+    return c0, c1, c2, c3
+
+
+# run.rng -> the name of its function here (every backend binds both)
+GENERATORS = {"philox4x32-10": "philox4x32_10", "philox4x32-7": "philox4x32_7"}

@@ -44,7 +44,7 @@ def base_effects(plan) -> list[str]:
             f"precision={plan.precision}",
             f"gravity={'on' if plan.grain_weight else 'off'}",
             f"overload={plan.overload[0]}",
-            f"rng={'philox4x32-10' if plan.uses_rng else 'none'}"]
+            f"rng={plan.rng if plan.uses_rng else 'none'}"]
 
 
 @dataclass(frozen=True)
@@ -60,6 +60,7 @@ class ObservedPlan:
     grain_weight: float
     overload: tuple            # see :func:`overload_tuple`
     seed: int
+    rng: str                   # run.rng: "philox4x32-10" | "philox4x32-7"
     profile: bool
     hist_depths: tuple[int, ...]
     hist_bins: int
@@ -82,7 +83,7 @@ def observed_fields(scene) -> dict:
     return dict(
         width=scene.silo.width, height=scene.silo.height, precision=scene.run.precision,
         grain_weight=float(scene.load.grain_weight), overload=overload_tuple(scene.load),
-        seed=scene.ensemble.seed, profile=obs.profile,
+        seed=scene.ensemble.seed, rng=scene.run.rng, profile=obs.profile,
         hist_depths=tuple(obs.depths) if hist else (),
         hist_bins=hist.bins if hist else 0,
         hist_umax=hist.u_max if hist else 0.0,

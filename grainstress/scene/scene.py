@@ -133,6 +133,9 @@ def _cross_checks(s: Scene):
         yield from characteristics_checks(s)
     else:
         yield from tensorial_checks(s)
+    if s.run.rng != "philox4x32-10" and s.model.kind != "q":
+        yield (f"run.rng: {s.run.rng!r} is offered for model.kind = 'q' only so far; "
+               f"use 'philox4x32-10' for model.kind = {s.model.kind!r}")
     ov = s.load.overload
     if ov.kind == "point" and ov.column >= W:
         yield f"load.overload.column: must be in [0, {W - 1}] (silo.width = {W}), got {ov.column}"

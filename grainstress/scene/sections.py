@@ -197,8 +197,14 @@ class Observe(Section):
 
 
 class Run(Section):
-    """Where and how to run: backend, device and floating-point precision."""
+    """Where and how to run: backend, device, floating-point precision and random generator.
+
+    ``rng``: Philox4x32 with 10 rounds (Random123's default) or 7 (the fewest
+    that pass BigCrush; 30 % fewer multiplies).  The counters and the word ->
+    float maps are the same, so only the random numbers themselves differ.
+    """
 
     backend: Literal["auto", "numpy", "warp", "taichi"] = "auto"
     device: Literal["auto", "cpu", "cuda"] = "auto"
     precision: Literal["float32", "float64"] = "float64"
+    rng: Literal["philox4x32-10", "philox4x32-7"] = "philox4x32-10"

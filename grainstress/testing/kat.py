@@ -1,4 +1,4 @@
-"""Random123's published known-answer vectors for Philox4x32-10 (kat_vectors), shared by
+"""Random123's published known-answer vectors for Philox4x32-10 and -7 (kat_vectors), shared by
 the tests of every backend: (counter, key, output), each a tuple of uint32 words."""
 
 PHILOX4X32_10_KAT = [
@@ -9,3 +9,13 @@ PHILOX4X32_10_KAT = [
     ((0x243F6A88, 0x85A308D3, 0x13198A2E, 0x03707344), (0xA4093822, 0x299F31D0),
      (0xD16CFE09, 0x94FDCCEB, 0x5001E420, 0x24126EA1)),
 ]
+
+PHILOX4X32_7_KAT = [
+    ((0x00000000, 0x00000000, 0x00000000, 0x00000000), (0x00000000, 0x00000000),
+     (0x5F6FB709, 0x0D893F64, 0x4F121F81, 0x4F730A48)),
+    ((0xFFFFFFFF, 0xFFFFFFFF, 0xFFFFFFFF, 0xFFFFFFFF), (0xFFFFFFFF, 0xFFFFFFFF),
+     (0x5207DDC2, 0x45165E59, 0x4D8EE751, 0x8C52F662)),
+    ((0x243F6A88, 0x85A308D3, 0x13198A2E, 0x03707344), (0xA4093822, 0x299F31D0),
+     (0x4DFCCABA, 0x190A87F0, 0xC47362BA, 0xB6B5242A)),
+]
+"""The 7-round vectors of the same file (``run.rng = "philox4x32-7"``)."""

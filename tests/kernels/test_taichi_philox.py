@@ -10,20 +10,20 @@ from grainstress.kernels.numpy.rng import row_uniforms  # noqa: E402
 from grainstress.kernels.taichi import runtime  # noqa: E402
 from grainstress.kernels.taichi.draws import make_draws  # noqa: E402
 from grainstress.kernels.taichi.prims import physics  # noqa: E402
-from grainstress.testing.kat import PHILOX4X32_10_KAT  # noqa: E402
+from grainstress.testing.kat import PHILOX4X32_7_KAT, PHILOX4X32_10_KAT  # noqa: E402
 
 KAT = PHILOX4X32_10_KAT  # Random123's kat_vectors (grainstress.testing.kat)
 
 
-def test_taichi_philox4x32_10_known_answer_vectors():
+@pytest.mark.parametrize("name,KAT", [("philox4x32_10", KAT), ("philox4x32_7", PHILOX4X32_7_KAT)])
+def test_taichi_philox4x32_known_answer_vectors(name, KAT):
     runtime.ensure("cpu")
-    F = physics("float64")
+    philox = getattr(physics("float64"), name)
 
     @ti.kernel
     def kat(args: ti.types.ndarray(dtype=ti.u32, ndim=2), out: ti.types.ndarray(dtype=ti.u32, ndim=2)):
         for i in range(args.shape[0]):
-            w0, w1, w2, w3 = F.philox4x32_10(args[i, 0], args[i, 1], args[i, 2], args[i, 3], args[i, 4],
-                                             args[i, 5])
+            w0, w1, w2, w3 = philox(args[i, 0], args[i, 1], args[i, 2], args[i, 3], args[i, 4], args[i, 5])
             out[i, 0] = w0
             out[i, 1] = w1
             out[i, 2] = w2

@@ -7,7 +7,7 @@ wp = pytest.importorskip("warp")
 
 from grainstress.kernels.numpy.prims import u01_f32, u01_f64  # noqa: E402
 from grainstress.kernels.warp.prims import F  # noqa: E402
-from grainstress.testing.kat import PHILOX4X32_10_KAT  # noqa: E402
+from grainstress.testing.kat import PHILOX4X32_7_KAT, PHILOX4X32_10_KAT  # noqa: E402
 
 KAT = PHILOX4X32_10_KAT  # Random123's kat_vectors (grainstress.testing.kat)
 
@@ -44,3 +44,23 @@ def test_warp_philox4x32_10_known_answer_vectors_and_uniforms():
     assert [tuple(int(w) for w in row) for row in words] == [e for _, _, e in KAT]
     assert (u32.numpy() == u01_f32(words)).all()
     assert (u64.numpy() == u01_f64(words[:, 0::2], words[:, 1::2])).all()
+
+
+philox7 = F["float64"].philox4x32_7
+
+
+@wp.kernel(enable_backward=False, module="unique")
+def _philox7_kernel(args: wp.array2d(dtype=wp.uint32), out: wp.array2d(dtype=wp.uint32)):
+    i = wp.tid()
+    w0, w1, w2, w3 = philox7(args[i, 0], args[i, 1], args[i, 2], args[i, 3], args[i, 4], args[i, 5])
+    out[i, 0] = w0
+    out[i, 1] = w1
+    out[i, 2] = w2
+    out[i, 3] = w3
+
+
+def test_warp_philox4x32_7_known_answer_vectors():
+    args = np.array([c + k for c, k, _ in PHILOX4X32_7_KAT], dtype=np.uint32)
+    out = wp.zeros((3, 4), dtype=wp.uint32, device="cpu")
+    wp.launch(_philox7_kernel, dim=3, inputs=[wp.array(args, dtype=wp.uint32, device="cpu"), out], device="cpu")
+    assert [tuple(int(w) for w in row) for row in out.numpy()] == [e for _, _, e in PHILOX4X32_7_KAT]

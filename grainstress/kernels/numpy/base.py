@@ -24,7 +24,7 @@ class ReferenceKernel:
     def _uniforms(self, rs, row, draw, stream, width=None):
         self.rng_calls += 1
         p = self.plan
-        return row_uniforms(p.seed, rs, row, p.width if width is None else width, draw, stream, p.precision)
+        return row_uniforms(p.seed, rs, row, p.width if width is None else width, draw, stream, p.precision, p.rng)
 
     def loaded_top(self, rs: np.ndarray, body) -> np.ndarray:
         """Vertical force of the top row: ``body`` (width,) + the overload.  Shape (B, W), C order

@@ -36,5 +36,7 @@ def namespace(precision: str = "float64") -> dict:
 F64 = bind_modules([philox, uniform], namespace("float64"))
 F32 = bind_modules([philox, uniform], namespace("float32"))
 philox4x32_10 = F64.philox4x32_10
+# run.rng -> the generator (integer-only, the same for both precisions)
+PHILOX = {name: getattr(F64, fn) for name, fn in philox.GENERATORS.items()}
 u01_f32 = F32.u01_f32
 u01_f64 = F64.u01_f64

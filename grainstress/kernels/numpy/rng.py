@@ -7,12 +7,14 @@ from __future__ import annotations
 import numpy as np
 
 from ...formulae.uniform import COLUMNS_PER_CALL
-from .prims import philox4x32_10, u01_f32, u01_f64
+from .prims import PHILOX, u01_f32, u01_f64
 
 
 def row_uniforms(seed: int, realisations: np.ndarray, row: int, width: int, draw: int,
-                 stream: int, precision: str) -> np.ndarray:
+                 stream: int, precision: str, rng: str = "philox4x32-10") -> np.ndarray:
     """Uniform draws u(seed, r, row, i, draw, stream) for r in ``realisations``, i < width.
+
+    ``rng``: the generator (``run.rng``, :data:`grainstress.formulae.philox.GENERATORS`).
 
     Returns an array of shape (len(realisations), width) in ``precision``.
     """
@@ -26,7 +28,7 @@ def row_uniforms(seed: int, realisations: np.ndarray, row: int, width: int, draw
     c3 = np.full(shape, stream, dtype=np.uint32)
     k0 = np.full(shape, seed, dtype=np.uint32)
     k1 = np.broadcast_to(r, shape)
-    words = np.stack(philox4x32_10(c0, c1, c2, c3, k0, k1), axis=-1)  # (B, nblk, 4)
+    words = np.stack(PHILOX[rng](c0, c1, c2, c3, k0, k1), axis=-1)  # (B, nblk, 4)
     if precision == "float32":
         u = u01_f32(words).reshape(shape[0], nblk * 4)
     else:

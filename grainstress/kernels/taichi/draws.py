@@ -11,12 +11,17 @@ from __future__ import annotations
 
 import taichi as ti
 
+from ...formulae.philox import GENERATORS
 from .prims import physics, real_type
 
 
-def make_draws(precision: str, n_draws: int, stream: int):
-    """``ti.func(seed, r, t, blk) -> Matrix(K, max(n_draws, 1))``: u[lane, d] on (0, 1)."""
+def make_draws(precision: str, n_draws: int, stream: int, rng: str = "philox4x32-10"):
+    """``ti.func(seed, r, t, blk) -> Matrix(K, max(n_draws, 1))``: u[lane, d] on (0, 1).
+
+    ``rng``: the generator (``run.rng``); only its rounds are compiled.
+    """
     F = physics(precision)
+    philox = getattr(F, GENERATORS[rng])
     real = real_type(precision)
     K = 4 if precision == "float32" else 2
     width = max(n_draws, 1)
@@ -25,8 +30,7 @@ def make_draws(precision: str, n_draws: int, stream: int):
     def draws(seed, r, t, blk):
         u = ti.Matrix.zero(real, K, width)
         for d in ti.static(range(n_draws)):
-            x0, x1, x2, x3 = F.philox4x32_10(ti.u32(blk), ti.u32(t), ti.u32(d), ti.u32(stream),
-                                             seed, ti.u32(r))
+            x0, x1, x2, x3 = philox(ti.u32(blk), ti.u32(t), ti.u32(d), ti.u32(stream), seed, ti.u32(r))
             if ti.static(K == 4):
                 u[0, d] = F.u01_f32(x0)
                 u[1, d] = F.u01_f32(x1)

@@ -13,6 +13,7 @@ from functools import lru_cache
 
 import warp as wp
 
+from ...formulae.philox import GENERATORS
 from .prims import F, REAL
 
 
@@ -23,10 +24,14 @@ def words_type(draws: int):
 
 
 @lru_cache(maxsize=None)
-def loader(draws: int):
-    """``load(seed, r, blk, row, stream)``: the Philox words of draws 0..draws-1 for one block."""
+def loader(draws: int, rng: str = "philox4x32-10"):
+    """``load(seed, r, blk, row, stream)``: the Philox words of draws 0..draws-1 for one block.
+
+    ``rng``: the generator (``run.rng``), a closure constant, so only its rounds are compiled.
+    """
     WM = words_type(draws)
-    philox = F["float64"].philox4x32_10   # integer-only: the same for both precisions
+    # integer-only: the same for both precisions
+    philox = getattr(F["float64"], GENERATORS[rng])
 
     @wp.func
     def load(seed: wp.uint32, r: wp.uint32, blk: int, row: int, stream: int):

@@ -65,7 +65,7 @@ def row_function(spec: Spec, parity: int):
     AV = site.acc_type(spec)
     VW = vector_type(spec)
     RM, TV, push, gather = strip._ring(spec)
-    load_words = philox.loader(D)
+    load_words = philox.loader(D, spec.rng)
     WM = philox.words_type(D)
     q_of = family.fractions(spec.family, spec.precision, D)
     split = family.amounts(N, spec.precision)
