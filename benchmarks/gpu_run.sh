@@ -7,9 +7,10 @@
 # then make the three staging calls it prints; the last one runs the first phase of this script,
 # and each later call on the warm machine (bash .gpu/stage 0 3 bash benchmarks/gpu_run.sh PHASE) the next.
 # Each phase fits the device tool's 10-minute call; everything it measures lands in $OUT.
-#   kernels   CUDA equivalence tests, then `python -m benchmarks kernels --size gpu` with the JAX/CuPy peers
-#   extra     tensorial kernel rows, the accuracy benchmark on the GPU, runner scaling, `run --gpus`
-#   validate  the validation suite at --full size, and the characteristics scheme on CUDA
+#   kernels   CUDA equivalence of the register schemes, then `python -m benchmarks kernels --size gpu`
+#             on the narrow shapes with the JAX/CuPy peers
+#   kernels2  the same on the 1024-column and 2^22-column shapes, and the tensorial kernels
+#   extra     accuracy on the GPU, runner end to end, `run --gpus`, the other CUDA tests, validation --full
 set -uo pipefail
 what=${1:-kernels}
 export PYTHONUNBUFFERED=1 MPLBACKEND=Agg NCCL_NVLS_ENABLE=0
@@ -20,29 +21,31 @@ cat "$OUT/env.txt"
 tests() {  # the CUDA cases of the given test files, quiet
   GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout "$1" python3 -m pytest -q -p no:cacheprovider -x "${@:2}" 2>&1 | tail -15
 }
+bench() {  # python -m benchmarks kernels on the GPU: SECONDS OUTDIR ARGS...
+  timeout "$1" python3 -m benchmarks kernels --size gpu --repeat 3 --devices cuda --max-slow-sites 5e7 \
+    --out "$OUT/$2" "${@:3}" 2>&1 | tee "$OUT/$2.log" | grep -v "^|" | tail -40
+}
 case "$what" in
-kernels)
-  ls tests/kernels/test_*.py > "$OUT/test_files.txt"
-  tests 200 tests/kernels/test_warp_equivalence.py tests/kernels/test_taichi_cuda.py \
-    $(ls tests/kernels/test_warp_*features*.py tests/kernels/test_warp_tensorial*.py 2>/dev/null) \
-    | tee "$OUT/cuda_tests.txt"
-  timeout 380 python3 -m benchmarks kernels --size gpu --shapes narrow,narrow32,medium,wide --repeat 3 \
-    --max-slow-sites 5e7 --out "$OUT/kernels" 2>&1 | tee "$OUT/kernels.log" | tail -70
+kernels)  # the CUDA cases of the register schemes, then the narrow shapes with every peer
+  tests 170 tests/kernels/test_warp_equivalence.py -k "reg or tile or philox7" | tee "$OUT/cuda_tests.txt"
+  bench 380 kernels_narrow --shapes narrow,narrow32 --schemes sweep,philox4x32-7
   ;;
-extra)
+kernels2)  # the 1024-column and 2^22-column shapes, and the tensorial kernels
+  bench 330 kernels_wide --shapes medium,wide --schemes sweep,rows,philox4x32-7
   timeout 200 python3 -m benchmarks kernels --size gpu --model tensorial --backends numpy,warp,taichi \
-    --repeat 3 --max-slow-sites 5e7 --out "$OUT/tensorial" 2>&1 | tee "$OUT/tensorial.log" | tail -30
-  timeout 200 python3 -m benchmarks accuracy --size gpu --out "$OUT/accuracy" 2>&1 | tail -30
-  timeout 90 python3 -m benchmarks runner --gpu --backend warp --columns 32 --rows 256 --realisations 1048576 \
-    --batch 262144 --workers 1 --precision float32 --out "$OUT/runner" 2>&1 | tail -12
-  timeout 90 python3 -m grainstress run default --gpus -o "$OUT/gpus.h5" --overwrite -q 2>&1 | tail -5
+    --repeat 3 --max-slow-sites 5e7 --devices cuda --out "$OUT/tensorial" 2>&1 | tee "$OUT/tensorial.log" | tail -30
   ;;
-validate)
-  tests 150 tests/characteristics/test_warp_matches_numpy.py $(ls tests/kernels/test_taichi_*tensorial*.py 2>/dev/null) \
-    | tee "$OUT/cuda_tests_2.txt"
-  timeout 400 python3 -m pytest -q -p no:cacheprovider --full tests/validation -m "slow or not slow" \
+extra)  # accuracy on the GPU, runner end to end, --gpus, the remaining CUDA tests, validation --full
+  timeout 150 python3 -m benchmarks accuracy --size gpu --out "$OUT/accuracy" 2>&1 | tail -30
+  timeout 60 python3 -m benchmarks runner --gpu --backend warp --columns 32 --rows 256 --realisations 1048576 \
+    --batch 262144 --workers 1 --precision float32 --out "$OUT/runner" 2>&1 | tail -12
+  timeout 60 python3 -m grainstress run default --gpus -o "$OUT/gpus.h5" --overwrite -q 2>&1 | tail -5
+  tests 120 tests/kernels/test_warp_equivalence.py tests/kernels/test_taichi_cuda.py \
+    tests/characteristics/test_warp_matches_numpy.py \
+    $(ls tests/kernels/test_warp_*features*.py tests/kernels/test_*tensorial*.py 2>/dev/null) | tee "$OUT/cuda_tests_2.txt"
+  timeout 180 python3 -m pytest -q -p no:cacheprovider --full tests/validation -m "slow or not slow" \
     --durations=15 2>&1 | tail -40 | tee "$OUT/validation_full.txt"
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (kernels | extra | validate)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (kernels | kernels2 | extra)"; exit 2 ;;
 esac

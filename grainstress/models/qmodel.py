@@ -96,7 +96,7 @@ class QPlan(ObservedPlan):
     corr_max_lag: int
     outflow: bool
     fields: bool
-    # section 2.5 geometry and texture (numpy reference only for now; see ``features``)
+    # section 2.5 geometry and texture (every backend; see ``features`` and registry.Q_FEATURES)
     boundary: str = "periodic"          # periodic | open | reflecting | absorbing
     pile_c: float = 0.0                 # pile edge speed in columns per row (0: no pile)
     pile_cap: int = 0
@@ -114,7 +114,11 @@ class QPlan(ObservedPlan):
         return self.family.draws > 0 or self.overload[0] == "random" or self.bias_noise > 0
 
     def features(self) -> set[str]:
-        """Optional effects a backend must implement to run this plan (empty: the core model)."""
+        """Optional effects a backend must implement to run this plan (empty: the core model).
+
+        ``absorbing`` walls are not listed: they are open sides whose outflow is observed.
+        The backends that implement each effect: ``kernels.registry.Q_FEATURES``.
+        """
         out = set()
         if self.boundary == "reflecting":
             out.add("reflecting walls")

@@ -294,3 +294,14 @@ def test_taichi_kernels_are_cached_on_the_plan_not_on_the_seed():
     assert tprog.program(a, "cpu", "sweep") is tprog.program(b, "cpu", "sweep")
     ra, rb = QKernel(a, "cpu").run_batch(0, 32), QKernel(b, "cpu").run_batch(0, 32)
     assert not np.array_equal(ra.granules[0]["profile"].m2, rb.granules[0]["profile"].m2)
+
+
+def test_taichi_philox7_matches_numpy_and_draws_other_numbers():
+    # run.rng = "philox4x32-7": the same counters and word maps with seven rounds; float32 N = 2 uniform
+    # has no log/exp, so the state is the reference's IEEE arithmetic (1e-12 from the statistics sums)
+    sc = scene(24, 12, 2, {"family": "uniform"}, precision="float32", realisations=70,
+               overload={"kind": "random", "A0": 0.3, "mean": 1.0}).replace(**{"run.rng": "philox4x32-7"})
+    ref, out = run_both(sc)
+    check(ref, out, 24, 1e-12)
+    ten = grainstress.run(sc.replace(**{"run.rng": "philox4x32-10"})).dataset
+    assert not np.array_equal(ten["profile_m2"].values, ref["profile_m2"].values)

@@ -8,7 +8,9 @@ four top overloads, float32 and float64, both kernel schemes (``sweep``:
 a thread per realisation; ``rows``: a thread per strip of columns, forced here on
 narrow silos with tiny strips and short row chunks so that halos, wrapped Philox
 blocks and chunk boundaries all occur; ``reg``: ``sweep`` with the row in
-registers, what narrow silos run by default), and batches that do not divide the ensemble.
+registers, what narrow silos run by default; ``tile``: ``rows`` with T rows per
+launch from a window in registers, what wide silos run by default, which must
+also give the bits of ``rows``), and batches that do not divide the ensemble.
 
 Tolerances (|warp - numpy| <= atol + rtol·|numpy|, element-wise):
 
@@ -49,6 +51,7 @@ DEVICE = os.environ.get("GRAINSTRESS_WARP_TEST_DEVICE", "cpu")
 import grainstress  # noqa: E402
 from grainstress.kernels.registry import make_kernel  # noqa: E402
 from grainstress.kernels.warp import qmodel as wq  # noqa: E402
+from grainstress.kernels.warp import tile  # noqa: E402
 from grainstress.models.qmodel import plan_from_scene  # noqa: E402
 from grainstress.testing.equivalence import assert_equivalent  # noqa: E402
 
@@ -92,7 +95,7 @@ def tolerances(ref, width: int, rtol: float) -> dict:
 def run_both(sc, monkeypatch, scheme="reg", strip_calls=2, chunk=None):
     if scheme == "sweep":
         monkeypatch.setattr(wq.QKernel, "use_registers", False)
-    if scheme == "rows":
+    if scheme in ("rows", "tile"):
         monkeypatch.setattr(wq.QKernel, "sweep_max_width", 0)
         monkeypatch.setattr(wq.QKernel, "rows_strip_calls", strip_calls)
     if chunk:
@@ -233,3 +236,57 @@ def test_warp_f32_rows_open_N2_arching_uniform_matches_numpy(monkeypatch):
                fields=True)
     ref, out = run_both(sc, monkeypatch, scheme="rows", strip_calls=2, chunk=6)
     check(ref, out, 20, 1e-12)
+
+
+@pytest.mark.parametrize("scheme", ["reg", "tile"])
+def test_warp_philox7_matches_numpy_and_draws_other_numbers(monkeypatch, scheme):
+    # run.rng = "philox4x32-7": same counters and word maps, seven rounds; float32 N = 2 uniform has no
+    # log/exp, so the arithmetic is exact IEEE in the reference's order (1e-12 from the statistics sums)
+    sc = scene(24, 12, 2, {"family": "uniform"}, precision="float32", realisations=70, batch=64,
+               overload={"kind": "random", "A0": 0.3, "mean": 1.0}).replace(**{"run.rng": "philox4x32-7"})
+    ref, out = run_both(sc, monkeypatch, scheme, strip_calls=2)
+    check(ref, out, 24, 1e-12)
+    ten = grainstress.run(sc.replace(**{"run.rng": "philox4x32-10"})).dataset
+    assert not np.array_equal(ten["profile_m2"].values, ref["profile_m2"].values)
+
+
+
+# -- TILE: T rows per launch from a window in registers (kernels/warp/tile.py) ----------------------
+
+def tile_vs_rows(sc, monkeypatch, strip_calls, chunk=None):
+    """The TILE run, checked against NumPy by the caller, and the ROWS run of the same strips."""
+    ref, out = run_both(sc, monkeypatch, "tile", strip_calls=strip_calls, chunk=chunk)
+    monkeypatch.setattr(wq.QKernel, "use_registers", False)
+    rows = grainstress.run(sc.replace(**{"run.backend": "warp", "run.device": DEVICE})).dataset
+    return ref, out, rows
+
+
+@pytest.mark.parametrize("boundary", ["periodic", "open"])
+def test_warp_tile_f64_N3_matches_numpy_and_rows_bit_for_bit(monkeypatch, boundary):
+    # S = 8 columns, T = 3 rows per launch (halos of 4 = the light cone of N = 3 over 3 rows), chunks of 5
+    # rows (launches of 3 + 1 + 1: every launch an odd number of rows); random overload, response, outflow
+    sc = scene(48, 17, 3, {"family": "bounded", "q_max": 0.6}, boundary=boundary, realisations=40, batch=32,
+               overload={"kind": "random", "A0": 0.5, "mean": 1.0})
+    ref, out, rows = tile_vs_rows(sc, monkeypatch, strip_calls=4, chunk=5)
+    check(ref, out, 48, 1e-12)
+    # the same per-strip sums in the same order as ROWS: the same bits
+    assert_equivalent(rows, out, rtol=0.0, atol=0.0)
+
+
+def test_warp_tile_f32_N2_fifteen_rows_per_launch_matches_numpy(monkeypatch):
+    # the production geometry: S = 64, T = 15, halos 8 + 8; open sides (outflow), N = 2 binary
+    # (no log/exp: exact IEEE arithmetic in the reference's order)
+    sc = scene(128, 40, 2, {"family": "binary"}, boundary="open", precision="float32", realisations=40,
+               batch=32, response=False)
+    ref, out, rows = tile_vs_rows(sc, monkeypatch, strip_calls=16)
+    assert tile.geometry("float32", 128, 2, False, 64) == tile.Geometry(S=64, T=15, hL=8, hR=8)
+    check(ref, out, 128, 1e-12)
+    assert_equivalent(rows, out, rtol=0.0, atol=0.0)
+
+
+def test_warp_tile_f32_periodic_N5_power_within_log_rounding(monkeypatch):
+    # N = 5: the cone grows by 2 columns per side and row, so T drops to 1 for S = 16 (halos 4 + 4)
+    sc = scene(32, 12, 5, {"family": "power", "gamma": 1.5}, precision="float32", realisations=40, batch=32)
+    ref, out, rows = tile_vs_rows(sc, monkeypatch, strip_calls=4)
+    check(ref, out, 32, rtol_f32(5, 12), moved=2)
+    assert_equivalent(rows, out, rtol=0.0, atol=0.0)

@@ -29,9 +29,16 @@ def test_pile_and_wall_bad_input(extra, message):
     assert any(message in p for p in info.value.problems), info.value.problems
 
 
-def test_gpu_backends_refuse_what_they_do_not_implement():
-    s = grainstress.Scene.from_dict({**BASE, "pile": {"slope_deg": 45}, "run": {"backend": "warp"}})
-    from grainstress.kernels.registry import resolve
-    with pytest.raises(ValueError, match="does not implement sandpile"):
-        resolve(s)
-    assert resolve(s.replace(**{"run.backend": "auto"})) == ("numpy", "cpu")
+def test_gpu_backends_take_pile_scenes_and_refuse_only_what_they_lack(monkeypatch):
+    from grainstress.kernels import registry
+    s = grainstress.Scene.from_dict({**BASE, "pile": {"slope_deg": 45}, "run": {"backend": "warp", "device": "cpu"}})
+    plain = grainstress.Scene.from_dict({**BASE, "run": {"backend": "auto"}})
+    assert registry.resolve(s) == ("warp", "cpu")
+    # auto chooses for a pile what it chooses for a plain scene
+    assert registry.resolve(s.replace(**{"run.backend": "auto", "run.device": "auto"})) == registry.resolve(plain)
+    # a backend without the effect is refused, naming the scene key, and auto passes it over
+    monkeypatch.setitem(registry.Q_FEATURES, "warp", set())
+    with pytest.raises(ValueError, match="'warp' does not implement pile; use one of numpy, taichi"):
+        registry.resolve(s)
+    monkeypatch.setattr(registry, "cuda_present", lambda: True)
+    assert registry.resolve(s.replace(**{"run.backend": "auto", "run.device": "auto"})) == ("taichi", "cuda")

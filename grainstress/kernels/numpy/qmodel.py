@@ -11,14 +11,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ...formulae import lattice, qsplit
+from ...formulae import lattice, pile, qsplit
 from ...formulae.bind import bind_modules
 from ...models.qmodel import STREAM_Q, QFamily, QPlan
 from .base import ReferenceKernel
 from .observe import RowObservers
 from .prims import namespace
 
-_F = {p: bind_modules([qsplit], namespace(p)) for p in ("float32", "float64")}
+_F = {p: bind_modules([qsplit, pile], {**namespace(p), "absolute": np.abs}) for p in ("float32", "float64")}
+_G = _F["float64"]   # the pile geometry is float64 on every precision (formulae/pile.py)
 
 
 @dataclass
@@ -54,15 +55,15 @@ class QKernel(ReferenceKernel):
     def x_phys(self, t: int) -> np.ndarray:
         """x of every column of row t relative to the pile (or bias) axis, in columns."""
         p = self.plan
-        return np.arange(p.width) + lattice.row_shift(p.legs, t) - p.pile_center
+        return _G.pile_x(np.arange(p.width), lattice.row_shift(p.legs, t), p.pile_center)
 
     def body(self, t: int) -> np.ndarray:
         """Grain weight of every column of row t: w_g, or w_g inside the pile and 0 outside."""
         p, real = self.plan, self.real
         if not p.pile_c:
             return np.full(p.width, p.grain_weight, dtype=real)
-        inside = np.abs(self.x_phys(t)) <= p.pile_c * (t + p.pile_cap) + 1e-9
-        return np.where(inside, real(p.grain_weight), real(0.0))
+        inside = _G.inside_pile(self.x_phys(t), p.pile_c, t, p.pile_cap)
+        return self.F.pile_body(inside, real(p.grain_weight))
 
     # -- fractions q_k of every grain of a row --------------------------------
     def fractions(self, rs: np.ndarray, t: int) -> list:
@@ -73,12 +74,12 @@ class QKernel(ReferenceKernel):
 
     def _biased(self, rs, t):
         """Edwards' model (eq. ``epe``): q_0 = (1 - v)/2, v = V0 sign(x) + noise (2u - 1)."""
-        p, real = self.plan, self.real
-        v = real(p.bias_v0) * np.sign(self.x_phys(t)).astype(real)[None, :]
+        p, real, F = self.plan, self.real, self.F
+        v = F.bias_drift(real(p.bias_v0), _G.sign(self.x_phys(t)).astype(real)[None, :])
         if p.bias_noise:
             u = self._uniforms(rs, t, 0, STREAM_Q)
-            v = v + real(p.bias_noise) * (real(2.0) * u - real(1.0))
-        return [real(0.5) * (real(1.0) - v) * np.ones((len(rs), 1), dtype=real)]
+            v = F.bias_noisy(v, real(p.bias_noise), u)
+        return [F.bias_fraction(v) * np.ones((len(rs), 1), dtype=real)]
 
     def _fractions(self, fam: QFamily, rs, t, d0):
         F, real, N = self.F, self.real, fam.legs
@@ -142,13 +143,13 @@ class QKernel(ReferenceKernel):
             elif off > 0:
                 new[:, off:] += Tk[:, :W - off]
                 if reflect:
-                    new[:, W - 1] += Tk[:, W - off:].sum(axis=1)
+                    new[:, W - 1] = self.F.reflected(new[:, W - 1], Tk[:, W - off:].sum(axis=1))
                 else:
                     lost[:, 1] += Tk[:, W - off:].sum(axis=1, dtype=np.float64)
             elif off < 0:
                 new[:, :off] += Tk[:, -off:]
                 if reflect:
-                    new[:, 0] += Tk[:, :-off].sum(axis=1)
+                    new[:, 0] = self.F.reflected(new[:, 0], Tk[:, :-off].sum(axis=1))
                 else:
                     lost[:, 0] += Tk[:, :-off].sum(axis=1, dtype=np.float64)
             else:

@@ -37,6 +37,7 @@ class Buffers:
         real = real_type(plan.precision)
         f64, i64 = ti.f64, ti.i64
         nhd, ncd, nrd = len(sp.hist_slots), len(sp.corr_slots), len(sp.resp_slots)
+        nrd += len(sp.pres_slots)      # RS/AR rows: the response depths, then the pressure depths
         L = plan.corr_max_lag
 
         def per_real(dtype, *rest, need=True):
@@ -65,11 +66,12 @@ class Buffers:
         self.AH = per_granule(f64, nhd, 2, need=nhd > 0)
         self.AC = per_granule(f64, ncd, L + 2, 2, need=ncd > 0)
         self.AR = per_granule(f64, nrd, sp.W, 2, need=nrd > 0)
-        dx = np.full((sp.H, 3), -1, np.int32)
-        for col, slots in enumerate((sp.hist_slots, sp.corr_slots, sp.resp_slots)):
+        kinds = (sp.hist_slots, sp.corr_slots, sp.resp_slots) + ((sp.pres_slots,) if sp.pres_slots else ())
+        dx = np.full((sp.H, len(kinds)), -1, np.int32)
+        for col, slots in enumerate(kinds):
             for j, d in enumerate(slots):
                 dx[d - 1, col] = j
-        self.DX = ti.ndarray(ti.i32, (sp.H, 3))
+        self.DX = ti.ndarray(ti.i32, dx.shape)
         self.DX.from_numpy(dx)
 
 

@@ -9,7 +9,8 @@ What each writes (definitions as in :mod:`grainstress.kernels.numpy.observe`):
   in any order; bin 0 is the underflow, bins + 1 the overflow);
 * ``PC[b, jc, tile, x]``: Σ_i δw_i·δw_{i+x} over the tile's i (circular lags for
   periodic sides, i < W - x for open ones), and ``PC[.., L+1]`` = Σ_i δw_i;
-* ``RS[b, jr, i]``: g at the response depths; ``FW[b, ch, t, i]``: full fields.
+* ``RS[b, jr, i]``: g at the response depths, then w at the pressure depths
+  (``RS[b, NRD + jp, i]``, the pressure profile); ``FW[b, ch, t, i]``: full fields.
 
 ``tt`` is the row's index within the current chunk of rows; ``DX[t]`` gives
 the histogram, correlation and response slots of row t (-1: none), so that
@@ -31,6 +32,7 @@ def make_observe(plan: QPlan, sp: Spec, ix):
     gw, mean_ov = plan.grain_weight, sp.mean_overload
     profile, response, fields = plan.profile, plan.response, plan.fields
     hist, corr, resp_rows = bool(sp.hist_slots), bool(sp.corr_slots), bool(sp.resp_slots)
+    pres, NRD = bool(sp.pres_slots), len(sp.resp_slots)
     C_PROF, C_CX = sp.C_PROF, sp.C_CX
     bpu = plan.hist_bins / plan.hist_umax if hist else 0.0
     bins = plan.hist_bins
@@ -119,6 +121,11 @@ def make_observe(plan: QPlan, sp: Spec, ix):
             if jr >= 0:
                 for i in range(c0, c1):
                     RS[ix.ix3(b, jr, i)] = ti.f64(S[ix.s(b, 1, par, i)])
+        if ti.static(pres):
+            jp = DX[t, 3]
+            if jp >= 0:
+                for i in range(c0, c1):
+                    RS[ix.ix3(b, NRD + jp, i)] = ti.f64(S[ix.s(b, 0, par, i)])
         if ti.static(fields):
             if r < MAX_FIELDS:
                 for i in range(c0, c1):

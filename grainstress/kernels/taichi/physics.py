@@ -8,7 +8,13 @@ amount parent p of the current row sends down leg k (both stored flat, see
 
 Summation order, as in the NumPy reference: a child starts from w_g (0 for
 g) and adds its parents' legs in increasing k; a parent's last leg takes the
-remainder (:func:`grainstress.formulae.qsplit.last_leg_amount`).  Gathering
+remainder (:func:`grainstress.formulae.qsplit.last_leg_amount`).
+
+Section 2.5 effects (:mod:`grainstress.formulae.pile`), compiled only when the
+plan has them: the sandpile body (w_g only inside |x| <= c·(t + cap), eq. ``eps``,
+geometry in float64), Edwards' bias (q_0 = (1 - v)/2, v = V0·sign(x) + noise·(2u - 1)
+with u draw 0 of stream 0, eq. ``epe``) and reflecting walls (after its leg k, an edge
+child adds the leg-k amounts that would leave, summed in increasing parent column).  Gathering
 (each child pulls its N contributions) keeps that order and is race-free,
 and a parent's q is computed once, in :func:`emit_block`, for all its
 children.
@@ -16,14 +22,23 @@ children.
 
 import math
 import types
+from functools import lru_cache
 
 import taichi as ti
 
 from ...models.qmodel import STREAM_OVERLOAD, STREAM_Q, QPlan
 from .draws import lane_draws, make_draws
 from .family import make_fractions
-from .prims import physics, real_type
+from ...formulae import pile as pile_formulae
+from ...formulae.bind import bind_modules
+from .prims import namespace, observers, physics, real_type
 from .spec import Spec
+
+
+@lru_cache(maxsize=None)
+def pile_physics(precision: str):
+    """:mod:`grainstress.formulae.pile` as ``ti.func`` in ``precision``."""
+    return bind_modules([pile_formulae], {**namespace(precision), "absolute": ti.abs}, wrap=ti.func)
 
 
 def make_physics(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
@@ -35,8 +50,8 @@ def make_physics(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
     ov = plan.overload
     ov_kind = ov[0]
     top_draws = 1 if ov_kind == "random" else 0
-    q_draws = make_draws(plan.precision, sp.D, STREAM_Q)
-    ov_draws = make_draws(plan.precision, top_draws, STREAM_OVERLOAD)
+    q_draws = make_draws(plan.precision, sp.D, STREAM_Q, plan.rng)
+    ov_draws = make_draws(plan.precision, top_draws, STREAM_OVERLOAD, plan.rng)
     fractions = make_fractions(plan.family, plan.precision)
     ragged = W % K != 0                      # the last Philox block is partial
     B0 = ov[1] if ov_kind == "uniform" else 0.0
@@ -46,10 +61,34 @@ def make_physics(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
     pt_mag = ov[2] if ov_kind == "point" else 0.0
     src = plan.response_source
     one_wrap = W >= N                        # a leg offset wraps at most once
+    P, G, O = pile_physics(plan.precision), pile_physics("float64"), observers()
+    pile, bias, reflect = bool(plan.pile_c), bool(plan.bias_v0), plan.boundary == "reflecting"
+    pile_c, pile_cap, centre = plan.pile_c, plan.pile_cap, plan.pile_center
+    v0, noise = plan.bias_v0, plan.bias_noise
+
+    @ti.func
+    def body(i, t):
+        """The grain weight of column i of row t: w_g, or w_g inside the pile and 0 outside."""
+        w = real(gw)
+        if ti.static(pile):
+            x = G.pile_x(i, O.row_shift(N, t), ti.f64(centre))
+            w = P.pile_body(G.inside_pile(x, ti.f64(pile_c), t, pile_cap), real(gw))
+        return w
+
+    @ti.func
+    def biased(u, lane: ti.template(), p, t):
+        """Edwards' q_0 = (1 - v)/2 of parent p of row t (eq. ``epe``)."""
+        x = G.pile_x(p, O.row_shift(N, t), ti.f64(centre))
+        v = P.bias_drift(real(v0), ti.cast(G.sign(x), real))
+        if ti.static(noise > 0.0):
+            v = P.bias_noisy(v, real(noise), u[lane, 0])
+        q = ti.Vector.zero(real, 1)
+        q[0] = P.bias_fraction(v)
+        return q
 
     @ti.func
     def top_column(S: ti.template(), b, i, u, lane: ti.template()):
-        w = real(gw)
+        w = body(i, 0)
         if ti.static(ov_kind == "uniform"):
             w = w + real(B0)
         if ti.static(ov_kind == "random"):
@@ -86,8 +125,10 @@ def make_physics(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
         return T
 
     @ti.func
-    def emit_parent(S: ti.template(), T: ti.template(), b, par, p, u, lane: ti.template()):
+    def emit_parent(S: ti.template(), T: ti.template(), b, par, p, u, lane: ti.template(), t):
         q = fractions(lane_draws(u, lane))
+        if ti.static(bias):
+            q = biased(u, lane, p, t)
         for ch in ti.static(range(CH)):
             amounts = leg_amounts(S[ix.s(b, ch, par, p)], q)
             for k in ti.static(range(N)):
@@ -102,9 +143,9 @@ def make_physics(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
             p = blk * K + lane
             if ti.static(ragged):
                 if p < W:
-                    emit_parent(S, T, b, par, p, u, lane)
+                    emit_parent(S, T, b, par, p, u, lane, t)
             else:
-                emit_parent(S, T, b, par, p, u, lane)
+                emit_parent(S, T, b, par, p, u, lane, t)
 
     @ti.func
     def gather_child(S: ti.template(), T: ti.template(), b, t, i):
@@ -113,7 +154,7 @@ def make_physics(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
         for ch in ti.static(range(CH)):
             acc = real(0.0)
             if ti.static(ch == 0):
-                acc = real(gw)
+                acc = body(i, t + 1)
             for k in ti.static(range(N)):
                 p = i - F.leg_offset(k, N, t)
                 if ti.static(periodic):
@@ -125,6 +166,18 @@ def make_physics(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
                 else:
                     if (p >= 0) & (p < W):
                         acc = acc + T[ix.t(b, ch, k, p)]
+                    if ti.static(reflect):
+                        off = F.leg_offset(k, N, t)
+                        if i == W - 1 and off > 0:       # the parents W-off..W-1 would leave right
+                            s = real(0.0)                # (0 + a = a: the sum starts from its first term)
+                            for pp in range(W - off, W):
+                                s = s + T[ix.t(b, ch, k, pp)]
+                            acc = P.reflected(acc, s)
+                        if i == 0 and off < 0:           # the parents 0..-off-1 would leave left
+                            s = real(0.0)
+                            for pp in range(-off):
+                                s = s + T[ix.t(b, ch, k, pp)]
+                            acc = P.reflected(acc, s)
             S[ix.s(b, ch, dst, i)] = acc
 
     @ti.func

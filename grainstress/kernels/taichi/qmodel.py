@@ -10,6 +10,11 @@ keys, shapes and meaning.  Two kernel designs, chosen per batch by
   one launch; for narrow silos, where a realisation's rows live in L1;
 * ``rows`` (:mod:`.rows`): one launch per row, parallel over (realisation,
   tile); for wide silos with too few realisations to fill the cores.
+
+Section 2.5 effects (:mod:`.physics`): reflecting walls, the sandpile and
+Edwards' bias run in both designs (the sweep then uses its two-pass
+emit/gather step, not the register window of :mod:`.window`); the pressure
+profile is kept after the response rows of ``RS``/``AR``.
 """
 from __future__ import annotations
 
@@ -35,10 +40,6 @@ class QKernel:
     backend = "taichi"
 
     def __init__(self, plan: QPlan, device: str = "cpu", design: str | None = None):
-        missing = plan.features() if hasattr(plan, "features") else set()
-        if missing:   # effects that exist on the NumPy reference only
-            raise NotImplementedError(f"the taichi backend does not implement {', '.join(sorted(missing))}; "
-                                      "use run.backend = 'numpy'")
         self.device = runtime.ensure(device)
         self.backend_version = runtime.version()
         self.plan = plan
@@ -105,7 +106,7 @@ class QKernel:
                     prog.row(*args, t, t - t0, spread)
                 if sp.NPR:
                     prog.reduce_rows(buf.PR, buf.AD, nb, t0, t1 - t0)
-        if sp.hist_slots or sp.corr_slots or sp.resp_slots:
+        if sp.hist_slots or sp.corr_slots or sp.resp_slots or sp.pres_slots:
             prog.finish(buf.PH, buf.PC, buf.RS, buf.AH, buf.AC, buf.AR, nb)
         calls = int(self._per_real(buf.RC, design)[:nb].sum())
         self.rng_calls += calls
@@ -128,7 +129,8 @@ class QKernel:
         AH = buf.AH.to_numpy() if sp.hist_slots else None
         HC = buf.HC.to_numpy() if sp.hist_slots else None
         AC = buf.AC.to_numpy() if sp.corr_slots else None
-        AR = buf.AR.to_numpy() if sp.resp_slots else None
+        AR = buf.AR.to_numpy() if sp.resp_slots or sp.pres_slots else None
+        nrd = len(sp.resp_slots)
         out = []
         for g, c in enumerate(counts):
             d = {}
@@ -145,7 +147,9 @@ class QKernel:
                 d["centroid"] = mom(c, AD[g, :, a], AD[g, :, a + 1])
                 d["centroid2"] = mom(c, AD[g, :, a + 2], AD[g, :, a + 3])
                 if sp.resp_slots:
-                    d["response"] = mom(c, AR[g, :, :, 0], AR[g, :, :, 1])
+                    d["response"] = mom(c, AR[g, :nrd, :, 0], AR[g, :nrd, :, 1])
+            if sp.pres_slots:
+                d["pressure"] = mom(c, AR[g, nrd:, :, 0], AR[g, nrd:, :, 1])
             if p.outflow and H > 1:          # as the reference: no parent row, no outflow
                 a = sp.A_OUT
                 d["outflow"] = mom(c, AD[g, :H - 1][:, [a, a + 2]], AD[g, :H - 1][:, [a + 1, a + 3]])

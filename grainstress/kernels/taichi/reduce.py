@@ -54,7 +54,7 @@ def make_reduce(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
     profile, response, outflow = plan.profile, plan.response, plan.outflow
     C_PROF, C_CX, C_OUT = sp.C_PROF, sp.C_CX, sp.C_OUT
     A_PROF, A_CEN, A_OUT = sp.A_PROF, sp.A_CEN, sp.A_OUT
-    NHD, NCD, NRD = len(sp.hist_slots), len(sp.corr_slots), len(sp.resp_slots)
+    NHD, NCD, NRD = len(sp.hist_slots), len(sp.corr_slots), len(sp.resp_slots) + len(sp.pres_slots)
     L = plan.corr_max_lag
     periodic = plan.periodic
 

@@ -47,6 +47,7 @@ class Spec:
     corr_slots: tuple
     resp_slots: tuple
     mean_overload: float
+    pres_slots: tuple = ()   # pressure depths; their w rows follow the response rows in RS/AR
 
 
 def spec_of(plan: QPlan) -> Spec:
@@ -70,13 +71,16 @@ def spec_of(plan: QPlan) -> Spec:
     a += 4 if plan.outflow else 0
     ov = plan.overload
     mean_ov = 0.0 if ov[0] == "none" else ov[-1] / (W if ov[0] == "point" else 1)
-    return Spec(W=W, H=plan.height, N=N, K=K, D=plan.family.draws, CH=2 if plan.response else 1,
+    # Edwards' bias (family fixed): its noise is draw 0 of stream 0
+    D = (1 if plan.bias_noise > 0 else 0) if plan.bias_v0 else plan.family.draws
+    return Spec(W=W, H=plan.height, N=N, K=K, D=D, CH=2 if plan.response else 1,
                 NBLK=nblk, NT=nt, TB=TILE // K, C_PROF=c_prof, C_CX=c_cx, C_OUT=c_out, NPR=c,
                 A_PROF=a_prof, A_CEN=a_cen, A_OUT=a_out, NAD=a,
                 hist_slots=tuple(sorted(set(plan.hist_depths))),
                 corr_slots=tuple(sorted(set(plan.corr_depths))),
                 resp_slots=tuple(sorted(set(plan.response_depths))) if plan.response else (),
-                mean_overload=mean_ov)
+                mean_overload=mean_ov,
+                pres_slots=tuple(sorted(set(plan.pressure_depths))))
 
 
 __all__ = ["Spec", "spec_of", "TILE", "GRANULE", "MAX_FIELDS"]

@@ -39,6 +39,8 @@ def usable(plan: QPlan, sp: Spec) -> bool:
     nwb = -(-(sp.N - 1) // sp.K)
     if sp.N > MAX_LEGS or sp.W < 2 * sp.N:
         return False
+    if plan.boundary == "reflecting" or plan.pile_c or plan.bias_v0:
+        return False   # section 2.5 effects: the two-pass emit/gather of physics.py implements them
     return not plan.periodic or sp.NBLK - 1 >= nwb
 
 

@@ -6,6 +6,10 @@
   ``REG`` scheme the same launch keeps the row in registers
   (:mod:`.register`) and touches the state buffers only at t0 and t1;
 * ``emit`` (batch, strips): ``ROWS`` scheme, row t+1 from row t, one launch per row;
+* ``tiles`` (batch, strips): ``TILE`` scheme, rows ta+1..tb (tb - ta odd, at most
+  ``tile_rows``) of each strip from a window of row ta held in registers (:mod:`.tile`);
+* ``press`` (batch, width): only with a pressure profile, pbuf[pd, j, b] = w_j of the
+  row stored at a pressure depth (the chunks of rows are cut there);
 * ``corr`` (batch, max_lag + 2): a(x) = mean_i δw_i·δw_{i+x} of one stored row
   (circular lags with periodic sides, the W-x pairs with open ones), and
   mean_i δw_i in the last column.
@@ -24,9 +28,9 @@ from functools import lru_cache
 import warp as wp
 
 from ...models.qmodel import STREAM_OVERLOAD
-from . import philox, register, site, strip
+from . import features, philox, register, site, strip, tile
 from .prims import REAL
-from .spec import PARAMS, REG, ROWS, SWEEP, Spec
+from .spec import PARAMS, REG, ROWS, SWEEP, TILE, Spec
 
 # max_unroll = 1: only loops marked wp.static (legs, draws, K columns of a block) unroll;
 # the block loop and the correlation loops stay loops (unrolling them multiplies compile time)
@@ -46,7 +50,7 @@ def build(spec: Spec) -> types.SimpleNamespace:
     observe = site.observer(spec)
     write = site.row_writer(spec)
     whole_row, strip_row = strip.row_emitters(spec)
-    load1 = philox.loader(1)
+    load1 = philox.loader(1, spec.rng)
     WO = philox.words_type(1)
     u1 = philox.uniform(spec.precision, 1)
     SWt, SW, ov, resp, periodic = spec.strip, spec.strip, spec.overload, spec.response, spec.periodic
@@ -80,6 +84,8 @@ def build(spec: Spec) -> types.SimpleNamespace:
                 j = c * K + sl
                 if j < j1:
                     wv = prm.wg
+                    if wp.static(bool(spec.pile)):
+                        wv = wp.static(features.body(spec) if spec.pile else None)(j, xs, 0, prm.wg)
                     if wp.static(ov == "uniform"):
                         wv = wv + prm.ov_add
                     if wp.static(ov == "random"):
@@ -150,6 +156,44 @@ def build(spec: Spec) -> types.SimpleNamespace:
             ncalls[b, 0] = ncalls[b, 0] + calls
 
         out.sweep = sweep
+    elif spec.scheme == TILE:
+        trow0, trow1 = tile.row_function(spec, 0), tile.row_function(spec, 1)
+        load_window, store_strip = tile.window_io(spec)
+        VV = tile.window_type(spec)
+        geo = tile.geometry(spec.precision, spec.width, spec.legs, spec.response, spec.strip)
+        TS, THL = geo.S, geo.hL
+
+        @kernel
+        def tiles(w: A3, g: A3, r0: int, ta: int, tb: int, t0: int, prm: Params, nominal: R1, xshift: R1,
+                  hist_idx: I1, resp_idx: I1, nf: int, rows: F4, hub: F4, counts: C3, rbuf: F3, fbuf: F4,
+                  ncalls: N2):
+            b, s = wp.tid()
+            r = wp.uint32(r0 + b)
+            j0 = s * TS - THL
+            calls = wp.int64(0)
+            x = load_window(w, ta % 2, b, j0)
+            xg = VV()
+            if wp.static(resp):
+                xg = load_window(g, ta % 2, b, j0)
+            for t in range(ta, tb):
+                hd = hist_idx[t + 1]
+                acc = AV()
+                c = int(0)
+                if t % 2 == 0:
+                    x, xg, acc, c = trow0(x, xg, b, r, t, j0, nominal[t + 1], xshift[t + 1], hd, resp_idx[t + 1],
+                                          nf, prm, counts, rbuf, fbuf)
+                else:
+                    x, xg, acc, c = trow1(x, xg, b, r, t, j0, nominal[t + 1], xshift[t + 1], hd, resp_idx[t + 1],
+                                          nf, prm, counts, rbuf, fbuf)
+                write(acc, rows, t - t0, b, s, hub, hd)
+                calls += wp.int64(c)
+            store_strip(w, tb % 2, b, j0, x)
+            if wp.static(resp):
+                store_strip(g, tb % 2, b, j0, xg)
+            ncalls[b, s] = ncalls[b, s] + calls
+
+        out.tiles = tiles
+        out.tile_rows = geo.T
     else:
         @kernel
         def emit(w: A3, g: A3, r0: int, t: int, t0: int, prm: Params, nominal: R1, xshift: R1,
@@ -165,6 +209,15 @@ def build(spec: Spec) -> types.SimpleNamespace:
             ncalls[b, s] = ncalls[b, s] + wp.int64(c)
 
         out.emit = emit
+
+    if spec.pressure:
+        @kernel
+        def press(w: A3, par: int, pd: int, pbuf: F3):
+            """pbuf[pd, j, b] = w_j of the stored row (parity par): the pressure profile at one depth."""
+            b, j = wp.tid()
+            pbuf[pd, j, b] = wp.float64(load(w, par, j, b))
+
+        out.press = press
 
     if spec.corr:
         # (``width`` is W as a float64 argument: Warp 1.19 retypes a closure constant in place

@@ -4,6 +4,12 @@ Same contract as :class:`grainstress.kernels.numpy.qmodel.QKernel` (the
 reference): ``run_batch(r0, r1)`` returns a ``BatchResult`` whose granule
 summaries have the keys, shapes and meaning of ``kernels/numpy/observe.py``.
 
+Section 2.5 effects (reflecting walls, the sandpile, Edwards' bias:
+:mod:`.features`, compiled into the SWEEP and ROWS emission only when the
+plan has them) route a narrow plan to SWEEP, never to the register schemes;
+the pressure profile (a copy of the stored row at each pressure depth, the
+``press`` kernel) works with every scheme.
+
 Scheme, chosen per plan (by width alone, so that a plan always runs the same
 code and its results never depend on the batch size):
 
@@ -60,8 +66,8 @@ from ...observables.granules import n_granules
 from ...observables.moments import GRANULE, Moments
 from ..numpy.observe import MAX_FIELDS
 from ..numpy.qmodel import BatchResult
-from . import kernels, reduce, register, strip
-from .spec import REG, ROWS, SWEEP, make_params, make_spec
+from . import kernels, reduce, register, strip, tile
+from .spec import REG, ROWS, SWEEP, TILE, make_params, make_spec
 
 _DEVICES = {"cpu": "cpu", "cuda": "cuda"}
 
@@ -93,8 +99,7 @@ class QKernel:
         self.backend_version = wp.config.version
         self.rng_calls = 0   # Philox evaluations made (a deterministic scene makes none)
         scheme = self._scheme(plan)
-        K = 4 if plan.precision == "float32" else 2
-        self.spec = make_spec(plan, scheme, self.rows_strip_calls * K)
+        self.spec = make_spec(plan, scheme, self._strip(plan))
         self.k = kernels.build(self.spec)
         self.prm = make_params(plan)
         self.batch_budget_bytes = self._budget()
@@ -103,19 +108,37 @@ class QKernel:
         self._n_tiles = -(-plan.width // strip.TILE)
 
     # -- set-up ---------------------------------------------------------------
+    def _strip(self, plan: QPlan) -> int:
+        """Columns per strip of ROWS and TILE: ``rows_strip_calls`` Philox blocks."""
+        return self.rows_strip_calls * (4 if plan.precision == "float32" else 2)
+
+    def _tile(self, plan: QPlan):
+        return tile.geometry(plan.precision, plan.width, plan.legs, plan.response, self._strip(plan))
+
     def _scheme(self, plan: QPlan) -> str:
         forced = os.environ.get("GRAINSTRESS_WARP_SCHEME", "")
         if forced:
-            if forced not in (SWEEP, REG, ROWS):
-                raise ValueError(f"GRAINSTRESS_WARP_SCHEME: must be one of sweep, reg, rows, got {forced!r}")
+            if forced not in (SWEEP, REG, ROWS, TILE):
+                raise ValueError(f"GRAINSTRESS_WARP_SCHEME: must be one of sweep, reg, rows, tile, got {forced!r}")
+            if forced == TILE and (_emitter_features(plan) or not self._tile(plan)):
+                raise ValueError(f"GRAINSTRESS_WARP_SCHEME = 'tile': this plan has no tile geometry (needs "
+                                 f"width % {self._strip(plan)} == 0, no walls/pile/bias and a window that "
+                                 f"fits in registers)")
+            if forced == REG and _emitter_features(plan):
+                raise ValueError(f"GRAINSTRESS_WARP_SCHEME = 'reg': the REG scheme does not implement "
+                                 f"{', '.join(_emitter_features(plan))}; use 'sweep' or 'rows'")
             if forced == REG and not register.fits(plan.precision, plan.width, plan.response):
                 raise ValueError(f"GRAINSTRESS_WARP_SCHEME = 'reg': a {plan.precision} row of width {plan.width} "
                                  f"(response {plan.response}) does not fit in registers "
                                  f"(width·channels <= {register.MAX_WIDTH[plan.precision]})")
             return forced
-        if plan.width > self.sweep_max_width:
-            return ROWS
-        return REG if self.use_registers and register.fits(plan.precision, plan.width, plan.response) else SWEEP
+        if self.use_registers and not _emitter_features(plan):
+            if plan.width <= self.sweep_max_width and register.fits(plan.precision, plan.width, plan.response):
+                return REG
+            if self._tile(plan):
+                return TILE
+        # walls, pile and bias are compiled into SWEEP and ROWS only
+        return ROWS if plan.width > self.sweep_max_width else SWEEP
 
     def _budget(self) -> int:
         if self.device == "cuda":
@@ -129,6 +152,7 @@ class QKernel:
         self.hist_rows = sorted(set(p.hist_depths))     # row order, as the reference stacks them
         self.resp_rows = sorted(set(p.response_depths))
         self.corr_rows = sorted(set(p.corr_depths))
+        self.pres_rows = sorted(set(p.pressure_depths))
 
         def index(depths):
             idx = np.full(H, -1, np.int32)
@@ -163,7 +187,7 @@ class QKernel:
         G, H, W, S = n_granules(B), p.height, p.width, s.nstrips
         sl = s.slots
         rc = self._rows_per_chunk(B)
-        shape = (2, B, S * s.strip) if s.scheme == ROWS else (2, W, B)
+        shape = (2, B, S * s.strip) if s.strips else (2, W, B)
 
         def f64(*shape):
             return wp.zeros(shape, dtype=wp.float64, device=dev)
@@ -180,13 +204,15 @@ class QKernel:
                                dtype=wp.int64, device=dev),
             "rbuf": f64(nrd, W, B) if nrd else f64(*one3),
             "cbuf": f64(ncd, L + 2, B) if ncd else f64(*one3),
+            "pbuf": f64(len(self.pres_rows), W, B) if self.pres_rows else f64(*one3),
             "ncalls": wp.zeros((B, S), dtype=wp.int64, device=dev),
         }
         # per-granule outputs, only for the observables the plan asks for
         nhd = len(self.hist_rows)
         want = {"prof": (p.profile, (G, H, 1)), "cen": (p.response, (G, H, 1)), "cen2": (p.response, (G, H, 1)),
                 "out": (s.outflow, (G, H - 1, 2)), "hu": (s.hist, (G, nhd, 1)),
-                "resp": (bool(nrd), (G, nrd, W)), "corr": (bool(ncd), (G, ncd, L + 2))}
+                "resp": (bool(nrd), (G, nrd, W)), "corr": (bool(ncd), (G, ncd, L + 2)),
+                "pres": (bool(self.pres_rows), (G, len(self.pres_rows), W))}
         b["outputs"] = [key for key, (on, _) in want.items() if on]
         for key in b["outputs"]:
             b[key] = (f64(*want[key][1]), f64(*want[key][1]))
@@ -222,20 +248,23 @@ class QKernel:
         common = [c["nominal"], c["xshift"], c["hist_idx"], c["resp_idx"], nf, b["rows"][0], b["hub"][0],
                   b["counts"], b["rbuf"], fbuf, b["ncalls"]]
 
-        top_dim = (B, S) if s.scheme == ROWS else (B, 1)
+        top_dim = (B, S) if s.strips else (B, 1)
         wp.launch(k.top, dim=top_dim, inputs=[b["w"], b["g"], r0, self.prm] + common, device=dev)
         self._reduce_rows(b, 0, 1, top=True)
         self._corr(b, 0)
+        self._press(b, 0)
 
         emit = None
         if s.scheme == ROWS:
             emit = wp.launch(k.emit, dim=(B, S), inputs=[b["w"], b["g"], r0, 0, 0, self.prm] + common,
                              device=dev, record_cmd=True)
         t = 0
-        cuts = [d - 1 for d in self.corr_rows if d > 1]
+        cuts = [d - 1 for d in self.corr_rows + self.pres_rows if d > 1]
         while t < H - 1:
             t1 = min(H - 1, t + b["rc"], min([x for x in cuts if x > t], default=H))
-            if s.scheme != ROWS:
+            if s.scheme == TILE:
+                self._tiles(b, r0, t, t1, common)
+            elif s.scheme != ROWS:
                 wp.launch(k.sweep, dim=B, inputs=[b["w"], b["g"], r0, t, t1, self.prm] + common + [self._n_tiles],
                           device=dev)
             else:
@@ -245,8 +274,20 @@ class QKernel:
                     emit.launch()
             self._reduce_rows(b, t, t1 - t)
             self._corr(b, t1)
+            self._press(b, t1)
             t = t1
         return self._collect(b, r0, r1, fbuf, nf)
+
+    def _tiles(self, b, r0: int, t: int, t1: int, common):
+        """Rows t+1..t1 in launches of an odd number of rows, at most ``tile_rows`` (see :mod:`.tile`)."""
+        k, ta = self.k, t
+        while ta < t1:
+            n = min(k.tile_rows, t1 - ta)
+            if n % 2 == 0:
+                n -= 1
+            wp.launch(k.tiles, dim=(b["B"], self.spec.nstrips), device=self.wp_device,
+                      inputs=[b["w"], b["g"], r0, ta, ta + n, t, self.prm] + common)
+            ta += n
 
     # -- reductions ---------------------------------------------------------------
     def _reduce_rows(self, b, t: int, n: int, top: bool = False):
@@ -279,6 +320,13 @@ class QKernel:
                   inputs=[b["w"], row % 2, p.nominal_means[row], self.corr_rows.index(d), p.corr_max_lag,
                           b["cbuf"], float(p.width)])
 
+    def _press(self, b, row: int):
+        """Copy w of a stored row at a pressure depth into ``pbuf`` (float64, as the reference)."""
+        d = row + 1
+        if d in self.pres_rows:
+            wp.launch(self.k.press, dim=(b["B"], self.plan.width), device=self.wp_device,
+                      inputs=[b["w"], row % 2, self.pres_rows.index(d), b["pbuf"]])
+
     def _collect(self, b, r0: int, r1: int, fbuf, nf: int) -> BatchResult:
         p, s, dev = self.plan, self.spec, self.wp_device
         B, G, H, W = b["B"], b["G"], p.height, p.width
@@ -292,6 +340,9 @@ class QKernel:
         if self.corr_rows:
             wp.launch(reduce.twopass3, dim=(G, len(self.corr_rows), p.corr_max_lag + 2), device=dev,
                       inputs=[b["cbuf"], B, b["corr"][0], b["corr"][1]])
+        if self.pres_rows:
+            wp.launch(reduce.twopass3, dim=(G, len(self.pres_rows), W), device=dev,
+                      inputs=[b["pbuf"], B, b["pres"][0], b["pres"][1]])
         # one host copy per array (device buffers are reused by the next batch), then views per granule
         host = {key: (b[key][0].numpy().copy(), b[key][1].numpy().copy()) for key in b["outputs"]}
         counts = b["counts"].numpy().copy() if s.hist else None
@@ -321,6 +372,8 @@ class QKernel:
             add("corr_mean", "corr", 1, np.s_[:, :, L + 1])
         if s.outflow:
             add("outflow", "out", 1)
+        if self.pres_rows:
+            add("pressure", "pres", 1)
         if s.hist:
             table["hist_counts"] = counts
         # stacked summaries (leading granule axis): no per-granule Python assembly; the runner's
@@ -343,3 +396,9 @@ class QKernel:
         res = BatchResult(r0, r1, granules, samples, fields)
         res.rng_calls = calls
         return res
+
+
+def _emitter_features(plan: QPlan) -> list[str]:
+    """The section 2.5 effects of ``plan`` compiled into the row emission (SWEEP and ROWS only)."""
+    return [n for n, on in (("reflecting walls", plan.boundary == "reflecting"), ("sandpile", bool(plan.pile_c)),
+                            ("Edwards bias", bool(plan.bias_v0))) if on]

@@ -4,7 +4,7 @@ State layout (``w`` and, with a response, ``g``; float32 or float64):
 
 * ``SWEEP``: shape (2, width, batch), ``[parity][column][realisation]``:
   neighbouring threads (realisations) touch neighbouring addresses;
-* ``ROWS``: shape (2, batch, nstrips·strip), column j of strip s = j // strip
+* ``ROWS`` and ``TILE``: shape (2, batch, nstrips·strip), column j of strip s = j // strip
   stored at (j % strip)·nstrips + s, so that neighbouring threads (strips)
   touch neighbouring addresses whatever the batch.
 
@@ -24,7 +24,7 @@ import warp as wp
 
 from ...observables.moments import GRANULE
 from .prims import O, REAL, F
-from .spec import PARAMS, ROWS, Spec
+from .spec import PARAMS, Spec
 
 
 def acc_type(spec: Spec):
@@ -37,7 +37,7 @@ def layout(spec: Spec):
     real = REAL[spec.precision]
     A3 = wp.array3d(dtype=real)
     SW, NS = spec.strip, spec.nstrips
-    if spec.scheme == ROWS:
+    if spec.strips:
         @wp.func
         def load(buf: A3, par: int, j: int, b: int):
             return buf[par, b, (j % SW) * NS + j // SW]

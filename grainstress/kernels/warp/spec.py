@@ -25,6 +25,7 @@ from ...models.qmodel import QFamily, QPlan
 SWEEP = "sweep"   # one thread per realisation, all rows in one launch
 ROWS = "rows"     # one thread per (realisation, strip of columns), one launch per row
 REG = "reg"       # SWEEP with the row in registers (narrow silos, kernels/warp/register.py)
+TILE = "tile"     # ROWS with T rows per launch from a window in registers (kernels/warp/tile.py)
 
 
 def family_shape(f: QFamily) -> QFamily:
@@ -50,8 +51,14 @@ class Spec:
     outflow: bool
     fields: bool
     corr: bool
-    scheme: str              # SWEEP | REG | ROWS
+    scheme: str              # SWEEP | REG | ROWS | TILE
     strip: int               # columns per thread (ROWS); the width (SWEEP)
+    # section 2.5 effects (kernels/warp/features.py); the defaults compile none of them
+    reflect: bool = False    # reflecting walls (open sides otherwise)
+    pile: tuple = ()         # sandpile (c, cap, x_c): grains only inside |x| <= c·(t + cap)
+    bias: tuple = ()         # Edwards' bias (V0, noise, x_c), N = 2
+    pressure: bool = False   # w(x) at the pressure depths (the ``press`` kernel)
+    rng: str = "philox4x32-10"   # run.rng (formulae/philox.py GENERATORS)
 
     @property
     def K(self) -> int:
@@ -60,11 +67,18 @@ class Spec:
 
     @property
     def draws(self) -> int:
+        if self.bias:   # the family is fixed; the bias noise is draw 0
+            return 1 if self.bias[1] > 0.0 else 0
         return self.family.draws
 
     @property
     def nblk(self) -> int:
         return -(-self.width // self.K)
+
+    @property
+    def strips(self) -> bool:
+        """The state uses the strip-major layout and one thread per (realisation, strip): ROWS, TILE."""
+        return self.scheme in (ROWS, TILE)
 
     @property
     def nstrips(self) -> int:
@@ -95,7 +109,11 @@ def make_spec(plan: QPlan, scheme: str, strip: int) -> Spec:
         profile=plan.profile, hist=bool(plan.hist_depths), response=plan.response,
         outflow=plan.outflow and not plan.periodic and plan.height > 1, fields=plan.fields,
         corr=bool(plan.corr_depths), scheme=scheme,
-        strip=strip if scheme == ROWS else plan.width)
+        strip=strip if scheme in (ROWS, TILE) else plan.width,
+        reflect=plan.boundary == "reflecting",
+        pile=(plan.pile_c, plan.pile_cap, plan.pile_center) if plan.pile_c else (),
+        bias=(plan.bias_v0, plan.bias_noise, plan.pile_center) if plan.bias_v0 else (),
+        pressure=bool(plan.pressure_depths), rng=plan.rng)
 
 
 def _params_struct(real):

@@ -30,7 +30,7 @@ from functools import lru_cache
 
 import warp as wp
 
-from . import family, philox, site
+from . import family, features, philox, site
 from .prims import F, REAL
 from .spec import PARAMS, Spec
 
@@ -79,13 +79,19 @@ def row_emitters(spec: Spec):
     Params = PARAMS[spec.precision]
     AV = site.acc_type(spec)
     RM, TV, push, gather = _ring(spec)
-    load_words = philox.loader(D)
+    load_words = philox.loader(D, spec.rng)
     WM = philox.words_type(D)
     q_of = family.fractions(spec.family, spec.precision, D)
     split = family.amounts(N, spec.precision)
     load, store = site.layout(spec)
     observe = site.observer(spec)
     lost = site.outflow(spec)
+    # section 2.5 effects (features.py): compiled only where the spec has them
+    pile, bias, reflect = bool(spec.pile), bool(spec.bias), spec.reflect
+    body_of = features.body(spec) if pile else None
+    q_bias = features.biased(spec) if bias else None
+    wall_gather = features.walls(spec, RM) if reflect else None
+    G = features.G   # float64 geometry
     PS = min(N - 2, W - 1)          # the parent after which the periodic ring is saved
     U = max(1, TILE // K)           # Philox blocks per tile
     TK = U * K
@@ -116,11 +122,23 @@ def row_emitters(spec: Spec):
     def child(R: RM, Rg: RM, j: int, body: real, acc: AV, w: A3, g: A3, dst: int, b: int, tc: int,
               mu: wp.float64, xs: wp.float64, hd: int, rd: int, nf: int, prm: Params,
               counts: C3, rbuf: F3, fbuf: F4):
-        cw = gather(R, body)
+        if wp.static(pile or reflect):   # (a plain spec compiles the else branch only, as before)
+            bw = body
+            if wp.static(pile):
+                bw = wp.static(body_of)(j, xs, tc, body)
+            if wp.static(reflect):
+                cw = wp.static(wall_gather)(R, bw, j, tc - 1)
+            else:
+                cw = gather(R, bw)
+        else:
+            cw = gather(R, body)
         store(w, dst, j, b, cw)
         cg = real(0.0)
         if wp.static(resp):
-            cg = gather(Rg, real(0.0))
+            if wp.static(reflect):
+                cg = wp.static(wall_gather)(Rg, real(0.0), j, tc - 1)
+            else:
+                cg = gather(Rg, real(0.0))
             store(g, dst, j, b, cg)
         return observe(acc, cw, cg, j, b, tc, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
 
@@ -162,6 +180,8 @@ def row_emitters(spec: Spec):
                         p = c * K + s
                         if p < W:
                             q = q_of(m, s, prm)
+                            if wp.static(bias):
+                                q = wp.static(q_bias)(m, s, p, G.parent_shift(xs))
                             T = split(q, cw[wp.static(u * K + s)])
                             R = push(R, T)
                             if wp.static(resp):
@@ -250,12 +270,16 @@ def row_emitters(spec: Spec):
                                 if wp.static(periodic):
                                     p = fmod(P, W)
                                 q = q_of(m, s, prm)
+                                if wp.static(bias):
+                                    q = wp.static(q_bias)(m, s, p, G.parent_shift(xs))
                                 if wp.static(periodic and W % K != 0 and D > 0):
                                     if not inside:
                                         # a wrapped block that straddles two Philox blocks
                                         m2 = load_words(prm.seed, r, p // K, t, 0)
                                         calls += D
                                         q = q_of(m2, p % K, prm)
+                                        if wp.static(bias):
+                                            q = wp.static(q_bias)(m2, p % K, p, G.parent_shift(xs))
                                 T = split(q, cw[wp.static(u * K + s)])
                                 if wp.static(resp):
                                     Tg = split(q, cg[wp.static(u * K + s)])
