@@ -28,12 +28,11 @@ bench() {  # python -m benchmarks kernels on the GPU: SECONDS OUTDIR ARGS...
 case "$what" in
 kernels)  # the CUDA cases of the register schemes, then the narrow shapes with every peer
   tests 170 tests/kernels/test_warp_equivalence.py -k "reg or tile or philox7" | tee "$OUT/cuda_tests.txt"
-  bench 380 kernels_narrow --shapes narrow,narrow32 --schemes sweep,philox4x32-7
+  bench 380 kernels_narrow --shapes narrow,narrow32 --models q --schemes sweep,philox4x32-7
   ;;
 kernels2)  # the 1024-column and 2^22-column shapes, and the tensorial kernels
-  bench 330 kernels_wide --shapes medium,wide --schemes sweep,rows,philox4x32-7
-  timeout 200 python3 -m benchmarks kernels --size gpu --model tensorial --backends numpy,warp,taichi \
-    --repeat 3 --max-slow-sites 5e7 --devices cuda --out "$OUT/tensorial" 2>&1 | tee "$OUT/tensorial.log" | tail -30
+  bench 330 kernels_wide --shapes medium,wide --models q --schemes sweep,rows,philox4x32-7
+  bench 220 tensorial --shapes narrow,narrow32,wide --models tensorial --backends numpy,warp,taichi
   ;;
 extra)  # accuracy on the GPU, runner end to end, --gpus, the remaining CUDA tests, validation --full
   timeout 150 python3 -m benchmarks accuracy --size gpu --out "$OUT/accuracy" 2>&1 | tail -30

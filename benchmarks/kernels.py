@@ -38,14 +38,45 @@ def _time_grainstress(backend, device, precision, shape, repeat):
     return _time_in_process(backend, device, precision, shape, repeat)
 
 
+# Warp schemes timed side by side on CUDA (kernels/warp/qmodel.py chooses one per width; these
+# rows are the measurement behind that choice): "warp" is what auto picks, "warp[scheme]" is forced
+WARP_SCHEMES = ("sweep", "reg", "rows", "tile")
+
+
+def _backend_variants(backend, device, precision, cols, schemes=None):
+    if backend != "warp" or device != "cuda":
+        return [backend]
+    from grainstress.kernels.warp.qmodel import QKernel
+    from grainstress.kernels.warp.register import fits
+    from grainstress.kernels.warp.tile import geometry
+
+    strip = QKernel.rows_strip_calls * (4 if precision == "float32" else 2)
+    can = {"sweep": cols <= QKernel.sweep_max_width, "reg": fits(precision, cols, False), "rows": True,
+           "tile": geometry(precision, cols, 2, False, strip) is not None}
+    # and what the cheaper generator buys (run.rng = "philox4x32-7", the scheme auto picks)
+    wanted = schemes.split(",") if schemes else list(WARP_SCHEMES) + ["philox4x32-7"]
+    return [backend] + [f"warp[{s}]" for s in WARP_SCHEMES if can[s] and s in wanted] + \
+        (["warp[auto,philox4x32-7]"] if "philox4x32-7" in wanted else [])
+
+
 def _time_in_process(backend, device, precision, shape, repeat):
+    import os
+
     from grainstress.kernels.registry import make_kernel
 
+    rng = "philox4x32-10"
+    os.environ.pop("GRAINSTRESS_WARP_SCHEME", None)
+    if backend.startswith("warp["):
+        scheme, _, rng = backend[5:-1].partition(",")
+        rng = rng or "philox4x32-10"
+        if scheme != "auto":
+            os.environ["GRAINSTRESS_WARP_SCHEME"] = scheme
+        backend = "warp"
     silos, cols, rows = shape
     if device == "cpu":
         cap = int(MAX_SLOW_SITES * (4 if backend != "numpy" else 1) // (cols * rows))
         silos = max(1, min(silos, cap))
-    scene = bench_scene(silos, cols, rows, precision, backend, device)
+    scene = bench_scene(silos, cols, rows, precision, backend, device, rng=rng)
     kernel = make_kernel(scene)
     kernel.run_batch(0, min(silos, 64))          # compile
     best = float("inf")
@@ -70,22 +101,39 @@ def _time_peer(name, precision, shape, repeat, on_gpu):
 
 
 def run_kernels(args):
+    if not hasattr(args, "devices"):
+        args.devices = "cpu,cuda"
+    args.schemes = getattr(args, "schemes", None)
     from grainstress.kernels.registry import BACKENDS, cuda_present
 
     size = args.size or ("gpu" if cuda_present() else "cpu")
     wanted = args.backends.split(",")
     rows_out = []
-    for shape_name, shape in SHAPES[size].items():
+    global MAX_SLOW_SITES
+    MAX_SLOW_SITES = getattr(args, "max_slow_sites", MAX_SLOW_SITES)
+    shapes = SHAPES[size]
+    if getattr(args, "shapes", None):
+        unknown = set(args.shapes.split(",")) - set(shapes)
+        if unknown:
+            raise SystemExit(f"--shapes: unknown {sorted(unknown)}; size {size!r} has {sorted(shapes)}")
+        shapes = {k: v for k, v in shapes.items() if k in args.shapes.split(",")}
+    models = getattr(args, "models", "q,tensorial").split(",")
+
+    def devices(backend):
+        return [d for d in _devices(backend) if backend == "numpy" or d in args.devices.split(",")]
+
+    for shape_name, shape in (shapes.items() if "q" in models else ()):
         for precision in ("float32", "float64"):
             for backend in [b for b in ("numpy", "warp", "taichi") if b in wanted and b in BACKENDS]:
-                for device in _devices(backend):
-                    try:
-                        silos, sec = _time_grainstress(backend, device, precision, shape, args.repeat)
-                    except Exception as err:  # a backend/device that cannot run here is reported, not fatal
-                        rows_out.append(_row(shape_name, shape, backend, device, precision, None, None, str(err)))
-                        continue
-                    rows_out.append(_row(shape_name, shape, backend, device, precision, silos, sec))
-                    print(_fmt(rows_out[-1]), flush=True)
+                for device in devices(backend):
+                    for variant in _backend_variants(backend, device, precision, shape[1], args.schemes):
+                        try:
+                            silos, sec = _time_grainstress(variant, device, precision, shape, args.repeat)
+                        except Exception as err:  # a backend/device that cannot run here is reported, not fatal
+                            rows_out.append(_row(shape_name, shape, variant, device, precision, None, None, str(err)))
+                            continue
+                        rows_out.append(_row(shape_name, shape, variant, device, precision, silos, sec))
+                        print(_fmt(rows_out[-1]), flush=True)
             if "peers" in wanted:
                 for peer in ("numpy-plain", "jax-scan", "cupy"):
                     try:
@@ -98,6 +146,9 @@ def run_kernels(args):
                         dev = "cpu" if peer == "numpy-plain" else "cuda"
                         rows_out.append(_row(shape_name, shape, peer, dev, precision, r[0], r[1]))
                         print(_fmt(rows_out[-1]), flush=True)
+    if "tensorial" in models:
+        from .tensorial import tensorial_rows   # the tensorial models' rows (model = "tensorial")
+        rows_out += tensorial_rows(shapes, wanted, args.repeat, MAX_SLOW_SITES, devices, _row, _fmt)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     meta = {"size": size, "host": platform.node(), "cpu": platform.processor() or platform.machine(),
@@ -142,6 +193,8 @@ def _markdown(meta, rows):
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         dims = f"{r['silos']} x {r['columns']} x {r['rows']}"
+        if r.get("model") == "tensorial":
+            r = {**r, "backend": f"{r['backend']} (tensorial)"}
         if r.get("error"):
             lines.append(f"| {r['shape']} | {dims} | {r['backend']} | {r['device']} | {r['precision']} | – | "
                          f"error: {r['error'][:60]} | – |")

@@ -9,13 +9,30 @@ SHAPES = {
 }
 
 
-def bench_scene(silos, columns, rows, precision, backend, device, q="uniform", legs=2):
+def bench_scene(silos, columns, rows, precision, backend, device, q="uniform", legs=2, rng="philox4x32-10"):
     """The benchmark scene: q-model, N = 2, histogram of w/<w> at the bottom, nothing else."""
     import grainstress
 
     return grainstress.Scene.from_dict({
         "name": "bench", "silo": {"width": columns, "height": rows},
         "model": {"kind": "q", "legs": legs, "q": {"family": q}},
+        "ensemble": {"realisations": silos, "seed": 1, "batch": silos},
+        "observe": {"depths": [rows], "histogram": {"bins": 64, "u_max": 8.0}, "profile": False},
+        "run": {"backend": backend, "device": device, "precision": precision, "rng": rng}})
+
+
+# the tensorial rows of ``python -m benchmarks kernels`` (benchmarks/tensorial.py) run on these shapes
+TENSORIAL_SHAPES = ("narrow", "narrow32", "wide")
+
+
+def tensorial_scene(silos, columns, rows, precision, backend, device):
+    """The tensorial benchmark scene: the random symmetric model (eq. ``RW``, η = c0²(1 + v), one uniform
+    draw per grain, c0 = 0.5, σ = 0.2, tan ψ = 1), periodic, σzz (and σxz) histogram at the bottom only."""
+    import grainstress
+
+    return grainstress.Scene.from_dict({
+        "name": "bench-tensorial", "silo": {"width": columns, "height": rows},
+        "model": {"kind": "random_symmetric", "c0": 0.5, "sigma": 0.2, "tan_psi": 1.0},
         "ensemble": {"realisations": silos, "seed": 1, "batch": silos},
         "observe": {"depths": [rows], "histogram": {"bins": 64, "u_max": 8.0}, "profile": False},
         "run": {"backend": backend, "device": device, "precision": precision}})

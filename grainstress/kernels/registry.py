@@ -19,6 +19,20 @@ BACKENDS = {
     "taichi": "grainstress.kernels.taichi.qmodel",
 }
 
+# Section 2.5 effects of the q-model (``QPlan.features``) each backend's kernel implements, and the
+# scene key that asks for each; a scene with an effect a backend lacks is refused on it, naming the key.
+Q_FEATURE_KEYS = {
+    "reflecting walls": "silo.boundary = 'reflecting'",
+    "sandpile": "pile",
+    "Edwards bias": "model.bias",
+    "pressure profile": "observe.pressure",
+}
+Q_FEATURES = {
+    "numpy": set(Q_FEATURE_KEYS),
+    "warp": set(Q_FEATURE_KEYS),     # SWEEP and ROWS (kernels/warp/features.py); REG plans have none
+    "taichi": set(Q_FEATURE_KEYS),   # sweep (two-pass emit/gather) and rows (kernels/taichi/physics.py)
+}
+
 # The CPU backend that measured fastest on the narrow-silo benchmark on this
 # project's 2-core machines (benchmarks/RESULTS.md): Taichi's multi-threaded
 # CPU sweep, 7.3x (float32) and 11.5x (float64) the NumPy reference; Warp's
@@ -42,14 +56,15 @@ def resolve(scene: Scene) -> tuple[str, str]:
     table = _table(scene.model.kind)
     if scene.model.kind == "q":
         feats = plan_from_scene(scene).features()
-        if feats:   # section 2.5 effects exist on the NumPy reference only (so far)
-            backend, device = scene.run.backend, scene.run.device
-            if backend not in ("auto", "numpy"):
-                raise ValueError(f"run.backend: {backend!r} does not implement {', '.join(sorted(feats))} yet; "
-                                 "use 'numpy' or 'auto'")
-            if device == "cuda":
-                raise ValueError(f"run.device: {', '.join(sorted(feats))} run on the CPU (numpy) only, got 'cuda'")
-            return "numpy", "cpu"
+        if feats:   # section 2.5 effects: only the backends that implement every one of them qualify
+            backend = scene.run.backend
+            lacking = feats - Q_FEATURES.get(backend, feats) if backend != "auto" else set()
+            if lacking:
+                keys = ", ".join(Q_FEATURE_KEYS[f] for f in sorted(lacking))
+                able = [b for b in table if feats <= Q_FEATURES.get(b, set())]
+                raise ValueError(f"run.backend: {backend!r} does not implement {keys}; "
+                                 f"use one of {', '.join(able)} or 'auto'")
+            table = {b: m for b, m in table.items() if feats <= Q_FEATURES.get(b, set())}
     return _resolve(scene, table)
 
 
@@ -94,6 +109,8 @@ def make_kernel(scene: Scene, plan: QPlan | None = None):
 # backend -> module holding ``TKernel`` (the kernel of grainstress.models.tensorial.TPlan)
 TENSORIAL_BACKENDS = {
     "numpy": "grainstress.kernels.numpy.tensorial",
+    "warp": "grainstress.kernels.warp.tensorial",
+    "taichi": "grainstress.kernels.taichi.tensorial",
 }
 
 

@@ -1,0 +1,214 @@
+"""Emission of one row of the tensorial models (eqs. ``equiF1bis``/``equiF2bis``, ``wemicro1/2``).
+
+A thread owning children [j0, j1) of row t+1 visits the parents j0-1..j1 of
+row t in increasing column order (one halo parent each side: with periodic
+sides they wrap and are recomputed, except parent 0 as the right halo of a
+thread that already emitted it, whose T(-1) legs are kept; with open sides
+they are absent and contribute 0, as the zero column of the NumPy
+reference).  Each parent's coefficients are computed once
+(:mod:`grainstress.formulae.noise`, the parent's own) and serve both
+components and both channels; its legs T(+1), T(0), T(-1)
+(:mod:`grainstress.formulae.tensorial`) are kept in a ring of two parents,
+and child j is summed when parent j+1 arrives, in the reference's order
+body + T(+1) of j-1 + T(0) of j + T(-1) of j+1.
+
+Random numbers: the Philox words of one block of K virtual columns (K = 4
+float32, 2 float64) are loaded once and kept while consecutive parents stay
+in the block: the coefficient noise of grain (t, i) is word (i // ℓ_x) % K of
+the call (i // ℓ_x // K, t // ℓ_t, draw, ``STREAM_COEF``); the three-leg p is
+word i % K of (i // K, t, 0, ``STREAM_P``) (:mod:`grainstress.models.tensorial`).
+"""
+
+from functools import lru_cache
+
+import warp as wp
+
+from .prims import REAL
+from .tensorial_site import coef_value, layout, observer, uniform
+from .tensorial_spec import PARAMS, STREAM_COEF, STREAM_P, TF, TSpec, generator
+
+
+@lru_cache(maxsize=None)
+def row_emitter(spec: TSpec):
+    """``acc, calls = row(f, g, b, r, t, j0, j1, mu, hd, rd, pd, nf, prm, ...)``: children [j0, j1) of row t+1."""
+    real, W, K = REAL[spec.precision], spec.width, spec.K
+    Fp = TF[spec.precision]
+    Params = PARAMS[spec.precision]
+    AV = wp.types.vector(length=spec.slots["n"], dtype=wp.float64)
+    V4 = wp.types.vector(length=4, dtype=real)     # (T_t(+1), T_t(0), T_x(+1), T_x(0)) of one parent
+    load, store = layout(spec)
+    observe = observer(spec)
+    ND = len(spec.draws)
+    WM, u = uniform(spec.precision, ND)
+    PM, up = uniform(spec.precision, 1)
+    cval = [coef_value(spec, k, WM, u) for k in range(4)]
+    eta_f, etap_f, mu_f, mup_f = cval
+    mu_on, mup_on = not spec.coefs[2].absent, not spec.coefs[3].absent
+    periodic, resp, outf, pile, rp = spec.periodic, spec.response, spec.outflow, spec.pile, spec.random_p
+    philox = generator(spec)
+    A4 = wp.array4d(dtype=real)
+    C3, I3 = wp.array3d(dtype=wp.int64), wp.array3d(dtype=wp.int32)
+    F3, F4 = wp.array3d(dtype=wp.float64), wp.array4d(dtype=wp.float64)
+    sl = spec.slots
+    LL, LR, XL, XR = sl.get("LL", 0), sl.get("LR", 0), sl.get("XL", 0), sl.get("XR", 0)
+
+    @wp.func
+    def words(prm: Params, r: wp.uint32, blk: int, row: int, d: int, stream: int):
+        w0, w1, w2, w3 = philox(wp.uint32(blk), wp.uint32(row), wp.uint32(d), wp.uint32(stream), prm.seed, r)
+        return wp.vec4ui(w0, w1, w2, w3)
+
+    @wp.func
+    def body(j: int, t: int, prm: Params):
+        """Grain weight of column j of row t (``TKernel.body``)."""
+        v = prm.wg
+        if wp.static(pile):
+            inside = wp.abs(wp.float64(j) - prm.pile_center) <= (prm.pile_c * wp.float64(t + prm.pile_cap)
+                                                                 + wp.float64(1e-9))
+            v = wp.where(inside, prm.wg, real(0.0))
+        return v
+
+    @wp.func
+    def legs(ft: real, fx: real, dt: real, dx: real, eta: real, etap: real, mu: real, mup: real, r: real):
+        """(T_t(+1), T_t(-1), T_t(0), T_x(+1), T_x(-1), T_x(0)) of one parent (``TKernel.emit``)."""
+        rft = Fp.scaled_flux(r, etap, fx)
+        if wp.static(mup_on):
+            rft = Fp.scaled_flux2(r, etap, fx, mup, ft)
+        rfx = Fp.scaled_flux(r, eta, ft)
+        if wp.static(mu_on):
+            rfx = Fp.scaled_flux2(r, eta, ft, mu, fx)
+        tp = Fp.emit_plus(dt, ft, rft)
+        tm = Fp.emit_minus(dt, ft, rft)
+        xp = Fp.emit_plus(dx, fx, rfx)
+        xm = Fp.emit_minus(dx, fx, rfx)
+        return tp, tm, Fp.emit_rest(ft, tp, tm), xp, xm, Fp.emit_rest(fx, xp, xm)
+
+    @wp.func
+    def row(f: A4, g: A4, b: int, r: wp.uint32, t: int, j0: int, j1: int, mu0: wp.float64, hd: int, rd: int,
+            pd: int, nf: int, prm: Params, counts: C3, sxz: I3, rbuf: F3, rsbuf: F3, pbuf: F3, fbuf: F4):
+        par = t % 2
+        dst = 1 - par
+        acc = AV()
+        calls = int(0)
+        m = WM()
+        mp = PM()
+        cblk = int(-1)
+        pblk = int(-1)
+        crow = t // prm.corr_rows
+        # ring: legs of parents P-2 and P-1 (loaded channel a*, response channel b*)
+        a2 = V4()
+        a1 = V4()
+        b2 = V4()
+        b1 = V4()
+        s_tm = real(0.0)
+        s_xm = real(0.0)
+        s_gtm = real(0.0)
+        s_gxm = real(0.0)
+        for P in range(j0 - 1, j1 + 1):
+            jp = P
+            if wp.static(periodic):
+                # P is in [-1, W]: one wrap at most
+                if P < 0:
+                    jp = P + W
+                if P >= W:
+                    jp = P - W
+            tp = real(0.0)
+            tm = real(0.0)
+            t0 = real(0.0)
+            xp = real(0.0)
+            xm = real(0.0)
+            x0 = real(0.0)
+            gtp = real(0.0)
+            gtm = real(0.0)
+            gt0 = real(0.0)
+            gxp = real(0.0)
+            gxm = real(0.0)
+            gx0 = real(0.0)
+            # periodic: the right halo parent W is parent 0 again; a thread that visited parent 0
+            # reuses its saved T(-1) legs instead of recomputing it (and its Philox words)
+            again = False
+            if wp.static(periodic):
+                again = P == W and j0 == 0
+            if jp >= 0 and jp < W and not again:
+                # -- the parent's coefficients, once for both components and channels
+                dt = prm.spread_t
+                dx = prm.spread_x
+                s = int(0)
+                if wp.static(ND > 0):
+                    vc = jp
+                    if wp.static(spec.blocked):
+                        vc = jp // prm.corr_cols
+                    blk = vc // K
+                    if blk != cblk:
+                        for i in range(wp.static(ND)):
+                            wv = words(prm, r, blk, crow, prm.draws[i], STREAM_COEF)
+                            for q in range(wp.static(4)):
+                                m[i, q] = wv[q]
+                        cblk = blk
+                        calls += ND
+                    s = vc % K
+                eta = eta_f(m, s, jp, prm)
+                etap = etap_f(m, s, jp, prm)
+                mu = mu_f(m, s, jp, prm)
+                mup = mup_f(m, s, jp, prm)
+                if wp.static(rp):
+                    pb = jp // K
+                    if pb != pblk:
+                        wv = words(prm, r, pb, t, 0, STREAM_P)
+                        for q in range(wp.static(4)):
+                            mp[0, q] = wv[q]
+                        pblk = pb
+                        calls += 1
+                    pp = Fp.p_uniform(up(mp, 0, jp % K), prm.p_max)
+                    dt = Fp.three_leg_spread(pp)
+                    eta = Fp.three_leg_eta(pp, prm.tan2)
+                ft = load(f, 0, par, jp, b)
+                fx = load(f, 1, par, jp, b)
+                tp, tm, t0, xp, xm, x0 = legs(ft, fx, dt, dx, eta, etap, mu, mup, prm.r)
+                if wp.static(resp):
+                    gt = load(g, 0, par, jp, b)
+                    gx = load(g, 1, par, jp, b)
+                    gtp, gtm, gt0, gxp, gxm, gx0 = legs(gt, gx, dt, dx, eta, etap, mu, mup, prm.r)
+                if wp.static(periodic):
+                    if P == 0:
+                        s_tm = tm
+                        s_xm = xm
+                        s_gtm = gtm
+                        s_gxm = gxm
+                if wp.static(outf):
+                    if P >= j0 and P < j1:
+                        if jp == 0:
+                            acc[LL] = acc[LL] + wp.float64(tm)
+                            acc[XL] = acc[XL] + wp.float64(xm)
+                        if jp == W - 1:
+                            acc[LR] = acc[LR] + wp.float64(tp)
+                            acc[XR] = acc[XR] + wp.float64(xp)
+            if wp.static(periodic):
+                if again:
+                    tm = s_tm
+                    xm = s_xm
+                    gtm = s_gtm
+                    gxm = s_gxm
+            if P >= j0 + 1:
+                # child P-1: body + T(+1) of P-2 + T(0) of P-1 + T(-1) of P
+                jc = P - 1
+                ct = Fp.child(body(jc, t + 1, prm), a2[0], a1[1], tm)
+                cx = Fp.child(real(0.0), a2[2], a1[3], xm)
+                store(f, 0, dst, jc, b, ct)
+                store(f, 1, dst, jc, b, cx)
+                ht = real(0.0)
+                hx = real(0.0)
+                if wp.static(resp):
+                    ht = Fp.child(real(0.0), b2[0], b1[1], gtm)
+                    hx = Fp.child(real(0.0), b2[2], b1[3], gxm)
+                    store(g, 0, dst, jc, b, ht)
+                    store(g, 1, dst, jc, b, hx)
+                acc = observe(acc, ct, cx, ht, hx, jc, b, t + 1, mu0, hd, rd, pd, nf, prm, counts, sxz, rbuf,
+                              rsbuf, pbuf, fbuf)
+            a2 = a1
+            a1 = V4(tp, t0, xp, x0)
+            if wp.static(resp):
+                b2 = b1
+                b1 = V4(gtp, gt0, gxp, gx0)
+        return acc, calls
+
+    return row, body

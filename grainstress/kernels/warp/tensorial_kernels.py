@@ -1,0 +1,214 @@
+"""The tensorial kernels specialised on one :class:`~.tensorial_spec.TSpec`, compiled as one Warp module.
+
+* ``top`` (batch, strips): row 0: F_t = w_g + overload (or the pile's body),
+  F_x = 0; response g_t = δ(j - source), g_x = 0;
+* ``sweep`` (batch): ``SWEEP``, one thread per realisation emits rows t0+1..t1
+  (:func:`.tensorial_emit.row_emitter` over the whole row) and sums the response
+  peaks of each new row;
+* ``emit`` (batch, strips): ``ROWS``, row t+1 from row t, one launch per row;
+* ``peak_row`` (batch): the response peaks of one completed row (after ``top``,
+  and after each ``ROWS`` row);
+* ``corr`` (batch, max_lag + 2): a(x) of F_t at one stored row (as the q-model's).
+
+Layout and observers: :mod:`.tensorial_site`; emission: :mod:`.tensorial_emit`.
+No float atomics (integer histogram counts only); FMA contraction off, so the
+state is the NumPy reference's arithmetic operation by operation.
+"""
+
+import hashlib
+import types
+from functools import lru_cache
+
+import warp as wp
+
+from ...models.qmodel import STREAM_OVERLOAD
+from .prims import REAL
+from .tensorial_emit import row_emitter
+from .tensorial_site import layout, observer, uniform, writer
+from .tensorial_spec import PARAMS, ROWS, SWEEP, TF, TSpec, generator
+
+
+MODULE_OPTIONS = {"fuse_fp": False, "enable_backward": False, "max_unroll": 1}
+
+
+@lru_cache(maxsize=64)
+def build(spec: TSpec) -> types.SimpleNamespace:
+    real, W, K = REAL[spec.precision], spec.width, spec.K
+    Params = PARAMS[spec.precision]
+    name = "grainstress_warp_tensorial_" + hashlib.sha1(repr(spec).encode()).hexdigest()[:16]
+    wp.set_module_options(MODULE_OPTIONS, module=name)
+    kernel = wp.kernel(enable_backward=False, module=name)
+    AV = wp.types.vector(length=spec.slots["n"], dtype=wp.float64)
+    load, store = layout(spec)
+    observe = observer(spec)
+    write = writer(spec)
+    row, body = row_emitter(spec)
+    WO, u1 = uniform(spec.precision, 1)
+    SWt, ov, resp, periodic = spec.strip, spec.overload, spec.response, spec.periodic
+    A4 = wp.array4d(dtype=real)
+    I1 = wp.array(dtype=wp.int32)
+    R1 = wp.array(dtype=wp.float64)
+    C3, I3 = wp.array3d(dtype=wp.int64), wp.array3d(dtype=wp.int32)
+    F3, F4 = wp.array3d(dtype=wp.float64), wp.array4d(dtype=wp.float64)
+    N2 = wp.array2d(dtype=wp.int64)
+    philox = generator(spec)
+
+    @kernel
+    def top(f: A4, g: A4, r0: int, prm: Params, nominal: R1, hist_idx: I1, resp_idx: I1, pres_idx: I1,
+            nf: int, rows: F4, hub: F4, counts: C3, sxz: I3, rbuf: F3, rsbuf: F3, pbuf: F3, fbuf: F4, ncalls: N2):
+        b, s = wp.tid()
+        r = wp.uint32(r0 + b)
+        j0 = s * SWt
+        j1 = wp.min(W, j0 + SWt)
+        mu = nominal[0]
+        hd = hist_idx[0]
+        rd = resp_idx[0]
+        pd = pres_idx[0]
+        acc = AV()
+        m = WO()
+        calls = int(0)
+        for c in range(j0 // K, (j1 + K - 1) // K):
+            if wp.static(ov == "random"):
+                w0, w1, w2, w3 = philox(wp.uint32(c), wp.uint32(0), wp.uint32(0), wp.uint32(STREAM_OVERLOAD),
+                                        prm.seed, r)
+                m[0, 0] = w0
+                m[0, 1] = w1
+                m[0, 2] = w2
+                m[0, 3] = w3
+                calls += 1
+            for sl in range(wp.static(K)):
+                j = c * K + sl
+                if j >= j0 and j < j1:
+                    wv = body(j, 0, prm)
+                    if wp.static(ov == "uniform"):
+                        wv = wv + prm.ov_add
+                    if wp.static(ov == "random"):
+                        wv = wv + (prm.ov_add + prm.ov_amp * (real(2.0) * u1(m, 0, sl) - real(1.0)))
+                    if wp.static(ov == "point"):
+                        if j == prm.ov_col:
+                            wv = wv + prm.ov_add
+                    store(f, 0, 0, j, b, wv)
+                    store(f, 1, 0, j, b, real(0.0))
+                    gv = real(0.0)
+                    if wp.static(resp):
+                        if j == prm.source:
+                            gv = real(1.0)
+                        store(g, 0, 0, j, b, gv)
+                        store(g, 1, 0, j, b, real(0.0))
+                    acc = observe(acc, wv, real(0.0), gv, real(0.0), j, b, 0, mu, hd, rd, pd, nf, prm, counts,
+                                  sxz, rbuf, rsbuf, pbuf, fbuf)
+        write(acc, rows, 0, b, s, hub, hd)
+        ncalls[b, s] = ncalls[b, s] + wp.int64(calls)
+
+    out = types.SimpleNamespace(spec=spec, module=name, top=top)
+    O = TF["float64"]
+
+    @wp.func
+    def peak_pass(g: A4, par: int, b: int, prm: Params):
+        """(m_-, X_-, V_-, m_+, X_+, V_+) of one completed response row, two passes as ``TensorObservers._peaks``."""
+        m0 = wp.float64(0.0)
+        a0 = wp.float64(0.0)
+        m1 = wp.float64(0.0)
+        a1 = wp.float64(0.0)
+        for j in range(W):
+            g64 = wp.float64(load(g, 0, par, j, b))
+            x = O.centred_x(j, wp.float64(0.0), prm.source, W, prm.periodic)
+            wl = g64 * O.half_weight(x, -1)
+            wr = g64 * O.half_weight(x, 1)
+            m0 = m0 + wl
+            a0 = a0 + wl * x
+            m1 = m1 + wr
+            a1 = a1 + wr * x
+        X0 = a0 / m0
+        X1 = a1 / m1
+        v0 = wp.float64(0.0)
+        v1 = wp.float64(0.0)
+        for j in range(W):
+            g64 = wp.float64(load(g, 0, par, j, b))
+            x = O.centred_x(j, wp.float64(0.0), prm.source, W, prm.periodic)
+            d0 = x - X0
+            d1 = x - X1
+            v0 = v0 + g64 * O.half_weight(x, -1) * d0 * d0
+            v1 = v1 + g64 * O.half_weight(x, 1) * d1 * d1
+        return m0, X0, v0 / m0, m1, X1, v1 / m1
+
+    @wp.func
+    def peak_store(g: A4, par: int, b: int, tl: int, pk: F3, prm: Params):
+        m0, X0, V0, m1, X1, V1 = peak_pass(g, par, b, prm)
+        pk[tl, 0, b] = m0
+        pk[tl, 1, b] = X0
+        pk[tl, 2, b] = V0
+        pk[tl, 3, b] = m1
+        pk[tl, 4, b] = X1
+        pk[tl, 5, b] = V1
+
+    @kernel
+    def peak_row(g: A4, par: int, tl: int, pk: F3, prm: Params):
+        """The peaks of row ``par``'s response for every realisation (after ``top`` and each ``ROWS`` row)."""
+        b = wp.tid()
+        peak_store(g, par, b, tl, pk, prm)
+
+    out.peak_row = peak_row
+
+    if spec.scheme == SWEEP:
+        @kernel
+        def sweep(f: A4, g: A4, r0: int, t0: int, t1: int, prm: Params, nominal: R1, hist_idx: I1,
+                  resp_idx: I1, pres_idx: I1, nf: int, rows: F4, hub: F4, counts: C3, sxz: I3, rbuf: F3,
+                  rsbuf: F3, pbuf: F3, fbuf: F4, ncalls: N2, pk: F3):
+            b = wp.tid()
+            r = wp.uint32(r0 + b)
+            calls = wp.int64(0)
+            for t in range(t0, t1):
+                hd = hist_idx[t + 1]
+                acc, c = row(f, g, b, r, t, 0, W, nominal[t + 1], hd, resp_idx[t + 1], pres_idx[t + 1], nf,
+                             prm, counts, sxz, rbuf, rsbuf, pbuf, fbuf)
+                write(acc, rows, t - t0, b, 0, hub, hd)
+                if wp.static(resp):
+                    peak_store(g, (t + 1) % 2, b, t - t0, pk, prm)
+                calls += wp.int64(c)
+            ncalls[b, 0] = ncalls[b, 0] + calls
+
+        out.sweep = sweep
+    else:
+        @kernel
+        def emit(f: A4, g: A4, r0: int, t: int, t0: int, prm: Params, nominal: R1, hist_idx: I1,
+                 resp_idx: I1, pres_idx: I1, nf: int, rows: F4, hub: F4, counts: C3, sxz: I3, rbuf: F3,
+                 rsbuf: F3, pbuf: F3, fbuf: F4, ncalls: N2):
+            b, s = wp.tid()
+            r = wp.uint32(r0 + b)
+            hd = hist_idx[t + 1]
+            j0 = s * SWt
+            acc, c = row(f, g, b, r, t, j0, wp.min(W, j0 + SWt), nominal[t + 1], hd, resp_idx[t + 1],
+                         pres_idx[t + 1], nf, prm, counts, sxz, rbuf, rsbuf, pbuf, fbuf)
+            write(acc, rows, t - t0, b, s, hub, hd)
+            ncalls[b, s] = ncalls[b, s] + wp.int64(c)
+
+        out.emit = emit
+
+    if spec.corr:
+        @kernel
+        def corr(f: A4, par: int, mu: wp.float64, cd: int, max_lag: int, cbuf: F3, width: wp.float64):
+            b, x = wp.tid()
+            a = wp.float64(0.0)
+            if x <= max_lag:
+                if wp.static(periodic):
+                    for i in range(W):
+                        a = a + (wp.float64(load(f, 0, par, i, b)) - mu) * (
+                            wp.float64(load(f, 0, par, (i + x) % W, b)) - mu)
+                    a = a / width
+                else:
+                    for i in range(W - x):
+                        a = a + (wp.float64(load(f, 0, par, i, b)) - mu) * (
+                            wp.float64(load(f, 0, par, i + x, b)) - mu)
+                    a = a / wp.float64(W - x)
+            else:
+                for i in range(W):
+                    a = a + (wp.float64(load(f, 0, par, i, b)) - mu)
+                a = a / width
+            cbuf[cd, x, b] = a
+
+        out.corr = corr
+    return out
+
+
+__all__ = ["build", "MODULE_OPTIONS", "SWEEP", "ROWS"]

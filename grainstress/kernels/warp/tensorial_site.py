@@ -1,0 +1,176 @@
+"""Per-site pieces of the tensorial kernels: state layout, uniforms, coefficients, observers.
+
+State layout, per channel (loaded ``f``; response ``g``), with ``coalesced``
+(the GPU layouts): ``SWEEP`` shape (2, 2, width, batch) =
+[component t|x][parity][column][realisation], so that neighbouring threads
+touch neighbouring addresses; ``ROWS`` shape (2, 2, batch, nstrips·strip),
+column j of strip s at (j % strip)·nstrips + s.  Without (the CPU, where Warp
+runs the threads one after the other): shape (2, 2, batch, width),
+[component][parity][realisation][column], so that one thread walks
+contiguous memory.  Row t lives in parity t % 2.
+
+The observer measures, site by site and in float64, exactly what
+``kernels/numpy/tobserve.py`` does (the accumulator slots are listed in
+:mod:`.tensorial_spec`); histogram counts are integer atomics (exact, order-free).
+"""
+
+from functools import lru_cache
+
+import warp as wp
+
+from ...observables.moments import GRANULE
+from .prims import REAL
+from .tensorial_spec import PARAMS, ROWS, TF, TSpec
+
+
+def layout(spec: TSpec):
+    real = REAL[spec.precision]
+    A4 = wp.array4d(dtype=real)
+    SW, NS = spec.strip, spec.nstrips
+    if not spec.coalesced:
+        @wp.func
+        def load(buf: A4, c: int, par: int, j: int, b: int):
+            return buf[c, par, b, j]
+
+        @wp.func
+        def store(buf: A4, c: int, par: int, j: int, b: int, v: real):
+            buf[c, par, b, j] = v
+    elif spec.scheme == ROWS:
+        @wp.func
+        def load(buf: A4, c: int, par: int, j: int, b: int):
+            return buf[c, par, b, (j % SW) * NS + j // SW]
+
+        @wp.func
+        def store(buf: A4, c: int, par: int, j: int, b: int, v: real):
+            buf[c, par, b, (j % SW) * NS + j // SW] = v
+    else:
+        @wp.func
+        def load(buf: A4, c: int, par: int, j: int, b: int):
+            return buf[c, par, j, b]
+
+        @wp.func
+        def store(buf: A4, c: int, par: int, j: int, b: int, v: real):
+            buf[c, par, j, b] = v
+    return load, store
+
+
+def uniform(precision: str, nd: int):
+    """``u(m, i, s)``: uniform of draw position i, column s of the block whose words are m."""
+    WM = wp.types.matrix(shape=(max(1, nd), 4), dtype=wp.uint32)
+    Fp = TF[precision]
+    if precision == "float32":
+        @wp.func
+        def u(m: WM, i: int, s: int):
+            return Fp.u01_f32(m[i, s])
+    else:
+        @wp.func
+        def u(m: WM, i: int, s: int):
+            return Fp.u01_f64(m[i, 2 * s], m[i, 2 * s + 1])
+    return WM, u
+
+
+def coef_value(spec: TSpec, k: int, WM, u):
+    """``c(m, s, j, prm)``: coefficient k (0 η, 1 η', 2 μ, 3 μ') of the grain in column j (exactly ``TKernel._coef``)."""
+    c, Fp, real = spec.coefs[k], TF[spec.precision], REAL[spec.precision]
+    Params = PARAMS[spec.precision]
+    d0 = c.draws[0] if c.draws else 0
+    d1 = c.draws[1] if len(c.draws) > 1 else 0
+
+    @wp.func
+    def value(m: WM, s: int, j: int, prm: Params):
+        v = prm.cmean[k]
+        if wp.static(c.kind == "side"):
+            v = Fp.coefficient(real(0.0), prm.cmean[k], Fp.side_sign(j, prm.ccentre[k]))
+        if wp.static(c.kind == "random"):
+            if wp.static(c.law == "uniform"):
+                z = Fp.noise_uniform(u(m, d0, s), prm.csigma[k])
+            elif wp.static(c.law == "gaussian"):
+                z = Fp.noise_gaussian(u(m, d0, s), u(m, d1, s), prm.csigma[k], prm.czmax[k])
+            else:
+                z = Fp.noise_angle(u(m, d0, s), prm.csigma[k])
+            v = Fp.coefficient(prm.cmean[k], prm.cscale[k], z)
+        return v
+
+    return value
+
+
+@lru_cache(maxsize=None)
+def observer(spec: TSpec):
+    """``acc = observe(acc, ft, fx, gt, gx, j, b, t, mu, hd, rd, pd, nf, prm, counts, sxz, rbuf, rsbuf, pbuf, fbuf)``.
+
+    Exactly what ``kernels/numpy/tobserve.py`` measures, site by site, in float64.
+    mu = <σzz>_d (nominal); hd/rd/pd the histogram/response/pressure depth index or -1.
+    """
+    real, W = REAL[spec.precision], spec.width
+    AV = wp.types.vector(length=spec.slots["n"], dtype=wp.float64)
+    Params = PARAMS[spec.precision]
+    O = TF["float64"]
+    sl = spec.slots
+    g = {n: sl.get(n, 0) for n in ("S1", "S2", "X1", "X2", "CX", "HS1", "HS2", "VS1", "VS2")}
+    S1, S2, X1, X2, CX = g["S1"], g["S2"], g["X1"], g["X2"], g["CX"]
+    HS1, HS2, VS1, VS2 = g["HS1"], g["HS2"], g["VS1"], g["VS2"]
+    C3, I3 = wp.array3d(dtype=wp.int64), wp.array3d(dtype=wp.int32)
+    F3, F4 = wp.array3d(dtype=wp.float64), wp.array4d(dtype=wp.float64)
+
+    @wp.func
+    def observe(acc: AV, ft: real, fx: real, gt: real, gx: real, j: int, b: int, t: int, mu: wp.float64,
+                hd: int, rd: int, pd: int, nf: int, prm: Params, counts: C3, sxz: I3, rbuf: F3, rsbuf: F3,
+                pbuf: F3, fbuf: F4):
+        w64 = wp.float64(ft)
+        x64 = wp.float64(fx)
+        if wp.static(spec.profile):
+            dd = w64 - mu
+            acc[S1] = acc[S1] + dd
+            acc[S2] = acc[S2] + dd * dd
+            acc[X1] = acc[X1] + x64
+            acc[X2] = acc[X2] + x64 * x64
+        if wp.static(spec.hist):
+            if hd >= 0:
+                uu = w64 / mu
+                k = O.hist_bin(uu, prm.bpu, prm.bins)
+                wp.atomic_add(counts, b // GRANULE, hd, k + 1, wp.int64(1))
+                du = uu - wp.float64(1.0)
+                acc[HS1] = acc[HS1] + du
+                acc[HS2] = acc[HS2] + du * du
+                v = x64 / mu
+                kx = O.sxz_bin(v, prm.umax, prm.bpu_x, prm.bins)
+                wp.atomic_add(sxz, hd, kx + 1, b, 1)
+                acc[VS1] = acc[VS1] + v
+                acc[VS2] = acc[VS2] + v * v
+        if wp.static(spec.pressure):
+            if pd >= 0:
+                pbuf[pd, j, b] = w64
+        if wp.static(spec.response):
+            g64 = wp.float64(gt)
+            x = O.centred_x(j, wp.float64(0.0), prm.source, W, prm.periodic)
+            acc[CX] = acc[CX] + g64 * x
+            if rd >= 0:
+                rbuf[rd, j, b] = g64
+                rsbuf[rd, j, b] = wp.float64(gx)
+        if wp.static(spec.fields):
+            if b < nf:
+                fbuf[b, 0, t, j] = w64
+                if wp.static(spec.response):
+                    fbuf[b, 1, t, j] = wp.float64(gt)
+        return acc
+
+    return observe
+
+
+def writer(spec: TSpec):
+    AV = wp.types.vector(length=spec.slots["n"], dtype=wp.float64)
+    sl = spec.slots
+    n_row = sl["n_row"]
+    HS = sl.get("HS1", 0)
+
+    @wp.func
+    def write(acc: AV, rows: wp.array4d(dtype=wp.float64), tl: int, b: int, s: int,
+              hub: wp.array4d(dtype=wp.float64), hd: int):
+        for a in range(wp.static(n_row)):
+            rows[tl, a, b, s] = acc[a]
+        if wp.static(spec.hist):
+            if hd >= 0:
+                for a in range(wp.static(4)):
+                    hub[hd, a, b, s] = acc[HS + a]
+
+    return write
