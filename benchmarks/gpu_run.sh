@@ -4,9 +4,12 @@
 #   ../shared/gpu/pack pydantic==2.13.4 pydantic-core==2.46.4 annotated-types==0.7.0 typing-inspection==0.4.2 \
 #     tomli-w==1.2.0 dask==2026.11.0 distributed==2026.11.0 partd==1.4.2 locket==1.0.0 tblib==3.2.2 \
 #     zict==3.0.0 tornado==6.6.2 dask-cuda==26.10.0
-# then make the three staging calls it prints; the last one runs the first phase of this script,
-# and each later call on the warm machine (bash .gpu/stage 0 3 bash benchmarks/gpu_run.sh PHASE) the next.
-# Each phase fits the device tool's 10-minute call; everything it measures lands in $OUT.
+# then stage with benchmarks/gpu_stage.sh (not .gpu/stage: the chunks must outlive the tree sync):
+#   run carry=[".gpu/part1"] 'bash benchmarks/gpu_stage.sh 1 3'
+#   run carry=[".gpu/part2"] 'bash benchmarks/gpu_stage.sh 2 3'
+#   run carry=[".gpu/part3"] 'bash benchmarks/gpu_stage.sh 3 3 bash benchmarks/gpu_run.sh kernels'
+# and each later call on the warm machine: 'bash benchmarks/gpu_stage.sh 0 3 bash benchmarks/gpu_run.sh PHASE'.
+# Each phase fits the device tool's 10-minute call and leaves at most 8 files in $OUT (the tool's limit).
 #   kernels   CUDA equivalence of the register schemes, then `python -m benchmarks kernels --size gpu`
 #             on the narrow shapes with the JAX/CuPy peers
 #   kernels2  the same on the 1024-column and 2^22-column shapes, and the tensorial kernels
@@ -31,19 +34,20 @@ kernels)  # the CUDA cases of the register schemes, then the narrow shapes with 
   bench 380 kernels_narrow --shapes narrow,narrow32 --models q --schemes sweep,philox4x32-7
   ;;
 kernels2)  # the 1024-column and 2^22-column shapes, and the tensorial kernels
-  bench 330 kernels_wide --shapes medium,wide --models q --schemes sweep,rows,philox4x32-7
+  bench 300 kernels_wide --shapes medium,wide --models q --schemes sweep,rows,philox4x32-7 --backends numpy,warp,taichi,peers
+  bench 60 kernels_rng --shapes narrow32 --models q --schemes philox4x32-7,fixed --backends warp
   bench 220 tensorial --shapes narrow,narrow32,wide --models tensorial --backends numpy,warp,taichi
   ;;
 extra)  # accuracy on the GPU, runner end to end, --gpus, the remaining CUDA tests, validation --full
-  timeout 150 python3 -m benchmarks accuracy --size gpu --out "$OUT/accuracy" 2>&1 | tail -30
-  timeout 60 python3 -m benchmarks runner --gpu --backend warp --columns 32 --rows 256 --realisations 1048576 \
+  timeout 120 python3 -m benchmarks accuracy --size gpu --out "$OUT/accuracy" 2>&1 | tail -30
+  timeout 50 python3 -m benchmarks runner --gpu --backend warp --columns 32 --rows 256 --realisations 1048576 \
     --batch 262144 --workers 1 --precision float32 --out "$OUT/runner" 2>&1 | tail -12
-  timeout 60 python3 -m grainstress run default --gpus -o "$OUT/gpus.h5" --overwrite -q 2>&1 | tail -5
-  tests 120 tests/kernels/test_warp_equivalence.py tests/kernels/test_taichi_cuda.py \
+  timeout 45 python3 -m grainstress run default --gpus -o /tmp/gpus.h5 --overwrite 2>&1 | tail -5
+  tests 150 tests/kernels/test_warp_equivalence.py tests/kernels/test_taichi_cuda.py \
     tests/characteristics/test_warp_matches_numpy.py \
-    $(ls tests/kernels/test_warp_*features*.py tests/kernels/test_*tensorial*.py 2>/dev/null) | tee "$OUT/cuda_tests_2.txt"
-  timeout 180 python3 -m pytest -q -p no:cacheprovider --full tests/validation -m "slow or not slow" \
-    --durations=15 2>&1 | tail -40 | tee "$OUT/validation_full.txt"
+    $(ls tests/kernels/test_warp_*features*.py tests/kernels/test_*tensorial*.py 2>/dev/null) | tee "$OUT/tests.txt"
+  timeout 110 python3 -m pytest -q -p no:cacheprovider --full tests/validation -m "slow or not slow" \
+    --durations=15 2>&1 | tail -40 | tee -a "$OUT/tests.txt"
   ;;
 *)
   echo "gpu_run.sh: unknown phase $what (kernels | kernels2 | extra)"; exit 2 ;;

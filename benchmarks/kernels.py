@@ -54,9 +54,10 @@ def _backend_variants(backend, device, precision, cols, schemes=None):
     can = {"sweep": cols <= QKernel.sweep_max_width, "reg": fits(precision, cols, False), "rows": True,
            "tile": geometry(precision, cols, 2, False, strip) is not None}
     # and what the cheaper generator buys (run.rng = "philox4x32-7", the scheme auto picks)
-    wanted = schemes.split(",") if schemes else list(WARP_SCHEMES) + ["philox4x32-7"]
+    # and (fixed q, no draw at all) what the RNG costs
+    wanted = schemes.split(",") if schemes else list(WARP_SCHEMES) + ["philox4x32-7", "fixed"]
     return [backend] + [f"warp[{s}]" for s in WARP_SCHEMES if can[s] and s in wanted] + \
-        (["warp[auto,philox4x32-7]"] if "philox4x32-7" in wanted else [])
+        [f"warp[auto,{v}]" for v in ("philox4x32-7", "fixed") if v in wanted]
 
 
 def _time_in_process(backend, device, precision, shape, repeat):
@@ -64,11 +65,13 @@ def _time_in_process(backend, device, precision, shape, repeat):
 
     from grainstress.kernels.registry import make_kernel
 
-    rng = "philox4x32-10"
+    rng, family = "philox4x32-10", "uniform"
     os.environ.pop("GRAINSTRESS_WARP_SCHEME", None)
     if backend.startswith("warp["):
         scheme, _, rng = backend[5:-1].partition(",")
         rng = rng or "philox4x32-10"
+        if rng == "fixed":   # the same kernel without any random number: what the RNG costs
+            rng, family = "philox4x32-10", "fixed"
         if scheme != "auto":
             os.environ["GRAINSTRESS_WARP_SCHEME"] = scheme
         backend = "warp"
@@ -76,7 +79,7 @@ def _time_in_process(backend, device, precision, shape, repeat):
     if device == "cpu":
         cap = int(MAX_SLOW_SITES * (4 if backend != "numpy" else 1) // (cols * rows))
         silos = max(1, min(silos, cap))
-    scene = bench_scene(silos, cols, rows, precision, backend, device, rng=rng)
+    scene = bench_scene(silos, cols, rows, precision, backend, device, q=family, rng=rng)
     kernel = make_kernel(scene)
     kernel.run_batch(0, min(silos, 64))          # compile
     best = float("inf")

@@ -175,6 +175,8 @@ class QKernel:
         per_row = max(1, s.slots["n_row"]) * B * s.nstrips * 8
         state = 2 * B * s.width * (4 if s.precision == "float32" else 8)
         rc = max(1, max(self.stats_budget_bytes, state) // per_row)
+        if not s.slots["n_row"]:
+            rc = H   # no per-row sums to store: one launch sweeps every row (cut only by corr/pressure depths)
         if self.max_rows_per_chunk:
             rc = min(rc, self.max_rows_per_chunk)
         return int(max(1, min(rc, H - 1)))

@@ -36,9 +36,10 @@ from .spec import PARAMS, Spec
 
 # Widest silo run with rows in registers, per precision: W values of state
 # (2W with a response) must fit the 255 32-bit registers of a thread with the
-# ring, the Philox words and the observers; wider silos would spill to local
-# memory and are run by SWEEP.
-MAX_WIDTH = {"float32": 64, "float64": 64}
+# ring, the Philox words and the observers; wider silos spill to local memory
+# and are run by SWEEP.  Measured on an H100 (benchmarks/RESULTS.md), 131072 x 64
+# x 1024: float32 REG 233 G/s against SWEEP 223; float64 REG 135 against SWEEP 161.
+MAX_WIDTH = {"float32": 64, "float64": 32}
 
 
 def fits(precision: str, width: int, response: bool) -> bool:
