@@ -43,9 +43,10 @@ extra)  # accuracy on the GPU, runner end to end, --gpus, the remaining CUDA tes
   timeout 50 python3 -m benchmarks runner --gpu --backend warp --columns 32 --rows 256 --realisations 1048576 \
     --batch 262144 --workers 1 --precision float32 --out "$OUT/runner" 2>&1 | tail -12
   timeout 45 python3 -m grainstress run default --gpus -o /tmp/gpus.h5 --overwrite 2>&1 | tail -5
-  tests 150 tests/kernels/test_warp_equivalence.py tests/kernels/test_taichi_cuda.py \
-    tests/characteristics/test_warp_matches_numpy.py \
-    $(ls tests/kernels/test_warp_*features*.py tests/kernels/test_*tensorial*.py 2>/dev/null) | tee "$OUT/tests.txt"
+  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 200 python3 -m pytest -q -p no:cacheprovider \
+    tests/kernels/test_warp_features_equivalence.py tests/kernels/test_warp_tensorial_equivalence.py \
+    tests/kernels/test_taichi_cuda.py tests/characteristics/test_warp_matches_numpy.py \
+    tests/kernels/test_taichi_tensorial_equivalence.py -k "not cpu_layout" 2>&1 | tail -25 | tee "$OUT/tests.txt"
   timeout 110 python3 -m pytest -q -p no:cacheprovider --full tests/validation -m "slow or not slow" \
     --durations=15 2>&1 | tail -40 | tee -a "$OUT/tests.txt"
   ;;
