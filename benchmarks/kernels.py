@@ -5,7 +5,8 @@ calls: launch, on-device histogram at the bottom depth, and the copy of the
 per-granule summaries back to the host), after one warm-up batch that
 compiles the kernels.  The best of ``--repeat`` runs is reported.  CPU
 backends too slow for the full GPU shape run a proportionally smaller
-number of silos (the column "silos run"); rates are per site either way.
+number of silos, and rows when one silo is already too many (the column "silos run" counts
+whole silos of the shape: site-updates run / (columns × rows)); rates are per site either way.
 """
 from __future__ import annotations
 
@@ -76,9 +77,9 @@ def _time_in_process(backend, device, precision, shape, repeat):
             os.environ["GRAINSTRESS_WARP_SCHEME"] = scheme
         backend = "warp"
     silos, cols, rows = shape
+    full_rows = rows
     if device == "cpu":
-        cap = int(MAX_SLOW_SITES * (4 if backend != "numpy" else 1) // (cols * rows))
-        silos = max(1, min(silos, cap))
+        silos, rows = slow_size(silos, cols, rows, MAX_SLOW_SITES * (4 if backend != "numpy" else 1))
     scene = bench_scene(silos, cols, rows, precision, backend, device, q=family, rng=rng)
     kernel = make_kernel(scene)
     kernel.run_batch(0, min(silos, 64))          # compile
@@ -87,7 +88,16 @@ def _time_in_process(backend, device, precision, shape, repeat):
         t0 = time.perf_counter()
         kernel.run_batch(0, silos)
         best = min(best, time.perf_counter() - t0)
-    return silos, best
+    return silos * rows / full_rows, best
+
+
+def slow_size(silos, cols, rows, max_sites):
+    """(silos, rows) of a NumPy-speed run: fewer silos first, then fewer rows, so that at most
+    ``max_sites`` site-updates run (a CPU backend's rate per site does not depend on either)."""
+    silos = max(1, min(silos, int(max_sites // (cols * rows))))
+    if silos * cols * rows > max_sites:
+        rows = max(2, int(max_sites // (silos * cols)))
+    return silos, rows
 
 
 def _time_peer(name, precision, shape, repeat, on_gpu):
@@ -95,8 +105,8 @@ def _time_peer(name, precision, shape, repeat, on_gpu):
 
     silos, cols, rows = shape
     if name == "numpy-plain":
-        silos = max(1, min(silos, int(MAX_SLOW_SITES // (cols * rows))))
-        return silos, peers.numpy_plain(silos, cols, rows, precision)
+        silos, rows_run = slow_size(silos, cols, rows, MAX_SLOW_SITES)
+        return silos * rows_run / rows, peers.numpy_plain(silos, cols, rows_run, precision)
     if not on_gpu:
         return None
     fn = {"jax-scan": peers.jax_scan, "cupy": peers.cupy_loop}[name]
@@ -176,7 +186,7 @@ def _fmt(r):
     if r.get("error"):
         return f"{r['shape']:7s} {r['backend']:12s} {r['device']:5s} {r['precision']:8s} ERROR {r['error'][:80]}"
     return (f"{r['shape']:7s} {r['backend']:12s} {r['device']:5s} {r['precision']:8s} "
-            f"{r['site_updates_per_s'] / 1e9:9.3f} G/s  {r['ns_per_site']:9.3f} ns/site  (silos run {r['silos_run']})")
+            f"{r['site_updates_per_s'] / 1e9:9.3f} G/s  {r['ns_per_site']:9.3f} ns/site  (silos run {r['silos_run']:g})")
 
 
 def _gpu_name():
@@ -203,5 +213,5 @@ def _markdown(meta, rows):
                          f"error: {r['error'][:60]} | – |")
         else:
             lines.append(f"| {r['shape']} | {dims} | {r['backend']} | {r['device']} | {r['precision']} | "
-                         f"{r['silos_run']} | {r['site_updates_per_s'] / 1e9:.3f} | {r['ns_per_site']:.3f} |")
+                         f"{r['silos_run']:.4g} | {r['site_updates_per_s'] / 1e9:.3f} | {r['ns_per_site']:.3f} |")
     return "\n".join(lines) + "\n"

@@ -23,10 +23,12 @@ def _time(backend, device, precision, shape, repeat, max_sites):
 def _time_in_process(backend, device, precision, shape, repeat, max_sites):
     from grainstress.kernels.registry import make_kernel
 
+    from .kernels import slow_size
+
     silos, cols, rows = shape
+    full_rows = rows
     if device == "cpu":
-        cap = int(max_sites * (4 if backend != "numpy" else 1) // (cols * rows))
-        silos = max(1, min(silos, cap))
+        silos, rows = slow_size(silos, cols, rows, max_sites * (4 if backend != "numpy" else 1))
     kernel = make_kernel(tensorial_scene(silos, cols, rows, precision, backend, device))
     kernel.run_batch(0, min(silos, 64))          # compile
     best = float("inf")
@@ -34,7 +36,7 @@ def _time_in_process(backend, device, precision, shape, repeat, max_sites):
         t0 = time.perf_counter()
         kernel.run_batch(0, silos)
         best = min(best, time.perf_counter() - t0)
-    return silos, best
+    return silos * rows / full_rows, best
 
 
 def tensorial_rows(shapes: dict, wanted, repeat: int, max_sites: float, devices, row, fmt) -> list[dict]:
