@@ -17,9 +17,19 @@ def leg_weight_uniform(u):
     return -log(u)
 
 
-def leg_weight_power(u, inv_gamma):
-    """e = u^(1/γ): the density of q near 0 goes as q^(γ-1)."""
-    return exp(log(u) * inv_gamma)
+def leg_log_weight_power(u, inv_gamma):
+    """ln e = (ln u)/γ for e = u^(1/γ), whose q has density ~ q^(γ-1) near 0.
+
+    Kept as a logarithm: for small γ, u^(1/γ) underflows to 0 on every leg of a
+    grain at once (float32 below γ ~ 0.05), and Σe = 0 would give q = 0/0.
+    """
+    return log(u) * inv_gamma
+
+
+def leg_weight_shifted(log_e, log_e_max):
+    """e / e_max = exp(ln e - max_j ln e_j): the power family's weights rescaled by the largest,
+    which leaves every q_k = e_k/Σe unchanged and makes Σe >= 1 (no underflow to 0/0)."""
+    return exp(log_e - log_e_max)
 
 
 def leg_fraction(e, inv_sum, lam, base):

@@ -95,7 +95,11 @@ class QKernel(ReferenceKernel):
                 return q
             e = [F.leg_weight_uniform(x) for x in u]
         elif fam.name == "power":
-            e = [F.leg_weight_power(x, real(fam.inv_gamma)) for x in u]
+            le = [F.leg_log_weight_power(x, real(fam.inv_gamma)) for x in u]
+            top = le[0]
+            for x in le[1:]:
+                top = np.maximum(top, x)
+            e = [F.leg_weight_shifted(x, top) for x in le]
         elif fam.name == "binary":
             leg = F.binary_leg(u[0], N)
             return [F.binary_fraction(k, leg) for k in range(N - 1)]

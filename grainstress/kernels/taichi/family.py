@@ -81,10 +81,17 @@ def _fractions(fam: QFamily, d0: int, F, real):
     @ti.func
     def normalised(u):
         e = ti.Vector.zero(real, N)
-        for k in ti.static(range(N)):
-            if ti.static(power):
-                e[k] = F.leg_weight_power(u[d0 + k], real(inv_gamma))
-            else:
+        if ti.static(power):
+            # in logs, rescaled by the largest weight (formulae.qsplit: no 0/0 for small γ)
+            for k in ti.static(range(N)):
+                e[k] = F.leg_log_weight_power(u[d0 + k], real(inv_gamma))
+            top = e[0]
+            for k in ti.static(range(1, N)):
+                top = ti.max(top, e[k])
+            for k in ti.static(range(N)):
+                e[k] = F.leg_weight_shifted(e[k], top)
+        else:
+            for k in ti.static(range(N)):
                 e[k] = F.leg_weight_uniform(u[d0 + k])
         s = e[0]
         for k in ti.static(range(1, N)):

@@ -46,10 +46,17 @@ def fractions(fam: QFamily, precision: str, draws: int, d0: int = 0):
                 q[0] = Fp.leg_fraction(q[0], real(1.0), prm.lam, prm.base)
         if wp.static(weights):
             e = EV()
-            for k in range(wp.static(N)):
-                if wp.static(name == "power"):
-                    e[k] = Fp.leg_weight_power(u(m, d0 + k, s), prm.inv_gamma)
-                else:
+            if wp.static(name == "power"):
+                # in logs, rescaled by the largest weight (formulae.qsplit: no 0/0 for small γ)
+                for k in range(wp.static(N)):
+                    e[k] = Fp.leg_log_weight_power(u(m, d0 + k, s), prm.inv_gamma)
+                top = e[0]
+                for k in range(1, wp.static(N)):
+                    top = wp.max(top, e[k])
+                for k in range(wp.static(N)):
+                    e[k] = Fp.leg_weight_shifted(e[k], top)
+            else:
+                for k in range(wp.static(N)):
                     e[k] = Fp.leg_weight_uniform(u(m, d0 + k, s))
             tot = e[0]
             for k in range(1, wp.static(N)):
