@@ -1,4 +1,4 @@
-"""Double-scalar histograms (eqs. ``his1``-``his4``): σzz and σxz fluctuate equally.
+"""Double-scalar histograms (eqs. ``his1``-``his4``): σzz and σxz fluctuate equally when σ1 = σ2.
 
 Section 5.1 writes c0·σzz = (σ+ + σ-)/2 and σxz = (σ+ - σ-)/2 with σ± two
 *independent* scalar fields of the same law; ``his3``/``his4`` are the
@@ -10,15 +10,23 @@ have variance 1 in their units).  With the observables' normalisation
 
     R = var(v) / (c0² var(u)) = 1.
 
-Measured (8 seeds × 32 realisations, 128 × 256 silo, c0 = 0.5, σ1 = σ2 =
-0.25, tan ψ = 1): R = 1.002 ± 0.010 at depth 32 and 1.000 ± 0.013 at depth
-256 (error: spread of the 8 seeds / √8).  The random symmetric model (``RW``)
-at the same c0 and σ, whose two characteristic fields are not independent,
-gives R = 2.77 ± 0.03 and 2.16 ± 0.02: the equality is the decoupling, not an
-accident of the normalisation.
+On this lattice σ± are two scalar models with local speeds
+λ± = ±c0(1 + v2 ± v1) (``test_double_scalar_decouples``), so they are driven by
+the noises v2 + v1 and v2 - v1, whose covariance is σ2² - σ1²: the two fields
+are independent only when **σ1 = σ2**.  That is the reading under which
+``his1``/``his2`` hold; the paper does not state it.
 
-Tolerance: |R - 1| < 4 standard errors of the seed mean; the RW contrast must
-lie more than 10 of its own standard errors above 1.
+Measured (8 seeds × 32 realisations, 128 × 256 silo, c0 = 0.5, tan ψ = 1;
+error: spread of the 8 seeds / √8):
+
+* σ1 = σ2 = 0.25: R = 1.002 ± 0.010 (depth 32), 1.000 ± 0.013 (depth 256);
+* σ1 = 0.25, σ2 = 0: R = 0.358 ± 0.004 and 0.467 ± 0.006 (anti-correlated
+  noises v1, -v1: c0σzz fluctuates more than σxz);
+* the random symmetric model (``RW``) at c0 = 0.5, σ = 0.25: R = 2.77 ± 0.03
+  and 2.16 ± 0.02.
+
+Tolerance: |R - 1| < 4 standard errors of the seed mean; each contrast must
+lie more than 10 of its own standard errors away from 1.
 """
 import numpy as np
 import pytest
@@ -53,6 +61,13 @@ def test_his3_his4_sigma_zz_and_sigma_xz_have_equal_variance(depth):
     r = ratios({"kind": "double_scalar", "c0": C0, "sigma1": 0.25, "sigma2": 0.25, "tan_psi": 1.0})[depth]
     m, e = mean_sem(r)
     assert abs(m - 1.0) < 4 * e, f"R = {m:.4f} ± {e:.4f} at depth {depth}"
+
+
+def test_unequal_noises_correlate_the_characteristic_fields():
+    for depth, r in ratios({"kind": "double_scalar", "c0": C0, "sigma1": 0.25, "sigma2": 0.0,
+                            "tan_psi": 1.0}).items():
+        m, e = mean_sem(r)
+        assert 1.0 - m > 10 * e, f"R = {m:.4f} ± {e:.4f} at depth {depth}"
 
 
 def test_random_symmetric_model_breaks_the_equality():
