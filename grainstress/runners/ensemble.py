@@ -21,6 +21,7 @@ from ..kernels.registry import make_kernel, resolve
 from ..models.qmodel import plan_from_scene
 from ..observables.granules import n_granules
 from ..observables.moments import GRANULE, MergeTree
+from .guard import check_batch
 from ..results import Results
 from ..scene import Scene
 from .batching import auto_batch
@@ -93,6 +94,7 @@ def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, ov
         with bar:
             for b in source:
                 r0, r1 = b.r0, b.r1
+                check_batch(plan, b.granules, r0, r1)   # before it is merged or written
                 tree.push(b.granules, n_granules(b.r1 - b.r0))
                 state = tree.result()
                 samples.update(b.samples)

@@ -1,0 +1,87 @@
+"""Numerical guards on every batch, before it is merged or written: a run never ends in silent NaNs.
+
+Two checks, on the per-granule summaries a kernel returns (any model, any backend):
+
+* every moment is finite (but the response-peak estimators, undefined where
+  half of the response has no mass): a NaN or an infinity stops the run with
+  the observable, the realisations and where it appeared;
+* the vertical force still resolves its mean: where the standard deviation of
+  w (``profile``) exceeds eps^(-1/2) times the nominal mean <w>_d (or that of
+  u = w/<w>_d, ``hist_u``, exceeds eps^(-1/2)), a row sum of W sites carries a
+  rounding error of order eps·std·√W, comparable to the mean itself, so the
+  exact invariants (<w>(d) = d·w_g) and every normalised observable are lost
+  to rounding.  eps^(-1/2) is 6.7e7 in float64 and 2.9e3 in float32; the
+  scalar and tensorial models at any allowed disorder stay at O(1), the
+  characteristics network without restarts passes it (its histogram "keeps
+  broadening and never reaches a stationary shape", section 5.2).
+
+The batch that fails is not written: the results file keeps every batch
+completed before it.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..observables.moments import Moments
+
+EPS = {"float32": float(np.finfo(np.float32).eps), "float64": float(np.finfo(np.float64).eps)}
+
+
+class NumericalError(RuntimeError):
+    """A batch's results are not finite, or rounding has swamped them."""
+
+
+def _hint(plan) -> str:
+    if getattr(plan, "characteristics", False) and not getattr(plan, "restart_depth", None):
+        return ("the characteristics network without restarts broadens without bound (section 5.2): "
+                "set model.restart_depth (t_D), or lower model.delta or silo.height")
+    return "lower the disorder or silo.height, or run in float64 (run.precision)"
+
+
+def check_batch(plan, granules, r0: int, r1: int) -> None:
+    """Raise :class:`NumericalError` if the batch [r0, r1) is not finite or lost to rounding.
+
+    ``granules``: the kernel's summaries, stacked (a dict of arrays with a leading granule axis)
+    or one dict per granule.
+    """
+    for g in granules if isinstance(granules, (list, tuple)) else [granules]:
+        _check(plan, g, r0, r1)
+
+
+# estimators that are undefined (NaN) by construction in some realisations: the response peaks
+# divide by the mass of one half of the response, which vanishes once its rays wrap round the silo
+MAY_BE_UNDEFINED = ("peak_",)
+
+
+def _check(plan, granules: dict, r0: int, r1: int) -> None:
+    for key, m in granules.items():
+        if not isinstance(m, Moments) or key.startswith(MAY_BE_UNDEFINED):
+            continue
+        bad = ~(np.isfinite(m.mean) & np.isfinite(m.m2))
+        if bad.any():
+            where = np.argwhere(bad)[0]
+            raise NumericalError(f"{key}: non-finite values in realisations {r0}..{r1 - 1} (first at granule "
+                                 f"{int(where[0])}, index {tuple(int(i) for i in where[1:])}); {_hint(plan)}")
+    limit = EPS[plan.precision] ** -0.5
+    nominal = np.abs(np.asarray(plan.nominal_means, dtype=np.float64))
+    for key, scale in (("profile", nominal), ("hist_u", None)):
+        m = granules.get(key)
+        if not isinstance(m, Moments):
+            continue
+        n = np.maximum(np.broadcast_to(m.n, m.mean.shape).astype(np.float64), 1.0)
+        std = np.sqrt(np.maximum(m.m2, 0.0) / n)
+        if scale is not None:
+            if std.shape[-1] != scale.size:
+                continue
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio = np.where(scale > 0, std / scale, 0.0)
+        else:
+            ratio = std
+        if (ratio > limit).any():
+            where = np.argwhere(ratio > limit)[0]
+            depths = plan.hist_depths if key == "hist_u" else range(1, plan.height + 1)
+            d = sorted(set(depths))[int(where[-1])] if key == "hist_u" else int(where[-1]) + 1
+            raise NumericalError(
+                f"{key}: at depth {d} the vertical force fluctuates {float(ratio[tuple(where)]):.3g} times its "
+                f"mean (realisations {r0}..{r1 - 1}), beyond the {limit:.3g} = eps^-1/2 that {plan.precision} "
+                f"resolves: row sums lose the mean to rounding; {_hint(plan)}")
