@@ -18,6 +18,20 @@ def make_scene(**sections) -> grainstress.Scene:
     return grainstress.Scene.from_dict(base)
 
 
+def run_interrupted(scene, path, batches: int = 2) -> None:
+    """Run ``scene`` into the results file ``path`` and interrupt it (KeyboardInterrupt, as Ctrl-C)
+    after ``batches`` batches: the file then holds those batches, ready for ``resume=True``."""
+    stop = {"n": 0}
+
+    def interrupt(res):
+        stop["n"] += 1
+        if stop["n"] == batches:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        grainstress.run(scene, path, on_batch=interrupt)
+
+
 def pytest_addoption(parser):
     parser.addoption("--full", action="store_true", default=False,
                      help="validation suite at full (GPU) size instead of the CI size")

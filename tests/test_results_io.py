@@ -7,6 +7,8 @@ import xarray as xr
 import grainstress
 from grainstress.io import ResultsFileError
 
+from .conftest import run_interrupted
+
 FULL = dict(silo={"width": 24, "height": 12}, ensemble={"realisations": 70, "seed": 3, "batch": 32},
             observe={"depths": [4, 12], "histogram": {"bins": 12, "u_max": 4.0},
                      "response": {"depths": [6, 12], "samples": 2}, "correlation": {"max_lag": 5}})
@@ -53,15 +55,7 @@ def test_batch_size_invariance_bit_for_bit(scene_factory):
 def test_resume_continues_to_the_same_bits(scene_factory, tmp_path):
     s = scene_factory(**FULL)
     full = grainstress.run(s, tmp_path / "full.h5").dataset
-    stop = {"n": 0}
-
-    def interrupt(res):
-        stop["n"] += 1
-        if stop["n"] == 2:
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        grainstress.run(s, tmp_path / "part.h5", on_batch=interrupt)
+    run_interrupted(s, tmp_path / "part.h5", batches=2)
     assert grainstress.open(tmp_path / "part.h5").completed == 64   # two batches of 32 kept
     resumed = grainstress.run(s, tmp_path / "part.h5", resume=True).dataset
     for name in full.data_vars:

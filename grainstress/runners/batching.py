@@ -16,6 +16,11 @@ def auto_batch(plan: QPlan, kernel, realisations: int) -> int:
     channels = 2 if plan.response else 1
     per_real = plan.width * itemsize * channels * (plan.legs + 6)
     per_real += plan.width * 8 * (2 if plan.corr_depths else 1)  # float64 observer copies
+    # per-realisation observer buffers: the response rows (float64, W per response depth), the
+    # pressure rows, and the tensorial sigma_xz bin counts (int32, bins + 2 per histogram depth)
+    per_real += plan.width * 8 * (len(plan.response_depths) + len(getattr(plan, "pressure_depths", ())))
+    if getattr(plan, "tensorial", False):
+        per_real += 4 * (plan.hist_bins + 2) * len(plan.hist_depths)
     budget = getattr(kernel, "batch_budget_bytes", NUMPY_BUDGET_BYTES)  # kernel None: on Dask workers
     n = max(1, budget // per_real)
     n = min(n, -(-realisations // GRANULE) * GRANULE)

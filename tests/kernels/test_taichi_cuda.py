@@ -13,19 +13,15 @@ expected bit for bit: float64 within rtol = 1e-12 (plus the cancellation
 floors), float32 within the rounding bound c32 = (N + 3)·2^-23·H for every
 family, histogram counts within ``moved`` values changing bin.
 """
-import os
-import subprocess
-import sys
-
 import pytest
 
 ti = pytest.importorskip("taichi")
 
 import grainstress  # noqa: E402
 from grainstress.kernels.registry import cuda_present  # noqa: E402
-from grainstress.kernels.taichi import runtime  # noqa: E402
 from grainstress.kernels.taichi.qmodel import QKernel  # noqa: E402
 
+from equivalence_helpers import enter_taichi_cuda_case, run_cuda_child  # noqa: E402  (same directory)
 from test_taichi_equivalence import c32, check, scene  # noqa: E402
 
 CHILD = "GRAINSTRESS_TAICHI_CUDA_CHILD"
@@ -43,22 +39,14 @@ CASES = [  # (scene arguments, relative bound, moved)
 
 
 def test_taichi_cuda_cases_in_a_child_process():
-    if os.environ.get(CHILD):
-        pytest.skip("this is the child")
-    env = {**os.environ, CHILD: "1"}
-    proc = subprocess.run([sys.executable, "-m", "pytest", __file__, "-q", "-p", "no:cacheprovider",
-                           "-k", "matches_numpy"], env=env, capture_output=True, text=True, timeout=1800)
-    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
+    run_cuda_child(__file__, CHILD, "matches_numpy")
 
 
 @pytest.mark.parametrize("design", ["sweep", "rows"])
 @pytest.mark.parametrize("case", range(len(CASES)))
 def test_taichi_cuda_matches_numpy(case, design, monkeypatch):
-    if not os.environ.get(CHILD):
-        pytest.skip("runs in the child process")
-    assert runtime.ensure("cuda") == "cuda"
+    enter_taichi_cuda_case(CHILD, monkeypatch, QKernel, design)
     kw, c, moved = CASES[case]
-    monkeypatch.setattr(QKernel, "design_for", lambda self, nb: design)
     sc = scene(**kw)
     ref = grainstress.run(sc).dataset
     out = grainstress.run(sc.replace(**{"run.backend": "taichi", "run.device": "cuda"})).dataset

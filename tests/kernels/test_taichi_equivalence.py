@@ -59,8 +59,9 @@ from grainstress.kernels.taichi.qmodel import QKernel  # noqa: E402
 from grainstress.models.qmodel import plan_from_scene  # noqa: E402
 from grainstress.testing.equivalence import assert_equivalent  # noqa: E402
 
+from equivalence_helpers import check_within, moment_floors, same_bits  # noqa: E402  (same directory)
+
 HIST = ("hist_counts", "hist_under", "hist_over", "hist_density")
-EXACT_ROWS = ("response_samples", "field_w", "field_g")
 
 
 def scene(width, height, legs, q, boundary="periodic", precision="float64", realisations=100, batch=64,
@@ -112,11 +113,8 @@ def tolerances(ref, width, c):
     S = scales(ref, width)
     atol = {}
     for key, s in S.items():
-        if f"{key}_mean" not in ref:
-            continue
-        n = float(np.max(ref[f"{key}_n"].values))
-        atol.update({f"{key}_mean": c * s, f"{key}_sem": c * s, f"{key}_var": c * s * s,
-                     f"{key}_m2": c * n * s * s, f"{key}_n": 0.0})
+        if f"{key}_mean" in ref:
+            atol.update(moment_floors(ref, key, c, s))
     if "corr" in S:
         atol["correlation"] = c * S["corr"]
     w_scale = S.get("profile", 1.0)
@@ -124,43 +122,15 @@ def tolerances(ref, width, c):
     return atol
 
 
-def hist_table(ds):
-    return np.concatenate([ds["hist_under"].values[:, None], ds["hist_counts"].values,
-                           ds["hist_over"].values[:, None]], axis=1)
-
-
 def check(ref, out, width, c, moved=0, exact_rows=True):
     """Histogram counts exact (or within ``moved`` values changing bin), then every other variable."""
-    if "hist_counts" in ref:
-        a, b = hist_table(ref), hist_table(out)
-        assert (a.sum(axis=1) == b.sum(axis=1)).all()
-        assert np.abs(a - b).sum() <= 2 * moved, f"histogram counts differ by {np.abs(a - b).sum()}"
-        ref, out = ref.drop_vars([v for v in HIST if v in ref]), out.drop_vars([v for v in HIST if v in out])
-    if exact_rows:
-        for v in EXACT_ROWS:
-            if v in ref:
-                np.testing.assert_array_equal(ref[v].values, out[v].values, err_msg=v)
-    assert_equivalent(ref, out, rtol=c, atol=0.0, atol_by_var=tolerances(ref, width, c))
+    check_within(ref, out, c, lambda r: tolerances(r, width, c), HIST, moved=moved, exact_rows=exact_rows)
 
 
 def c32(legs, height):
     return (legs + 3) * 2.0 ** -23 * height
 
 
-def same_bits(a, b):
-    """Two BatchResults hold the same bits in every granule summary."""
-    assert len(a.granules) == len(b.granules)
-    for ga, gb in zip(a.granules, b.granules):
-        assert ga.keys() == gb.keys()
-        for k in ga:
-            x, y = ga[k], gb[k]
-            if isinstance(x, np.ndarray):
-                np.testing.assert_array_equal(x, y, err_msg=k)
-            else:
-                for f in ("n", "mean", "m2"):
-                    np.testing.assert_array_equal(getattr(x, f), getattr(y, f), err_msg=f"{k}.{f}")
-    for r in a.samples:
-        np.testing.assert_array_equal(a.samples[r], b.samples[r])
 
 
 # -- float64 ------------------------------------------------------------------------------------

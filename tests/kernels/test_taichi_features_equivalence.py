@@ -28,6 +28,8 @@ Tolerances, as in ``test_taichi_equivalence.py`` (|taichi - numpy| <= atol + rto
   of ``test_taichi_equivalence.py`` (the perturbation of a row never grows) holds; at
   most 3 values may change histogram bin.
 """
+import functools
+
 import numpy as np
 import pytest
 
@@ -39,33 +41,17 @@ from grainstress.kernels.taichi import program as tprog  # noqa: E402
 from grainstress.kernels.taichi.qmodel import QKernel  # noqa: E402
 from grainstress.models.qmodel import plan_from_scene  # noqa: E402
 
-from grainstress.testing.equivalence import assert_equivalent  # noqa: E402
 
+from equivalence_helpers import FEATURE_BATCH, FEATURE_R, check_pressure_floors  # noqa: E402
+from equivalence_helpers import BIAS_CASES, REFLECTING_CASES, SANDPILE_CASES  # noqa: E402
+from equivalence_helpers import feature_scene, pile_weight_profile  # noqa: E402
 from test_taichi_equivalence import c32  # noqa: E402  (same directory, no package)
 from test_taichi_equivalence import check as check_core  # noqa: E402
 
-R, BATCH = 70, 32
+R, BATCH = FEATURE_R, FEATURE_BATCH
 
 
-def scene(width, height, legs=2, q=None, boundary="periodic", precision="float64", pile=None, bias=None,
-          pressure=False, response=True, hist=True, fields=False, overload=None):
-    depths = [1, height // 2, height]
-    observe = {"depths": depths, "profile": True, "outflow": boundary == "absorbing", "pressure": pressure,
-               "fields": fields}
-    if hist:
-        observe["histogram"] = {"bins": 12, "u_max": 4.0}
-    if response:
-        observe["response"] = {"depths": depths, "samples": 3}
-    model = {"legs": legs, "q": q or {"family": "uniform"}}
-    if bias:
-        model.update(bias=bias, q={"family": "fixed"})
-    d = {"silo": {"width": width, "height": height, "boundary": boundary}, "model": model,
-         "load": {"overload": overload or {"kind": "none"}},
-         "ensemble": {"realisations": R, "seed": 29, "batch": BATCH}, "observe": observe,
-         "run": {"backend": "numpy", "precision": precision}}
-    if pile:
-        d["pile"] = pile
-    return grainstress.Scene.from_dict(d)
+scene = functools.partial(feature_scene, seed=29)   # the effect scenes of this module
 
 
 def taichi_scene(sc):
@@ -83,14 +69,8 @@ def run_both(sc, monkeypatch, design):
 def check(ref, out, width, c, moved=0, exact_rows=True):
     """``check`` of the core tests, and the pressure profile with the floors of the weight: its S is
     the profile's (the summands are the same w), so atol = c·S, c·S², c·n·S² (module docstring)."""
-    pv = [v for v in ref.data_vars if v.startswith("pressure_")]
-    if pv:
-        S = float(np.nanmax(np.abs(ref["profile_mean"].values)) + np.nanmax(np.sqrt(ref["profile_var"].values)))
-        n = float(ref["pressure_n"].max())
-        assert_equivalent(ref[pv], out[pv], rtol=c, atol=0.0,
-                          atol_by_var={"pressure_mean": c * S, "pressure_sem": c * S, "pressure_var": c * S * S,
-                                       "pressure_m2": c * n * S * S, "pressure_n": 0.0})
-        ref, out = ref.drop_vars(pv), out.drop_vars(pv)
+    S = float(np.nanmax(np.abs(ref["profile_mean"].values)) + np.nanmax(np.sqrt(ref["profile_var"].values)))
+    ref, out = check_pressure_floors(ref, out, c, S)
     check_core(ref, out, width, c, moved=moved, exact_rows=exact_rows)
 
 
@@ -102,11 +82,7 @@ def windowed(sc) -> bool:
 
 def test_taichi_reflecting_walls_N2_N3_match_numpy_and_conserve_weight(monkeypatch):
     """Reflecting walls × N = 2 (staggered) and N = 3, float64 and float32, response reflected too."""
-    for design, legs, q, prec, W, H in (("sweep", 2, {"family": "uniform"}, "float64", 12, 11),
-                                        ("sweep", 3, {"family": "uniform"}, "float64", 13, 9),
-                                        ("sweep", 2, {"family": "uniform"}, "float32", 14, 10),
-                                        ("rows", 2, {"family": "uniform"}, "float64", 12, 11),
-                                        ("rows", 3, {"family": "binary"}, "float32", 11, 9)):
+    for design, legs, q, prec, W, H in REFLECTING_CASES:
         sc = scene(W, H, legs, q, boundary="reflecting", precision=prec, fields=design == "sweep")
         ref, out = run_both(sc, monkeypatch, design)
         # float64 log (N = 3 uniform): NumPy's SIMD log and the C library's may differ by one ulp
@@ -141,30 +117,20 @@ def test_taichi_sandpile_with_and_without_cap_and_pressure_matches_numpy(monkeyp
     """Eq. ``eps``: slope 40° without a cap (N = 2), 45° on a cap of 3 rows (N = 3), off-centre
     on a cap of 2 in float32; uniform overload B0 = 0.5.  Weight is conserved on the periodic
     silo: W·<w>(d) = W·B0 + the grains of rows 0..d-1 inside the pile (counted from eq. ``eps``)."""
-    for design, legs, pile, prec, W, H in (("sweep", 2, {"slope_deg": 40.0}, "float64", 16, 10),
-                                           ("sweep", 3, {"slope_deg": 45.0, "cap": 3}, "float64", 25, 8),
-                                           ("rows", 3, {"slope_deg": 45.0, "cap": 3}, "float64", 25, 8),
-                                           ("rows", 2, {"slope_deg": 45.0, "cap": 2, "center": 9}, "float32",
-                                            22, 12)):
+    for design, legs, pile, prec, W, H in SANDPILE_CASES:
         sc = scene(W, H, legs, {"family": "uniform"}, pile=pile, precision=prec, pressure=True,
                    hist=False, overload={"kind": "uniform", "B0": 0.5})
         ref, out = run_both(sc, monkeypatch, design)
         assert out["pressure_mean"].shape == (3, W)
         check(ref, out, W, 1e-12, exact_rows=legs == 2)
-        c = (legs - 1) / 2 / np.tan(np.radians(pile["slope_deg"]))
-        x = np.arange(W)[None, :] + 0.5 * (np.arange(H)[:, None] % 2) * (legs % 2 == 0) - pile.get("center", W // 2)
-        grains = (np.abs(x) <= c * (np.arange(H)[:, None] + pile.get("cap", 0)) + 1e-9).sum(axis=1)
-        np.testing.assert_allclose(W * out["profile_mean"].values, 0.5 * W + np.cumsum(grains),
+        np.testing.assert_allclose(W * out["profile_mean"].values, pile_weight_profile(W, H, legs, pile, B0=0.5),
                                    rtol=1e-12 if prec == "float64" else 1e-5)
 
 
 def test_taichi_edwards_bias_on_sandpile_matches_numpy(monkeypatch):
     """Eq. ``epe`` on the pile, with noise (one draw per grain, float64 and float32) and without
     (no draw: no Philox call)."""
-    for design, bias, prec in (("sweep", {"V0": 0.3, "noise": 0.4}, "float64"),
-                               ("sweep", {"V0": 0.4}, "float64"),
-                               ("rows", {"V0": 0.5, "noise": 0.2}, "float32"),
-                               ("rows", {"V0": 0.4}, "float64")):
+    for design, bias, prec in BIAS_CASES:
         sc = scene(26, 12, 2, pile={"slope_deg": 45.0, "cap": 1}, bias=bias, precision=prec, pressure=True)
         ref, out = run_both(sc, monkeypatch, design)
         assert out["pressure_mean"].shape == (3, 26)

@@ -64,9 +64,6 @@ differ by one rounding, which propagates as above: float64 within c64,
 float32 within 2·c32 (short scenes), counts within ``moved``.
 """
 import math
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -81,8 +78,10 @@ from grainstress.kernels.taichi.tensorial_sweep import tprogram  # noqa: E402
 from grainstress.models.qmodel import plan_from_scene  # noqa: E402
 from grainstress.testing.equivalence import assert_equivalent  # noqa: E402
 
+from equivalence_helpers import check_within, enter_taichi_cuda_case, moment_floors, run_cuda_child  # noqa: E402
+from equivalence_helpers import same_bits  # noqa: E402
+
 HIST = ("hist_counts", "hist_under", "hist_over", "hist_density", "hist_negative_fraction")
-EXACT_ROWS = ("response_samples", "field_w", "field_g")
 CHILD = "GRAINSTRESS_TAICHI_TENSORIAL_CUDA_CHILD"
 
 
@@ -142,9 +141,7 @@ def tolerances(ref, width, c):
     """atol per variable for a relative rounding bound c (module docstring)."""
     atol = {}
     for key, s in scales(ref, width).items():
-        n = float(np.max(ref[f"{key}_n"].values))
-        atol.update({f"{key}_mean": c * s, f"{key}_sem": c * s, f"{key}_var": c * s * s,
-                     f"{key}_m2": c * n * s * s, f"{key}_n": 0.0})
+        atol.update(moment_floors(ref, key, c, s))
     derived = {"peak_width": width / 2, "cone_speed": float(width)}
     for v in ref.data_vars:          # derived variables (correlation, cone speed, widths, densities): the size
         base = v[:-4] if v.endswith("_sem") else v       # of the value (its sem shares it)
@@ -158,22 +155,9 @@ def tolerances(ref, width, c):
     return atol
 
 
-def hist_table(ds):
-    return np.concatenate([ds["hist_under"].values[:, None], ds["hist_counts"].values,
-                           ds["hist_over"].values[:, None]], axis=1)
-
-
 def check(ref, out, width, c, moved=0, exact_rows=True):
     """Histogram counts exact (or within ``moved`` values changing bin), then every other variable."""
-    a, b = hist_table(ref), hist_table(out)
-    assert (a.sum(axis=1) == b.sum(axis=1)).all()
-    assert np.abs(a - b).sum() <= 2 * moved, f"histogram counts differ by {np.abs(a - b).sum()}"
-    ref, out = ref.drop_vars([v for v in HIST if v in ref]), out.drop_vars([v for v in HIST if v in out])
-    if exact_rows:
-        for v in EXACT_ROWS:
-            if v in ref:
-                np.testing.assert_array_equal(ref[v].values, out[v].values, err_msg=v)
-    assert_equivalent(ref, out, rtol=c, atol=0.0, atol_by_var=tolerances(ref, width, c))
+    check_within(ref, out, c, lambda r: tolerances(r, width, c), HIST, moved=moved, exact_rows=exact_rows)
 
 
 def gain(sc) -> float:
@@ -315,20 +299,6 @@ def test_f32_angle_and_gaussian_within_libm_rounding():
 
 # -- designs ------------------------------------------------------------------------------------
 
-def same_bits(a, b):
-    """Two BatchResults hold the same bits in every granule summary and sample."""
-    assert len(a.granules) == len(b.granules)
-    for ga, gb in zip(a.granules, b.granules):
-        assert ga.keys() == gb.keys()
-        for k in ga:
-            x, y = ga[k], gb[k]
-            if isinstance(x, np.ndarray):
-                np.testing.assert_array_equal(x, y, err_msg=k)
-            else:
-                for f in ("n", "mean", "m2"):
-                    np.testing.assert_array_equal(getattr(x, f), getattr(y, f), err_msg=f"{k}.{f}")
-    for r in a.samples:
-        np.testing.assert_array_equal(a.samples[r], b.samples[r])
 
 
 def test_chunks_of_rows_give_the_same_bits(monkeypatch):
@@ -406,23 +376,15 @@ CUDA_CASES = [  # (model, scene keywords, float32?)
 @pytest.mark.gpu
 @pytest.mark.skipif(not cuda_present(), reason="needs a CUDA device")
 def test_taichi_tensorial_cuda_cases_in_a_child_process():
-    if os.environ.get(CHILD):
-        pytest.skip("this is the child")
-    env = {**os.environ, CHILD: "1"}
-    proc = subprocess.run([sys.executable, "-m", "pytest", __file__, "-q", "-p", "no:cacheprovider",
-                           "-k", "cuda_matches_numpy"], env=env, capture_output=True, text=True, timeout=1800)
-    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
+    run_cuda_child(__file__, CHILD, "cuda_matches_numpy")
 
 
 @pytest.mark.gpu
 @pytest.mark.parametrize("design", ["sweep", "rows"])
 @pytest.mark.parametrize("case", range(len(CUDA_CASES)))
 def test_taichi_tensorial_cuda_matches_numpy(case, design, monkeypatch):
-    if not os.environ.get(CHILD):
-        pytest.skip("runs in the child process")
-    assert runtime.ensure("cuda") == "cuda"
+    enter_taichi_cuda_case(CHILD, monkeypatch, TKernel, design)
     model, kw, f32 = CUDA_CASES[case]
-    monkeypatch.setattr(TKernel, "design_for", lambda self, nb: design)
     sc = scene(model, precision="float32" if f32 else "float64", realisations=40, batch=32, **kw)
     ref, out = run_both(sc, "cuda")
     check(ref, out, kw["width"], 2 * c32(sc) if f32 else c64(sc), moved=3, exact_rows=False)

@@ -55,6 +55,8 @@ from grainstress.kernels.warp import tile  # noqa: E402
 from grainstress.models.qmodel import plan_from_scene  # noqa: E402
 from grainstress.testing.equivalence import assert_equivalent  # noqa: E402
 
+from equivalence_helpers import histogram_counts_match, moment_floors  # noqa: E402  (same directory)
+
 U32 = 2.0 ** -24
 HIST = ("hist_counts", "hist_under", "hist_over", "hist_density")
 
@@ -84,11 +86,8 @@ def tolerances(ref, width: int, rtol: float) -> dict:
              "centroid2": (width / 2) ** 2, "corr": c0, "corr_mean": math.sqrt(c0)}
     atol = {"correlation": rtol * c0, "response_samples": rtol, "field_w": rtol * prof, "field_g": rtol}
     for key, s in scale.items():
-        if f"{key}_mean" not in ref:
-            continue
-        n = float(np.max(ref[f"{key}_n"].values))
-        atol.update({f"{key}_mean": rtol * s, f"{key}_sem": rtol * s, f"{key}_var": rtol * s * s,
-                     f"{key}_m2": rtol * s * s * n, f"{key}_n": 0.0})
+        if f"{key}_mean" in ref:
+            atol.update(moment_floors(ref, key, rtol, s))
     return atol
 
 
@@ -111,12 +110,7 @@ def run_both(sc, monkeypatch, scheme="reg", strip_calls=2, chunk=None):
 def check(ref, out, width, rtol, moved=0):
     """assert_equivalent with the absolute floors above; counts exact or within ``moved`` samples."""
     if "hist_counts" in ref:
-        a = np.concatenate([ref["hist_under"].values[:, None], ref["hist_counts"].values,
-                            ref["hist_over"].values[:, None]], axis=1)
-        b = np.concatenate([out["hist_under"].values[:, None], out["hist_counts"].values,
-                            out["hist_over"].values[:, None]], axis=1)
-        assert (a.sum(axis=1) == b.sum(axis=1)).all()
-        assert np.abs(a - b).sum() <= 2 * moved, f"histogram counts differ by {np.abs(a - b).sum()}"
+        histogram_counts_match(ref, out, moved)
         keep = [v for v in HIST if v in ref]
         ref, out = ref.drop_vars(keep), out.drop_vars(keep)
     assert_equivalent(ref, out, rtol=rtol, atol=0.0, atol_by_var=tolerances(ref, width, rtol))

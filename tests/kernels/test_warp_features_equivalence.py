@@ -32,6 +32,7 @@ Tolerances (|warp - numpy| <= atol + rtol·|numpy|, element-wise), as in
   is moved, not scaled), so the bound 32(N-1)·H·u of ``test_warp_equivalence.py``
   holds unchanged, with at most 2 samples moving histogram bin.
 """
+import functools
 import os
 
 import numpy as np
@@ -49,33 +50,17 @@ from grainstress.kernels.warp import qmodel as wq  # noqa: E402
 from grainstress.kernels.warp.spec import REG, ROWS, SWEEP, make_spec  # noqa: E402
 from grainstress.models.qmodel import plan_from_scene  # noqa: E402
 
-from grainstress.testing.equivalence import assert_equivalent  # noqa: E402
 
+from equivalence_helpers import FEATURE_BATCH, FEATURE_R, check_pressure_floors  # noqa: E402
+from equivalence_helpers import BIAS_CASES, REFLECTING_CASES, SANDPILE_CASES  # noqa: E402
+from equivalence_helpers import feature_scene, pile_weight_profile  # noqa: E402
 from test_warp_equivalence import rtol_f32  # noqa: E402  (same directory, no package)
 from test_warp_equivalence import check as check_core  # noqa: E402
 
-R, BATCH = 70, 32
+R, BATCH = FEATURE_R, FEATURE_BATCH
 
 
-def scene(width, height, legs=2, q=None, boundary="periodic", precision="float64", pile=None, bias=None,
-          pressure=False, response=True, hist=True, fields=False, overload=None):
-    depths = [1, height // 2, height]
-    observe = {"depths": depths, "profile": True, "outflow": boundary == "absorbing", "pressure": pressure,
-               "fields": fields}
-    if hist:
-        observe["histogram"] = {"bins": 12, "u_max": 4.0}
-    if response:
-        observe["response"] = {"depths": depths, "samples": 3}
-    model = {"legs": legs, "q": q or {"family": "uniform"}}
-    if bias:
-        model.update(bias=bias, q={"family": "fixed"})
-    d = {"silo": {"width": width, "height": height, "boundary": boundary}, "model": model,
-         "load": {"overload": overload or {"kind": "none"}},
-         "ensemble": {"realisations": R, "seed": 23, "batch": BATCH}, "observe": observe,
-         "run": {"backend": "numpy", "precision": precision}}
-    if pile:
-        d["pile"] = pile
-    return grainstress.Scene.from_dict(d)
+scene = functools.partial(feature_scene, seed=23)   # the effect scenes of this module
 
 
 def warp_scene(sc):
@@ -99,15 +84,7 @@ def run_both(sc, monkeypatch, scheme="sweep", strip_calls=1, chunk=3):
 def check(ref, out, width, rtol, moved=0):
     """``check`` of the core tests, and the pressure profile with the floors of the weight (S = max <w>,
     the scale of the profile: the summands are the same w): rtol·S, rtol·S², rtol·S²·n."""
-    pv = [v for v in ref.data_vars if v.startswith("pressure_")]
-    if pv:
-        S = float(np.nanmax(np.abs(ref["profile_mean"].values)))
-        n = float(ref["pressure_n"].max())
-        assert_equivalent(ref[pv], out[pv], rtol=rtol, atol=0.0,
-                          atol_by_var={"pressure_mean": rtol * S, "pressure_sem": rtol * S,
-                                       "pressure_var": rtol * S * S, "pressure_m2": rtol * n * S * S,
-                                       "pressure_n": 0.0})
-        ref, out = ref.drop_vars(pv), out.drop_vars(pv)
+    ref, out = check_pressure_floors(ref, out, rtol, float(np.nanmax(np.abs(ref["profile_mean"].values))))
     check_core(ref, out, width, rtol, moved=moved)
 
 
@@ -123,11 +100,7 @@ def test_warp_reflecting_walls_N2_N3_match_numpy_and_conserve_weight(monkeypatch
     """Reflecting walls × N = 2 (staggered: the edge legs alternate sides with the row parity) and
     N = 3 (both edges every row), float64 and float32, with the response channel reflected too;
     ROWS with strips of one Philox block, so that the edge strips' halos reach the walls."""
-    for scheme, legs, q, prec, W, H in (("sweep", 2, {"family": "uniform"}, "float64", 12, 11),
-                                        ("sweep", 3, {"family": "uniform"}, "float64", 13, 9),
-                                        ("sweep", 2, {"family": "uniform"}, "float32", 14, 10),
-                                        ("rows", 2, {"family": "uniform"}, "float64", 12, 11),
-                                        ("rows", 3, {"family": "binary"}, "float32", 11, 9)):
+    for scheme, legs, q, prec, W, H in REFLECTING_CASES:
         sc = scene(W, H, legs, q, boundary="reflecting", precision=prec, fields=scheme == "sweep")
         ref, out = run_both(sc, monkeypatch, scheme)
         check(ref, out, W, 1e-12)
@@ -162,29 +135,19 @@ def test_warp_sandpile_with_and_without_cap_and_pressure_matches_numpy(monkeypat
     cap of 3 rows with N = 3, and off-centre; with a uniform top overload B0 on every column.
     Weight is conserved on the periodic silo, so W·<w>(d) = W·B0 + the grains of rows 0..d-1
     inside the pile (counted here from eq. ``eps`` directly)."""
-    for scheme, legs, pile, prec, W, H in (("sweep", 2, {"slope_deg": 40.0}, "float64", 16, 10),
-                                           ("sweep", 3, {"slope_deg": 45.0, "cap": 3}, "float64", 25, 8),
-                                           ("rows", 3, {"slope_deg": 45.0, "cap": 3}, "float64", 25, 8),
-                                           ("rows", 2, {"slope_deg": 45.0, "cap": 2, "center": 9}, "float32",
-                                            22, 12)):
+    for scheme, legs, pile, prec, W, H in SANDPILE_CASES:
         sc = scene(W, H, legs, {"family": "uniform"}, pile=pile, precision=prec, pressure=True,
                    hist=False, overload={"kind": "uniform", "B0": 0.5})
         ref, out = run_both(sc, monkeypatch, scheme)
         check_pressure(ref, out, W, 1e-12)
-        c = (legs - 1) / 2 / np.tan(np.radians(pile["slope_deg"]))
-        x = np.arange(W)[None, :] + 0.5 * (np.arange(H)[:, None] % 2) * (legs % 2 == 0) - pile.get("center", W // 2)
-        grains = (np.abs(x) <= c * (np.arange(H)[:, None] + pile.get("cap", 0)) + 1e-9).sum(axis=1)
-        np.testing.assert_allclose(W * out["profile_mean"].values, 0.5 * W + np.cumsum(grains),
+        np.testing.assert_allclose(W * out["profile_mean"].values, pile_weight_profile(W, H, legs, pile, B0=0.5),
                                    rtol=1e-12 if prec == "float64" else 1e-5)
 
 
 def test_warp_edwards_bias_on_sandpile_matches_numpy(monkeypatch):
     """Eq. ``epe`` on the pile: V0 sign(x) with noise (one draw per grain) in float64 and float32,
     and without noise (no draw at all: the kernel makes no Philox call)."""
-    for scheme, bias, prec in (("sweep", {"V0": 0.3, "noise": 0.4}, "float64"),
-                               ("sweep", {"V0": 0.4}, "float64"),
-                               ("rows", {"V0": 0.5, "noise": 0.2}, "float32"),   # W % 4 != 0: wrapped blocks
-                               ("rows", {"V0": 0.4}, "float64")):
+    for scheme, bias, prec in BIAS_CASES:
         sc = scene(26, 12, 2, pile={"slope_deg": 45.0, "cap": 1}, bias=bias, precision=prec, pressure=True)
         ref, out = run_both(sc, monkeypatch, scheme)
         check_pressure(ref, out, 26, 1e-12)

@@ -16,15 +16,22 @@ f32 = F["float32"].u01_f32
 f64 = F["float64"].u01_f64
 
 
+@wp.func
+def _store_words(out: wp.array2d(dtype=wp.uint32), i: int, w0: wp.uint32, w1: wp.uint32, w2: wp.uint32,
+                 w3: wp.uint32):
+    """Row i of ``out`` = the four output words of one Philox evaluation."""
+    out[i, 0] = w0
+    out[i, 1] = w1
+    out[i, 2] = w2
+    out[i, 3] = w3
+
+
 @wp.kernel(enable_backward=False, module="unique")
 def _philox_kernel(args: wp.array2d(dtype=wp.uint32), out: wp.array2d(dtype=wp.uint32),
                    u32: wp.array2d(dtype=wp.float32), u64: wp.array2d(dtype=wp.float64)):
     i = wp.tid()
     w0, w1, w2, w3 = philox(args[i, 0], args[i, 1], args[i, 2], args[i, 3], args[i, 4], args[i, 5])
-    out[i, 0] = w0
-    out[i, 1] = w1
-    out[i, 2] = w2
-    out[i, 3] = w3
+    _store_words(out, i, w0, w1, w2, w3)
     u32[i, 0] = f32(w0)
     u32[i, 1] = f32(w1)
     u32[i, 2] = f32(w2)
@@ -53,10 +60,7 @@ philox7 = F["float64"].philox4x32_7
 def _philox7_kernel(args: wp.array2d(dtype=wp.uint32), out: wp.array2d(dtype=wp.uint32)):
     i = wp.tid()
     w0, w1, w2, w3 = philox7(args[i, 0], args[i, 1], args[i, 2], args[i, 3], args[i, 4], args[i, 5])
-    out[i, 0] = w0
-    out[i, 1] = w1
-    out[i, 2] = w2
-    out[i, 3] = w3
+    _store_words(out, i, w0, w1, w2, w3)
 
 
 def test_warp_philox4x32_7_known_answer_vectors():

@@ -60,6 +60,8 @@ from grainstress.kernels.warp import tensorial as wt  # noqa: E402
 from grainstress.models.qmodel import plan_from_scene  # noqa: E402
 from grainstress.testing.equivalence import assert_equivalent  # noqa: E402
 
+from equivalence_helpers import histogram_counts_match, moment_floors  # noqa: E402  (same directory)
+
 U32 = 2.0 ** -24
 COUNTS = ("hist_counts", "hist_under", "hist_over", "hist_density")
 FRACTIONS = ("hist_sxz", )
@@ -97,11 +99,8 @@ def tolerances(ref, width: int, rtol: float) -> dict:
     atol = {"correlation": rtol * c0, "response_samples": rtol, "field_w": rtol * prof, "field_g": rtol,
             "hist_sxz_density": rtol * 12 / 6.0}
     for key, s in scale.items():
-        if f"{key}_mean" not in ref:
-            continue
-        n = float(np.max(ref[f"{key}_n"].values))
-        atol.update({f"{key}_mean": rtol * s, f"{key}_sem": rtol * s, f"{key}_var": rtol * s * s,
-                     f"{key}_m2": rtol * s * s * n, f"{key}_n": 0.0})
+        if f"{key}_mean" in ref:
+            atol.update(moment_floors(ref, key, rtol, s))
     for key, s in derived.items():
         atol.update({key: rtol * s, f"{key}_sem": rtol * s})
     return atol
@@ -126,12 +125,7 @@ def check(ref, out, width, rtol, moved=0):
     """assert_equivalent with the floors above; counts exact or within ``moved`` samples, fractions within 2/W."""
     assert sorted(ref.data_vars) == sorted(out.data_vars)
     if "hist_counts" in ref:
-        a = np.concatenate([ref["hist_under"].values[:, None], ref["hist_counts"].values,
-                            ref["hist_over"].values[:, None]], axis=1)
-        b = np.concatenate([out["hist_under"].values[:, None], out["hist_counts"].values,
-                            out["hist_over"].values[:, None]], axis=1)
-        assert (a.sum(axis=1) == b.sum(axis=1)).all()
-        assert np.abs(a - b).sum() <= 2 * moved, f"histogram counts differ by {np.abs(a - b).sum()}"
+        histogram_counts_match(ref, out, moved)
         keep = [v for v in COUNTS if v in ref]
         if moved:
             frac = [v for v in ref.data_vars if v.startswith("hist_sxz") and not v.startswith("hist_sxz_u")]

@@ -19,6 +19,7 @@ import xarray as xr
 
 import grainstress
 
+from ..conftest import run_interrupted
 from .helpers import tscene
 
 A0 = 1.0
@@ -100,15 +101,7 @@ def test_hdf5_round_trip_and_resume(tmp_path):
     back = grainstress.open(tmp_path / "r.h5")
     assert back.scene == s and back.plan == res.plan
     xr.testing.assert_identical(back.dataset.drop_attrs(), ref.drop_attrs())
-    stop = {"n": 0}
-
-    def interrupt(r):
-        stop["n"] += 1
-        if stop["n"] == 2:
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        grainstress.run(s, tmp_path / "part.h5", on_batch=interrupt)
+    run_interrupted(s, tmp_path / "part.h5", batches=2)
     resumed = grainstress.run(s, tmp_path / "part.h5", resume=True).dataset
     for name in ref.data_vars:
         np.testing.assert_array_equal(resumed[name].values, ref[name].values, err_msg=name)

@@ -32,6 +32,7 @@ Modules, one concern each: :mod:`.runtime` (one ``ti.init`` per process),
 (q families), :mod:`.physics` (top row, emission, gathering, outflow),
 :mod:`.window` (the fused row step), :mod:`.observe` (per-tile observers),
 :mod:`.reduce` (granule merges), :mod:`.sweep` and :mod:`.rows` (the
-designs), :mod:`.buffers`, :mod:`.program` (factories cached on the plan)
-and :mod:`.qmodel`.
+designs), :mod:`.buffers`, :mod:`.program` (factories cached on the plan),
+:mod:`.host` (design choice and host-side summaries, shared with the
+tensorial kernel :mod:`.tensorial`) and :mod:`.qmodel`.
 """

@@ -18,6 +18,8 @@ absent buffer is a one-element placeholder that no compiled kernel touches
 """
 from __future__ import annotations
 
+import types
+
 import numpy as np
 import taichi as ti
 
@@ -28,6 +30,19 @@ from .prims import real_type
 from .spec import MAX_FIELDS, Spec
 
 PARTIAL_BUDGET_BYTES = 64 << 20   # bound on PR: sets the rows per chunk
+
+
+def arg_types(real, state_ndim: int) -> types.SimpleNamespace:
+    """The kernels' annotations of the buffers (dtype and ndim as :class:`Buffers` allocates them)."""
+    nd = ti.types.ndarray
+
+    def f64(ndim):
+        return nd(dtype=ti.f64, ndim=ndim)
+
+    return types.SimpleNamespace(S=nd(dtype=real, ndim=state_ndim), T=nd(dtype=real, ndim=state_ndim),
+                                 PR=f64(4), PH=f64(4), PC=f64(4), RS=f64(3), FW=f64(4),
+                                 HC=nd(dtype=ti.i64, ndim=3), RC=nd(dtype=ti.i64, ndim=2),
+                                 DX=nd(dtype=ti.i32, ndim=2), AD=f64(3), AH=f64(3), AC=f64(4), AR=f64(4))
 
 
 class Buffers:

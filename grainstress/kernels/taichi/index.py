@@ -20,24 +20,40 @@ import types
 import taichi as ti
 
 
-def make_index(b_last: bool, CH: int = 1, N: int = 2, W: int = 1) -> types.SimpleNamespace:
-    S_STRIDE, T_STRIDE = CH * 2 * W, CH * N * W
+def flat_index(b_last: bool, rows: int, W: int):
+    """``ti.func(b, row, i)``: the index of element (row, i) of realisation b in a flat buffer of
+    ``rows`` rows of W per realisation: ``b·rows·W + row·W + i`` (b first) or ``[row·W + i, b]``."""
+    STRIDE = rows * W
+
+    @ti.func
+    def at(b, row, i):
+        off = row * W + i
+        if ti.static(b_last):
+            return ti.Vector([off, b])
+        else:
+            return b * STRIDE + off
+
+    return at
+
+
+def state_index(b_last: bool, CH: int, W: int):
+    """``ti.func(b, ch, par, i)``: the index of the state ``S`` (b, ch, parity, i), stored flat."""
+    at = flat_index(b_last, CH * 2, W)
 
     @ti.func
     def s(b, ch, par, i):
-        off = (ch * 2 + par) * W + i
-        if ti.static(b_last):
-            return ti.Vector([off, b])
-        else:
-            return b * S_STRIDE + off
+        return at(b, ch * 2 + par, i)
+
+    return s
+
+
+def make_index(b_last: bool, CH: int = 1, N: int = 2, W: int = 1) -> types.SimpleNamespace:
+    s = state_index(b_last, CH, W)
+    t_at = flat_index(b_last, CH * N, W)
 
     @ti.func
     def t(b, ch, k, p):
-        off = (ch * N + k) * W + p
-        if ti.static(b_last):
-            return ti.Vector([off, b])
-        else:
-            return b * T_STRIDE + off
+        return t_at(b, ch * N + k, p)
 
     @ti.func
     def ix2(b, a):

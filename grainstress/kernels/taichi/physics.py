@@ -20,7 +20,6 @@ and a parent's q is computed once, in :func:`emit_block`, for all its
 children.
 """
 
-import math
 import types
 from functools import lru_cache
 
@@ -32,7 +31,7 @@ from .family import make_fractions
 from ...formulae import pile as pile_formulae
 from ...formulae.bind import bind_modules
 from .prims import namespace, observers, physics, real_type
-from .spec import Spec
+from .spec import Spec, overload_terms
 
 
 @lru_cache(maxsize=None)
@@ -54,11 +53,7 @@ def make_physics(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
     ov_draws = make_draws(plan.precision, top_draws, STREAM_OVERLOAD, plan.rng)
     fractions = make_fractions(plan.family, plan.precision)
     ragged = W % K != 0                      # the last Philox block is partial
-    B0 = ov[1] if ov_kind == "uniform" else 0.0
-    A0s3 = ov[1] * math.sqrt(3.0) if ov_kind == "random" else 0.0
-    ov_mean = ov[2] if ov_kind == "random" else 0.0
-    pt_col = ov[1] if ov_kind == "point" else -1
-    pt_mag = ov[2] if ov_kind == "point" else 0.0
+    B0, A0s3, ov_mean, pt_col, pt_mag = overload_terms(ov)
     src = plan.response_source
     one_wrap = W >= N                        # a leg offset wraps at most once
     P, G, O = pile_physics(plan.precision), pile_physics("float64"), observers()

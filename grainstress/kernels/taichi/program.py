@@ -25,8 +25,35 @@ from .window import make_window, usable
 DESIGNS = ("sweep", "rows")
 CPU_GRAIN = 1        # realisations per CPU work item of the sweep (each is a whole silo)
 CUDA_BLOCK = 128     # threads per CUDA block of the sweep
-_CACHE: "OrderedDict[tuple, types.SimpleNamespace]" = OrderedDict()
-_CACHE_SIZE = 32
+
+
+class ProgramCache:
+    """The ``size`` most recently used programs, keyed by (plan with its seed cleared, *rest).
+
+    Shared by the q-model (:func:`program`) and the tensorial models
+    (:func:`.tensorial_sweep.tprogram`), one cache each.
+    """
+
+    def __init__(self, build, size: int = 32):
+        self.build, self.size = build, size   # build(plan without seed, *rest) -> program
+        self._progs: "OrderedDict[tuple, types.SimpleNamespace]" = OrderedDict()
+
+    def get(self, plan, *rest) -> types.SimpleNamespace:
+        key = (dataclasses.replace(plan, seed=0), *rest)
+        prog = self._progs.get(key)
+        if prog is None:
+            prog = self.build(*key)
+            self._progs[key] = prog
+            while len(self._progs) > self.size:
+                self._progs.popitem(last=False)
+        else:
+            self._progs.move_to_end(key)
+        return prog
+
+
+def check_design(design: str, what: str = "Taichi kernel design") -> None:
+    if design not in DESIGNS:
+        raise ValueError(f"unknown {what} {design!r}; choose from {DESIGNS}")
 
 
 def b_last(device: str, design: str) -> bool:
@@ -35,18 +62,8 @@ def b_last(device: str, design: str) -> bool:
 
 
 def program(plan: QPlan, device: str, design: str) -> types.SimpleNamespace:
-    if design not in DESIGNS:
-        raise ValueError(f"unknown Taichi kernel design {design!r}; choose from {DESIGNS}")
-    key = (dataclasses.replace(plan, seed=0), device, design)
-    prog = _CACHE.get(key)
-    if prog is None:
-        prog = _build(key[0], device, design)
-        _CACHE[key] = prog
-        while len(_CACHE) > _CACHE_SIZE:
-            _CACHE.popitem(last=False)
-    else:
-        _CACHE.move_to_end(key)
-    return prog
+    check_design(design)
+    return _CACHE.get(plan, device, design)
 
 
 def _build(plan: QPlan, device: str, design: str) -> types.SimpleNamespace:
@@ -64,3 +81,6 @@ def _build(plan: QPlan, device: str, design: str) -> types.SimpleNamespace:
     else:
         prog.top, prog.row = make_rows(plan, sp, phys, obs, ix, fine=device == "cuda")
     return prog
+
+
+_CACHE = ProgramCache(_build)

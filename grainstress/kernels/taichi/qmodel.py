@@ -21,17 +21,14 @@ from __future__ import annotations
 import numpy as np
 
 from ...models.qmodel import QPlan
-from ...observables.moments import GRANULE, Moments
+from ...observables.moments import GRANULE
 from ..numpy.qmodel import BatchResult
 from . import runtime
 from .buffers import Buffers
+from .host import BATCH_BUDGET_BYTES, choose_design, common_summaries, granule_counts, mom, rows_kept
 from .program import b_last, program
-from .spec import MAX_FIELDS, TILE, spec_of
+from .spec import spec_of
 from .sweep import spread_for
-
-SWEEP_MAX_WIDTH_CUDA = 1 << 11      # a CUDA thread per realisation only for narrow silos
-MIN_SWEEP_REALISATIONS_CUDA = 16384  # ... and only with enough realisations to fill the GPU
-BATCH_BUDGET_BYTES = {"cpu": 256 << 20, "cuda": 2 << 30}
 
 
 class QKernel:
@@ -51,22 +48,10 @@ class QKernel:
 
     # -- design -----------------------------------------------------------------
     def design_for(self, nb: int) -> str:
-        """The kernel design for a batch of ``nb`` realisations (both give the same bits).
-
-        CPU: ``sweep`` (a thread per realisation, rows streamed through L1, the leg amounts
-        never stored) runs ~1.9x faster per core than ``rows`` (measured on 4 x 2^20 x 64,
-        float64: 180 vs 96 M site-updates/s per core), so ``rows`` is used only when a row
-        spans several tiles and there are at least 3 threads per realisation (e.g. one silo
-        of 10^6 columns on a many-core host).  CUDA: ``sweep`` needs many realisations of
-        narrow silos to fill the GPU; otherwise ``rows`` parallelises over columns too.
-        """
+        """The kernel design for a batch of ``nb`` realisations (:func:`.host.choose_design`)."""
         if self.design is not None:
             return self.design
-        W = self.plan.width
-        if self.device == "cpu":
-            return "rows" if W > TILE and 3 * nb <= runtime.cpu_threads() else "sweep"
-        ok = W <= SWEEP_MAX_WIDTH_CUDA and nb >= MIN_SWEEP_REALISATIONS_CUDA
-        return "sweep" if ok else "rows"
+        return choose_design(self.device, self.plan.width, nb)
 
     def _buffers(self, design: str, nb: int) -> Buffers:
         buf = self._bufs.get(design)
@@ -122,9 +107,7 @@ class QKernel:
 
     def _granules(self, buf: Buffers, nb: int) -> list[dict]:
         p, sp = self.plan, self.spec
-        ng = -(-nb // GRANULE)
-        counts = [min(GRANULE, nb - GRANULE * g) for g in range(ng)]
-        W, H, L = sp.W, sp.H, p.corr_max_lag
+        H = sp.H
         AD = buf.AD.to_numpy() if sp.NAD else None
         AH = buf.AH.to_numpy() if sp.hist_slots else None
         HC = buf.HC.to_numpy() if sp.hist_slots else None
@@ -132,16 +115,8 @@ class QKernel:
         AR = buf.AR.to_numpy() if sp.resp_slots or sp.pres_slots else None
         nrd = len(sp.resp_slots)
         out = []
-        for g, c in enumerate(counts):
-            d = {}
-            if p.profile:
-                d["profile"] = mom(c * W, AD[g, :, sp.A_PROF], AD[g, :, sp.A_PROF + 1])
-            if sp.hist_slots:
-                d["hist_counts"] = HC[g].astype(np.int64)
-                d["hist_u"] = mom(c * W, AH[g, :, 0], AH[g, :, 1])
-            if sp.corr_slots:
-                d["corr"] = mom(c, AC[g, :, :L + 1, 0], AC[g, :, :L + 1, 1])
-                d["corr_mean"] = mom(c, AC[g, :, L + 1, 0], AC[g, :, L + 1, 1])
+        for g, c in enumerate(granule_counts(nb)):
+            d = common_summaries(p, sp, g, c, AD, sp.A_PROF, HC, AH, AC)
             if p.response:
                 a = sp.A_CEN
                 d["centroid"] = mom(c, AD[g, :, a], AD[g, :, a + 1])
@@ -157,26 +132,7 @@ class QKernel:
         return out
 
     def _rows_kept(self, buf: Buffers, design: str, r0: int, r1: int):
-        """Unaveraged response samples and full fields of the first realisations."""
-        p, sp = self.plan, self.spec
-        samples, fields = {}, {}
-        if p.response_samples and r0 < p.response_samples:
-            RS = self._per_real(buf.RS, design) if sp.resp_slots else None
-            rd = p.response_depths
-            for r in range(r0, min(r1, p.response_samples)):
-                s = np.zeros((len(rd), p.width))
-                for j, dep in enumerate(rd):
-                    if rd.index(dep) == j:       # as the reference: the first listing of a depth
-                        s[j] = RS[r - r0, sp.resp_slots.index(dep)]
-                samples[r] = s
-        if p.fields and r0 < MAX_FIELDS:
-            FW = buf.FW.to_numpy()
-            for r in range(r0, min(r1, MAX_FIELDS)):
-                fields[r] = FW[r - r0].copy()
-        return samples, fields
-
-
-def mom(n: int, mean, m2) -> Moments:
-    """Moments of n values per element (the count broadcast to the shape of the mean)."""
-    mean = np.array(mean, dtype=np.float64)
-    return Moments(np.full(mean.shape, n, np.int64), mean, np.array(m2, dtype=np.float64))
+        """Unaveraged response samples and full fields of the first realisations (:func:`.host.rows_kept`)."""
+        sp = self.spec
+        return rows_kept(self.plan, sp.resp_slots, r0, r1,
+                         lambda: self._per_real(buf.RS, design) if sp.resp_slots else None, buf.FW.to_numpy)

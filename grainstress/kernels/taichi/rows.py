@@ -15,32 +15,29 @@ same bits.
 import taichi as ti
 
 from ...models.qmodel import QPlan
+from .buffers import arg_types
 from .prims import real_type
 from .spec import TILE, Spec
 
-nd = ti.types.ndarray
 
 
 def make_rows(plan: QPlan, sp: Spec, phys, observe_tile, ix, fine: bool):
     real = real_type(plan.precision)
     W, H, NT, NBLK, D, TB = sp.W, sp.H, sp.NT, sp.NBLK, sp.D, sp.TB
     TOPD = phys.top_draws
-    SD = ix.state_ndim
+    A = arg_types(real, ix.state_ndim)
     outflow, C_OUT = plan.outflow, sp.C_OUT
 
     @ti.kernel
-    def top(S: nd(dtype=real, ndim=SD), RC: nd(dtype=ti.i64, ndim=2), nb: ti.i32, r0: ti.i64, seed: ti.u32):
+    def top(S: A.S, RC: A.RC, nb: ti.i32, r0: ti.i64, seed: ti.u32):
         for b, blk in ti.ndrange(nb, NBLK):
             phys.top_block(S, b, r0 + b, blk, seed)
             if ti.static(TOPD > 0):
                 RC[ix.ix2(b, blk // TB)] += TOPD
 
     @ti.kernel
-    def row(S: nd(dtype=real, ndim=SD), T: nd(dtype=real, ndim=SD), PR: nd(dtype=ti.f64, ndim=4),
-            PH: nd(dtype=ti.f64, ndim=4), PC: nd(dtype=ti.f64, ndim=4), RS: nd(dtype=ti.f64, ndim=3),
-            FW: nd(dtype=ti.f64, ndim=4), HC: nd(dtype=ti.i64, ndim=3), RC: nd(dtype=ti.i64, ndim=2),
-            DX: nd(dtype=ti.i32, ndim=2), nb: ti.i32, r0: ti.i64, seed: ti.u32, t: ti.i32, tt: ti.i32,
-            spread: ti.i32):
+    def row(S: A.S, T: A.T, PR: A.PR, PH: A.PH, PC: A.PC, RS: A.RS, FW: A.FW, HC: A.HC, RC: A.RC, DX: A.DX,
+            nb: ti.i32, r0: ti.i64, seed: ti.u32, t: ti.i32, tt: ti.i32, spread: ti.i32):
         if ti.static(fine):
             for b, tl in ti.ndrange(nb, NT):
                 observe_tile(S, PR, PH, PC, RS, FW, HC, DX, b, r0 + b, t, tt, tl)

@@ -12,6 +12,7 @@ whatever the batch size or thread count.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from ...formulae.uniform import COLUMNS_PER_CALL
@@ -50,37 +51,53 @@ class Spec:
     pres_slots: tuple = ()   # pressure depths; their w rows follow the response rows in RS/AR
 
 
+def channels(*fields: tuple) -> tuple:
+    """Consecutive channel offsets of ``(present, width)`` fields (-1 for an absent one), then the total."""
+    offsets, c = [], 0
+    for present, width in fields:
+        offsets.append(c if present else -1)
+        c += width if present else 0
+    return (*offsets, c)
+
+
+def mean_overload(plan) -> float:
+    """The overload's mean per column (0 without one; a point load spread over the width)."""
+    ov = plan.overload
+    return 0.0 if ov[0] == "none" else ov[-1] / (plan.width if ov[0] == "point" else 1)
+
+
+def overload_terms(ov: tuple) -> tuple:
+    """``(B0, A0·sqrt(3), mean, point column, point magnitude)`` of ``plan.overload`` (neutral when absent)."""
+    kind = ov[0]
+    return (ov[1] if kind == "uniform" else 0.0,
+            ov[1] * math.sqrt(3.0) if kind == "random" else 0.0,
+            ov[2] if kind == "random" else 0.0,
+            ov[1] if kind == "point" else -1,
+            ov[2] if kind == "point" else 0.0)
+
+
+def depth_slots(plan) -> dict:
+    """The sorted unique depths of each observer kind (slot = index, the reference's row order)."""
+    return dict(hist_slots=tuple(sorted(set(plan.hist_depths))),
+                corr_slots=tuple(sorted(set(plan.corr_depths))),
+                resp_slots=tuple(sorted(set(plan.response_depths))) if plan.response else (),
+                pres_slots=tuple(sorted(set(plan.pressure_depths))))
+
+
 def spec_of(plan: QPlan) -> Spec:
     W, N = plan.width, plan.legs
     K = COLUMNS_PER_CALL[plan.precision]
     nblk = -(-W // K)
     nt = -(-W // TILE)
-    c = 0
-    c_prof = c if plan.profile else -1
-    c += 2 if plan.profile else 0
-    c_cx = c if plan.response else -1
-    c += 1 if plan.response else 0
-    c_out = c if plan.outflow else -1
-    c += 2 if plan.outflow else 0
-    a = 0
-    a_prof = a if plan.profile else -1
-    a += 2 if plan.profile else 0
-    a_cen = a if plan.response else -1
-    a += 4 if plan.response else 0
-    a_out = a if plan.outflow else -1
-    a += 4 if plan.outflow else 0
-    ov = plan.overload
-    mean_ov = 0.0 if ov[0] == "none" else ov[-1] / (W if ov[0] == "point" else 1)
+    c_prof, c_cx, c_out, c = channels((plan.profile, 2), (plan.response, 1), (plan.outflow, 2))
+    a_prof, a_cen, a_out, a = channels((plan.profile, 2), (plan.response, 4), (plan.outflow, 4))
     # Edwards' bias (family fixed): its noise is draw 0 of stream 0
     D = (1 if plan.bias_noise > 0 else 0) if plan.bias_v0 else plan.family.draws
     return Spec(W=W, H=plan.height, N=N, K=K, D=D, CH=2 if plan.response else 1,
                 NBLK=nblk, NT=nt, TB=TILE // K, C_PROF=c_prof, C_CX=c_cx, C_OUT=c_out, NPR=c,
-                A_PROF=a_prof, A_CEN=a_cen, A_OUT=a_out, NAD=a,
-                hist_slots=tuple(sorted(set(plan.hist_depths))),
-                corr_slots=tuple(sorted(set(plan.corr_depths))),
-                resp_slots=tuple(sorted(set(plan.response_depths))) if plan.response else (),
-                mean_overload=mean_ov,
-                pres_slots=tuple(sorted(set(plan.pressure_depths))))
+                A_PROF=a_prof, A_CEN=a_cen, A_OUT=a_out, NAD=a, mean_overload=mean_overload(plan),
+                **depth_slots(plan))
 
 
-__all__ = ["Spec", "spec_of", "TILE", "GRANULE", "MAX_FIELDS"]
+__all__ = ["Spec", "spec_of", "channels", "mean_overload", "overload_terms", "depth_slots", "TILE", "GRANULE",
+           "MAX_FIELDS"]

@@ -18,10 +18,10 @@ realisation, and idle iterations cost ~1 ns each.
 import taichi as ti
 
 from ...models.qmodel import QPlan
+from .buffers import arg_types
 from .prims import real_type
 from .spec import Spec
 
-nd = ti.types.ndarray
 TASK_ITEMS = 512          # Taichi's smallest CPU task (iterations)
 
 
@@ -36,7 +36,7 @@ def make_sweep(plan: QPlan, sp: Spec, phys, observe_tile, ix, grain: int, window
     real = real_type(plan.precision)
     W, H, NT, NBLK, D = sp.W, sp.H, sp.NT, sp.NBLK, sp.D
     TOPD = phys.top_draws
-    SD = ix.state_ndim
+    A = arg_types(real, ix.state_ndim)
     outflow, C_OUT = plan.outflow, sp.C_OUT
     windowed = window_row is not None
 
@@ -72,11 +72,8 @@ def make_sweep(plan: QPlan, sp: Spec, phys, observe_tile, ix, grain: int, window
         RC[ix.ix2(b, 0)] += calls
 
     @ti.kernel
-    def sweep(S: nd(dtype=real, ndim=SD), T: nd(dtype=real, ndim=SD), PR: nd(dtype=ti.f64, ndim=4),
-              PH: nd(dtype=ti.f64, ndim=4), PC: nd(dtype=ti.f64, ndim=4), RS: nd(dtype=ti.f64, ndim=3),
-              FW: nd(dtype=ti.f64, ndim=4), HC: nd(dtype=ti.i64, ndim=3), RC: nd(dtype=ti.i64, ndim=2),
-              DX: nd(dtype=ti.i32, ndim=2), nb: ti.i32, r0: ti.i64, seed: ti.u32, t0: ti.i32, t1: ti.i32,
-              spread: ti.i32):
+    def sweep(S: A.S, T: A.T, PR: A.PR, PH: A.PH, PC: A.PC, RS: A.RS, FW: A.FW, HC: A.HC, RC: A.RC, DX: A.DX,
+              nb: ti.i32, r0: ti.i64, seed: ti.u32, t0: ti.i32, t1: ti.i32, spread: ti.i32):
         ti.loop_config(block_dim=grain)
         for q in range(nb * spread):
             if q % spread == 0:

@@ -26,19 +26,16 @@ from . import runtime  # first: it keeps Taichi's import banner off
 import taichi as ti  # noqa: E402
 
 from ...models.tensorial import TPlan
-from ...observables.moments import GRANULE, Moments
+from ...observables.moments import GRANULE
 from ..numpy.observe import MAX_FIELDS
 from ..numpy.qmodel import BatchResult
+from .buffers import PARTIAL_BUDGET_BYTES  # bound on PR: sets the rows per chunk (patchable here)
+from .host import BATCH_BUDGET_BYTES, choose_design, common_summaries, granule_counts, rows_kept
+from .host import mom as _mom, pair as _pair
 from .prims import real_type
 from .sweep import spread_for
 from .tensorial_spec import tspec_of
 from .tensorial_sweep import tprogram
-
-BATCH_BUDGET_BYTES = {"cpu": 256 << 20, "cuda": 2 << 30}
-TILE = 1024                          # the CPU takes "rows" only for rows wider than this
-SWEEP_MAX_WIDTH_CUDA = 1 << 11       # a CUDA thread per realisation only for narrow silos
-MIN_SWEEP_REALISATIONS_CUDA = 16384  # ... and only with enough realisations to fill the GPU
-PARTIAL_BUDGET_BYTES = 64 << 20   # bound on PR: sets the rows per chunk
 
 
 class TKernel:
@@ -49,7 +46,7 @@ class TKernel:
     def __init__(self, plan: TPlan, device: str = "cpu", design: str | None = None, b_last: bool | None = None):
         self.device = runtime.ensure(device)
         self.design = design          # None: chosen per batch (design_for)
-        self.b_last = b_last          # None: the device's layout (tensorial_sweep.b_last_default)
+        self.b_last = b_last          # None: the device's layout (program.b_last)
         self.backend_version = runtime.version()
         self.plan = plan
         self.batch_budget_bytes = BATCH_BUDGET_BYTES[self.device]
@@ -66,10 +63,7 @@ class TKernel:
         """
         if self.design is not None:
             return self.design
-        W = self.plan.width
-        if self.device == "cpu":
-            return "rows" if W > TILE and 3 * nb <= runtime.cpu_threads() else "sweep"
-        return "sweep" if W <= SWEEP_MAX_WIDTH_CUDA and nb >= MIN_SWEEP_REALISATIONS_CUDA else "rows"
+        return choose_design(self.device, self.plan.width, nb)
 
     # -- buffers ----------------------------------------------------------------
     def _buffers(self, nb: int, b_last: bool) -> "_Buffers":
@@ -113,8 +107,6 @@ class TKernel:
     # -- results ----------------------------------------------------------------
     def _granules(self, sp, buf: "_Buffers", nb: int) -> list[dict]:
         p = self.plan
-        ng = -(-nb // GRANULE)
-        counts = [min(GRANULE, nb - GRANULE * g) for g in range(ng)]
         W, H = sp.W, sp.H
         AD = buf.AD.to_numpy() if sp.NPR else None
         AH, HC, AS = ((buf.AH.to_numpy(), buf.HC.to_numpy(), buf.AS.to_numpy()) if sp.hist_slots
@@ -122,23 +114,14 @@ class TKernel:
         AC = buf.AC.to_numpy() if sp.corr_slots else None
         AR = buf.AR.to_numpy() if sp.resp_slots else None
         AP = buf.AP.to_numpy() if sp.pres_slots else None
-        L = p.corr_max_lag
 
         def welf(g, name, rows=slice(None)):
             a = sp.C_W + 2 * sp.welford.index(name)
             return AD[g, rows, a], AD[g, rows, a + 1]
 
         out = []
-        for g, c in enumerate(counts):
-            d = {}
-            if p.profile:
-                d["profile"] = _mom(c * W, AD[g, :, sp.C_PROF], AD[g, :, sp.C_PROF + 1])
-            if sp.hist_slots:
-                d["hist_counts"] = HC[g].astype(np.int64)
-                d["hist_u"] = _mom(c * W, AH[g, :, 0], AH[g, :, 1])
-            if sp.corr_slots:
-                d["corr"] = _mom(c, AC[g, :, :L + 1, 0], AC[g, :, :L + 1, 1])
-                d["corr_mean"] = _mom(c, AC[g, :, L + 1, 0], AC[g, :, L + 1, 1])
+        for g, c in enumerate(granule_counts(nb)):
+            d = common_summaries(p, sp, g, c, AD, sp.C_PROF, HC, AH, AC)
             if sp.pres_slots:
                 d["pressure"] = _mom(c, AP[g, :, :, 0], AP[g, :, :, 1])
             if p.response:
@@ -167,34 +150,9 @@ class TKernel:
         return out
 
     def _rows_kept(self, sp, buf: "_Buffers", r0: int, r1: int):
-        """Unaveraged response samples (g_t) and full fields of the first realisations."""
-        p = self.plan
-        samples, fields = {}, {}
-        if p.response_samples and r0 < p.response_samples:
-            RS = buf.RS.to_numpy() if sp.resp_slots else None
-            rd = p.response_depths
-            for r in range(r0, min(r1, p.response_samples)):
-                s = np.zeros((len(rd), p.width))
-                for j, dep in enumerate(rd):
-                    if rd.index(dep) == j:       # as the reference: the first listing of a depth
-                        s[j] = RS[r - r0, sp.resp_slots.index(dep), 0]
-                samples[r] = s
-        if p.fields and r0 < MAX_FIELDS:
-            FW = buf.FW.to_numpy()
-            for r in range(r0, min(r1, MAX_FIELDS)):
-                fields[r] = FW[r - r0].copy()
-        return samples, fields
-
-
-def _mom(n: int, mean, m2) -> Moments:
-    """Moments of n values per element (the count broadcast to the shape of the mean)."""
-    mean = np.array(mean, dtype=np.float64)
-    return Moments(np.full(mean.shape, n, np.int64), mean, np.array(m2, dtype=np.float64))
-
-
-def _pair(n: int, left, right) -> Moments:
-    """Moments of shape (rows, 2) from the (mean, M2) of the two halves or sides."""
-    return _mom(n, np.stack([left[0], right[0]], axis=-1), np.stack([left[1], right[1]], axis=-1))
+        """Unaveraged response samples (g_t) and full fields of the first realisations (:func:`.host.rows_kept`)."""
+        return rows_kept(self.plan, sp.resp_slots, r0, r1,
+                         lambda: buf.RS.to_numpy()[:, :, 0] if sp.resp_slots else None, buf.FW.to_numpy)
 
 
 class _Buffers:

@@ -26,7 +26,7 @@ import taichi as ti
 from ...models.tensorial import TPlan
 from ...observables.moments import GRANULE
 from ..numpy.observe import MAX_FIELDS
-from .reduce import chan, granule_range
+from .reduce import chan, granule_range, over_realisations
 from .tensorial_physics import FT, FX, GT, GX
 from .tensorial_spec import TSpec, tobservers
 
@@ -191,6 +191,18 @@ def make_treduce(plan: TPlan, sp: TSpec) -> types.SimpleNamespace:
     L = plan.corr_max_lag
     NB2 = plan.hist_bins + 2
 
+    @ti.func
+    def at(P: ti.template(), b, a, c):
+        return P[b, a, c]
+
+    @ti.func
+    def resp_at(P: ti.template(), b, jc, i):
+        return P[b, jc // 2, jc % 2, i]      # jc = 2·jr + ch: response depth jr, channel ch (g_t, g_x)
+
+    welford = over_realisations(at)                             # (1, P[b, a, c], 0) per realisation
+    resp_moments = over_realisations(resp_at)
+    site_pairs = over_realisations(at, weight=WF, paired=True)  # (W, P[b, a, c], P[b, a, c + 1])
+
     @ti.kernel
     def reduce_rows(PR: nd(dtype=ti.f64, ndim=3), AD: nd(dtype=ti.f64, ndim=3), nb: ti.i32, t0: ti.i32,
                     nrows: ti.i32):
@@ -198,21 +210,11 @@ def make_treduce(plan: TPlan, sp: TSpec) -> types.SimpleNamespace:
             t = t0 + tt
             r_a, r_b = granule_range(g, nb)
             for c in ti.static(range(0, NSITE, 2)):
-                n = ti.f64(0.0)
-                m = ti.f64(0.0)
-                m2 = ti.f64(0.0)
-                for b in range(r_a, r_b):
-                    m, m2 = chan(n, m, m2, WF, PR[b, tt, c], PR[b, tt, c + 1])
-                    n += WF
+                m, m2 = site_pairs(PR, r_a, r_b, tt, c)
                 AD[g, t, c] = m
                 AD[g, t, c + 1] = m2
             for k in ti.static(range(NW)):
-                n = ti.f64(0.0)
-                m = ti.f64(0.0)
-                m2 = ti.f64(0.0)
-                for b in range(r_a, r_b):
-                    m, m2 = chan(n, m, m2, 1.0, PR[b, tt, C_W + k], 0.0)
-                    n += 1.0
+                m, m2 = welford(PR, r_a, r_b, tt, C_W + k)
                 AD[g, t, C_W + 2 * k] = m
                 AD[g, t, C_W + 2 * k + 1] = m2
 
@@ -226,12 +228,7 @@ def make_treduce(plan: TPlan, sp: TSpec) -> types.SimpleNamespace:
             for g, jh in ti.ndrange(ng, NHD):
                 r_a, r_b = granule_range(g, nb)
                 for c in ti.static(range(0, 4, 2)):
-                    n = ti.f64(0.0)
-                    m = ti.f64(0.0)
-                    m2 = ti.f64(0.0)
-                    for b in range(r_a, r_b):
-                        m, m2 = chan(n, m, m2, WF, PH[b, jh, c], PH[b, jh, c + 1])
-                        n += WF
+                    m, m2 = site_pairs(PH, r_a, r_b, jh, c)
                     AH[g, jh, c] = m
                     AH[g, jh, c + 1] = m2
             for g, jh, k in ti.ndrange(ng, NHD, NB2):
@@ -250,34 +247,19 @@ def make_treduce(plan: TPlan, sp: TSpec) -> types.SimpleNamespace:
         if ti.static(NCD > 0):
             for g, jc, x in ti.ndrange(ng, NCD, L + 2):
                 r_a, r_b = granule_range(g, nb)
-                n = ti.f64(0.0)
-                m = ti.f64(0.0)
-                m2 = ti.f64(0.0)
-                for b in range(r_a, r_b):
-                    m, m2 = chan(n, m, m2, 1.0, PC[b, jc, x], 0.0)
-                    n += 1.0
+                m, m2 = welford(PC, r_a, r_b, jc, x)
                 AC[g, jc, x, 0] = m
                 AC[g, jc, x, 1] = m2
         if ti.static(NRD > 0):
             for g, jr, ch, i in ti.ndrange(ng, NRD, 2, W):
                 r_a, r_b = granule_range(g, nb)
-                n = ti.f64(0.0)
-                m = ti.f64(0.0)
-                m2 = ti.f64(0.0)
-                for b in range(r_a, r_b):
-                    m, m2 = chan(n, m, m2, 1.0, RS[b, jr, ch, i], 0.0)
-                    n += 1.0
+                m, m2 = resp_moments(RS, r_a, r_b, 2 * jr + ch, i)
                 AR[g, jr, ch, i, 0] = m
                 AR[g, jr, ch, i, 1] = m2
         if ti.static(NPD > 0):
             for g, jp, i in ti.ndrange(ng, NPD, W):
                 r_a, r_b = granule_range(g, nb)
-                n = ti.f64(0.0)
-                m = ti.f64(0.0)
-                m2 = ti.f64(0.0)
-                for b in range(r_a, r_b):
-                    m, m2 = chan(n, m, m2, 1.0, PP[b, jp, i], 0.0)
-                    n += 1.0
+                m, m2 = welford(PP, r_a, r_b, jp, i)
                 AP[g, jp, i, 0] = m
                 AP[g, jp, i, 1] = m2
 

@@ -28,14 +28,15 @@ neighbouring threads (realisations) touch neighbouring addresses; the
 coefficient rows ``CB`` likewise ([k·W + i] after b, or [k·W + i, b]).
 """
 
-import math
 import types
 
 import taichi as ti
 
 from ...formulae.philox import GENERATORS
 from ...models.tensorial import STREAM_COEF, STREAM_OVERLOAD, STREAM_P, TPlan
+from .index import flat_index, state_index
 from .prims import real_type
+from .spec import overload_terms
 from .tensorial_spec import TSpec, tgeometry, tphysics
 
 FT, FX, GT, GX = 0, 1, 2, 3
@@ -49,9 +50,7 @@ def make_tphysics(plan: TPlan, sp: TSpec, b_last: bool = False) -> types.SimpleN
     philox = getattr(F, GENERATORS.get(getattr(plan, "rng", "philox4x32-10"), "philox4x32_10"))
     real = real_type(plan.precision)
     W, K, CH, NBLK = sp.W, sp.K, sp.CH, sp.NBLK
-    S_STRIDE = CH * 2 * W
     NV = len(sp.varying)
-    CB_STRIDE = max(NV, 1) * W
     periodic, response = plan.periodic, plan.response
     f32 = plan.precision == "float32"
     gw = plan.grain_weight
@@ -59,11 +58,7 @@ def make_tphysics(plan: TPlan, sp: TSpec, b_last: bool = False) -> types.SimpleN
     pile_c, pile_cap, pile_x = plan.pile_c, plan.pile_cap, plan.pile_center
     ov = plan.overload
     ov_kind = ov[0]
-    B0 = ov[1] if ov_kind == "uniform" else 0.0
-    A0s3 = ov[1] * math.sqrt(3.0) if ov_kind == "random" else 0.0
-    ov_mean = ov[2] if ov_kind == "random" else 0.0
-    pt_col = ov[1] if ov_kind == "point" else -1
-    pt_mag = ov[2] if ov_kind == "point" else 0.0
+    B0, A0s3, ov_mean, pt_col, pt_mag = overload_terms(ov)
     src = plan.response_source
     r_lat = plan.r
     random_p, p_value, tan2 = plan.random_p, plan.p_value, plan.tan2
@@ -77,21 +72,8 @@ def make_tphysics(plan: TPlan, sp: TSpec, b_last: bool = False) -> types.SimpleN
     rnd = [(sp.varying.index(c.name), c.law, c.mean, c.scale, c.sigma, c.zmax, draws.index(c.draws[0]),
             draws.index(c.draws[-1])) for c in randoms]
 
-    @ti.func
-    def s(b, ch, par, i):
-        off = (ch * 2 + par) * W + i
-        if ti.static(b_last):
-            return ti.Vector([off, b])
-        else:
-            return b * S_STRIDE + off
-
-    @ti.func
-    def cb(b, k, i):
-        off = k * W + i
-        if ti.static(b_last):
-            return ti.Vector([off, b])
-        else:
-            return b * CB_STRIDE + off
+    s = state_index(b_last, CH, W)
+    cb = flat_index(b_last, max(NV, 1), W)      # coefficient rows: [b, k, i] flat
 
     @ti.func
     def block_uniforms(seed, r, row, blk, d, stream: ti.template()):

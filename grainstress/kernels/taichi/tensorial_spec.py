@@ -30,6 +30,7 @@ from ...formulae.bind import bind_modules
 from ...formulae.uniform import COLUMNS_PER_CALL
 from ...models.tensorial import TPlan
 from .prims import namespace
+from .spec import channels, depth_slots, mean_overload
 
 
 def tensor_namespace(precision: str) -> dict:
@@ -101,19 +102,8 @@ def tspec_of(plan: TPlan) -> TSpec:
     varying = (("dt", "eta") if plan.random_p else ()) + tuple(c.name for c in plan.coefs if c.kind == "random")
     draws = tuple(sorted({d for c in plan.coefs for d in c.draws}))
     nbn = -(-W // plan.corr_columns)
-    c = 0
-    c_prof = c if plan.profile else -1
-    c += 2 if plan.profile else 0
-    c_psh = c if plan.profile else -1
-    c += 2 if plan.profile else 0
+    c_prof, c_psh, c = channels((plan.profile, 2), (plan.profile, 2))
     welford = (WELFORD_RESPONSE if plan.response else ()) + (WELFORD_OUTFLOW if plan.outflow else ())
-    ov = plan.overload
-    mean_ov = 0.0 if ov[0] == "none" else ov[-1] / (W if ov[0] == "point" else 1)
     return TSpec(W=W, H=plan.height, K=K, CH=4 if plan.response else 2, varying=varying, noise_draws=draws,
                  NBN=nbn, NKB=-(-nbn // K), NBLK=-(-W // K), C_PROF=c_prof, C_PSH=c_psh, C_W=c,
-                 welford=welford, NPR=c + len(welford),
-                 hist_slots=tuple(sorted(set(plan.hist_depths))),
-                 corr_slots=tuple(sorted(set(plan.corr_depths))),
-                 resp_slots=tuple(sorted(set(plan.response_depths))) if plan.response else (),
-                 pres_slots=tuple(sorted(set(plan.pressure_depths))),
-                 mean_overload=mean_ov)
+                 welford=welford, NPR=c + len(welford), mean_overload=mean_overload(plan), **depth_slots(plan))

@@ -12,23 +12,20 @@ the same bits.  Programs are cached on the plan with its seed cleared (the seed 
 key word 0, a launch argument), as :mod:`.program` does for the q-model.
 """
 
-import dataclasses
 import types
-from collections import OrderedDict
 
 import taichi as ti
 
 from ...models.tensorial import TPlan
 from .prims import real_type
+from .program import CPU_GRAIN, CUDA_BLOCK, DESIGNS, ProgramCache, check_design  # noqa: F401
+from .program import b_last as b_last_default  # realisation index last for the CUDA sweep only
 from .tensorial_observe import make_tobserve, make_treduce
 from .tensorial_physics import make_tphysics
 from .tensorial_rows import make_trows
 from .tensorial_spec import TSpec, tspec_of
 
 nd = ti.types.ndarray
-CUDA_BLOCK = 128
-_CACHE: "OrderedDict[tuple, types.SimpleNamespace]" = OrderedDict()
-_CACHE_SIZE = 32
 
 
 def make_tsweep(plan: TPlan, sp: TSpec, phys, observe_row, grain: int, b_last: bool = False):
@@ -78,39 +75,28 @@ def make_tsweep(plan: TPlan, sp: TSpec, phys, observe_row, grain: int, b_last: b
     return sweep
 
 
-DESIGNS = ("sweep", "rows")
-
-
-def b_last_default(device: str, design: str) -> bool:
-    """Realisation index last (coalesced per-thread rows) for the CUDA sweep only (as the q-model)."""
-    return device == "cuda" and design == "sweep"
-
-
 def tprogram(plan: TPlan, device: str, design: str = "sweep", b_last: bool | None = None) -> types.SimpleNamespace:
     """The compiled-on-first-call kernels of ``plan`` on ``device`` for ``design`` (cached, seed-free key).
 
     ``b_last``: the state layout (default :func:`b_last_default`; forced only to test the CUDA layout on a CPU).
     """
-    if design not in DESIGNS:
-        raise ValueError(f"unknown Taichi tensorial kernel design {design!r}; choose from {DESIGNS}")
+    check_design(design, "Taichi tensorial kernel design")
     b_last = b_last_default(device, design) if b_last is None else b_last
-    key = (dataclasses.replace(plan, seed=0), device, design, b_last)
-    prog = _CACHE.get(key)
-    if prog is None:
-        p = key[0]
-        sp = tspec_of(p)
-        phys = make_tphysics(p, sp, b_last)
-        obs = make_tobserve(p, sp, phys.s)
-        red = make_treduce(p, sp)
-        prog = types.SimpleNamespace(spec=sp, design=design, b_last=b_last, reduce_rows=red.reduce_rows,
-                                     finish=red.finish)
-        if design == "sweep":
-            prog.sweep = make_tsweep(p, sp, phys, obs, CUDA_BLOCK if device == "cuda" else 1, b_last)
-        else:
-            prog.top, prog.observe, prog.step = make_trows(p, sp, phys, obs, b_last)
-        _CACHE[key] = prog
-        while len(_CACHE) > _CACHE_SIZE:
-            _CACHE.popitem(last=False)
+    return _CACHE.get(plan, device, design, b_last)
+
+
+def _build(p: TPlan, device: str, design: str, b_last: bool) -> types.SimpleNamespace:
+    sp = tspec_of(p)
+    phys = make_tphysics(p, sp, b_last)
+    obs = make_tobserve(p, sp, phys.s)
+    red = make_treduce(p, sp)
+    prog = types.SimpleNamespace(spec=sp, design=design, b_last=b_last, reduce_rows=red.reduce_rows,
+                                 finish=red.finish)
+    if design == "sweep":
+        prog.sweep = make_tsweep(p, sp, phys, obs, CUDA_BLOCK if device == "cuda" else CPU_GRAIN, b_last)
     else:
-        _CACHE.move_to_end(key)
+        prog.top, prog.observe, prog.step = make_trows(p, sp, phys, obs, b_last)
     return prog
+
+
+_CACHE = ProgramCache(_build)

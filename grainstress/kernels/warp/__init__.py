@@ -10,6 +10,12 @@ Files, one concern each:
 * :mod:`.kernels` the specialised kernels; :mod:`.reduce` the fixed-order
   per-granule reductions; :mod:`.qmodel` the ``QKernel`` that schedules them.
 
+Shared with the tensorial models (``tensorial*``): :mod:`.host` (the
+schedulers' set-up, buffers, folds, reductions and result assembly),
+:mod:`.specs` (Philox columns, strips, accumulator slots of a spec),
+:mod:`.accumulator` (the accumulator's sums and row writer), :mod:`.overload`
+(the top row's overload) and :mod:`.corr` (the a(x) kernel).
+
 Warp is imported only when this backend is chosen (see
 :mod:`grainstress.kernels.registry`).
 """

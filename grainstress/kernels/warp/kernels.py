@@ -29,6 +29,8 @@ import warp as wp
 
 from ...models.qmodel import STREAM_OVERLOAD
 from . import features, philox, register, site, strip, tile
+from .corr import corr_kernel
+from .overload import overload_adder
 from .prims import REAL
 from .spec import PARAMS, REG, ROWS, SWEEP, TILE, Spec
 
@@ -53,6 +55,7 @@ def build(spec: Spec) -> types.SimpleNamespace:
     load1 = philox.loader(1, spec.rng)
     WO = philox.words_type(1)
     u1 = philox.uniform(spec.precision, 1)
+    overload = overload_adder(spec.overload, real, Params, WO, u1)
     SWt, SW, ov, resp, periodic = spec.strip, spec.strip, spec.overload, spec.response, spec.periodic
     A3 = wp.array3d(dtype=real)
     I1 = wp.array(dtype=wp.int32)
@@ -86,13 +89,7 @@ def build(spec: Spec) -> types.SimpleNamespace:
                     wv = prm.wg
                     if wp.static(bool(spec.pile)):
                         wv = wp.static(features.body(spec) if spec.pile else None)(j, xs, 0, prm.wg)
-                    if wp.static(ov == "uniform"):
-                        wv = wv + prm.ov_add
-                    if wp.static(ov == "random"):
-                        wv = wv + (prm.ov_add + prm.ov_amp * (real(2.0) * u1(m, 0, sl) - real(1.0)))
-                    if wp.static(ov == "point"):
-                        if j == prm.ov_col:
-                            wv = wv + prm.ov_add
+                    wv = overload(wv, j, m, sl, prm)
                     store(w, 0, j, b, wv)
                     gv = real(0.0)
                     if wp.static(resp):
@@ -220,28 +217,7 @@ def build(spec: Spec) -> types.SimpleNamespace:
         out.press = press
 
     if spec.corr:
-        # (``width`` is W as a float64 argument: Warp 1.19 retypes a closure constant in place
-        # when it is passed to wp.float64(), which would break the integer uses of W.)
-        @kernel
-        def corr(w: A3, par: int, mu: wp.float64, cd: int, max_lag: int, cbuf: F3, width: wp.float64):
-            b, x = wp.tid()
-            a = wp.float64(0.0)
-            if x <= max_lag:
-                if wp.static(periodic):
-                    for i in range(W):
-                        a = a + (wp.float64(load(w, par, i, b)) - mu) * (wp.float64(load(w, par, (i + x) % W, b)) - mu)
-                    a = a / width
-                else:
-                    for i in range(W - x):
-                        a = a + (wp.float64(load(w, par, i, b)) - mu) * (wp.float64(load(w, par, i + x, b)) - mu)
-                    a = a / wp.float64(W - x)
-            else:
-                for i in range(W):
-                    a = a + (wp.float64(load(w, par, i, b)) - mu)
-                a = a / width
-            cbuf[cd, x, b] = a
-
-        out.corr = corr
+        out.corr = corr_kernel(kernel, load, A3, W, periodic)
     return out
 
 

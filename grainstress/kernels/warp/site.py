@@ -15,20 +15,17 @@ Observers of one site (exactly what ``kernels/numpy/observe.py`` measures,
 in float64): shifted sums of w - <w>_d for the profile, the histogram bin of
 u = w/<w>_d (an integer atomic: counts are exact and order-free) and shifted
 sums of u - 1, the response g at the response depths and its centroid sum
-Σ g·x, the full fields.
+Σ g·x, the full fields.  The accumulator type, its shared sums and the row
+writer (``row_writer``, re-exported here) are :mod:`.accumulator`'s.
 """
 
 from functools import lru_cache
 
 import warp as wp
 
-from ...observables.moments import GRANULE
+from .accumulator import acc_type, field_keeper, hist_counter, pair_adder, row_writer
 from .prims import O, REAL, F
 from .spec import PARAMS, Spec
-
-
-def acc_type(spec: Spec):
-    return wp.types.vector(length=spec.slots["n"], dtype=wp.float64)
 
 
 @lru_cache(maxsize=None)
@@ -67,8 +64,10 @@ def observer(spec: Spec):
     real, AV, W = REAL[spec.precision], acc_type(spec), spec.width
     Params = PARAMS[spec.precision]
     sl = spec.slots
-    S1, S2, CX = sl.get("S1", 0), sl.get("S2", 0), sl.get("CX", 0)
-    HS1, HS2 = sl.get("HS1", 0), sl.get("HS2", 0)
+    CX = sl.get("CX", 0)
+    profile = pair_adder(AV, sl.get("S1", 0), sl.get("S2", 0))
+    count = hist_counter(AV, O.hist_bin, sl.get("HS1", 0), sl.get("HS2", 0))
+    keep = field_keeper(real, spec.response)
 
     @wp.func
     def observe(acc: AV, wv: real, gv: real, j: int, b: int, t: int, mu: wp.float64, xs: wp.float64,
@@ -76,17 +75,10 @@ def observer(spec: Spec):
                 resp: wp.array3d(dtype=wp.float64), fields: wp.array4d(dtype=wp.float64)):
         w64 = wp.float64(wv)
         if wp.static(spec.profile):
-            dd = w64 - mu
-            acc[S1] = acc[S1] + dd
-            acc[S2] = acc[S2] + dd * dd
+            acc = profile(acc, w64 - mu)
         if wp.static(spec.hist):
             if hd >= 0:
-                u = w64 / mu
-                k = O.hist_bin(u, prm.bpu, prm.bins)
-                wp.atomic_add(counts, b // GRANULE, hd, k + 1, wp.int64(1))
-                du = u - wp.float64(1.0)
-                acc[HS1] = acc[HS1] + du
-                acc[HS2] = acc[HS2] + du * du
+                acc = count(acc, w64, mu, b, hd, prm.bpu, prm.bins, counts)
         if wp.static(spec.response):
             g64 = wp.float64(gv)
             x = O.centred_x(j, xs, prm.source, W, prm.periodic)
@@ -94,36 +86,10 @@ def observer(spec: Spec):
             if rd >= 0:
                 resp[rd, j, b] = g64
         if wp.static(spec.fields):
-            if b < nf:
-                fields[b, 0, t, j] = w64
-                if wp.static(spec.response):
-                    fields[b, 1, t, j] = wp.float64(gv)
+            keep(fields, b, nf, t, j, w64, gv)
         return acc
 
     return observe
-
-
-@lru_cache(maxsize=None)
-def row_writer(spec: Spec):
-    """``write(acc, rows, tl, b, s, hub, hd)``: store one row's per-thread sums.
-
-    rows: (chunk rows, row slots, batch, strips); hub: (histogram depths, 2, batch, strips).
-    """
-    AV = acc_type(spec)
-    sl = spec.slots
-    n_row, HS1, HS2 = sl["n_row"], sl.get("HS1", 0), sl.get("HS2", 0)
-
-    @wp.func
-    def write(acc: AV, rows: wp.array4d(dtype=wp.float64), tl: int, b: int, s: int,
-              hub: wp.array4d(dtype=wp.float64), hd: int):
-        for a in range(wp.static(n_row)):
-            rows[tl, a, b, s] = acc[a]
-        if wp.static(spec.hist):
-            if hd >= 0:
-                hub[hd, 0, b, s] = acc[HS1]
-                hub[hd, 1, b, s] = acc[HS2]
-
-    return write
 
 
 @lru_cache(maxsize=None)
@@ -146,3 +112,6 @@ def outflow(spec: Spec):
         return acc
 
     return lost
+
+
+__all__ = ["acc_type", "layout", "observer", "outflow", "row_writer"]

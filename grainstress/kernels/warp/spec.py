@@ -8,7 +8,7 @@ family parameters, histogram bins, source column) travel in a
 :class:`Params` struct, so that scenes differing only in them share one
 compiled module.
 
-Slots of the per-site accumulator vector (float64), in order: profile
+Slots of the per-site accumulator vector (float64, :mod:`.specs`), in order: profile
 ``S1, S2`` (shifted sums of w - <w>_d), centroid ``CX``, outflow ``LL, LR``
 (these are the *row* slots, stored per row), then histogram ``HS1, HS2``
 (shifted sums of u - 1, stored per histogram depth).
@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import warp as wp
 
-from ...formulae.uniform import COLUMNS_PER_CALL
 from ...models.qmodel import QFamily, QPlan
+from .specs import SpecBase
 
 SWEEP = "sweep"   # one thread per realisation, all rows in one launch
 ROWS = "rows"     # one thread per (realisation, strip of columns), one launch per row
@@ -38,7 +38,7 @@ def _leaf(f: QFamily) -> QFamily:
 
 
 @dataclass(frozen=True)
-class Spec:
+class Spec(SpecBase):
     precision: str
     width: int
     legs: int
@@ -60,10 +60,8 @@ class Spec:
     pressure: bool = False   # w(x) at the pressure depths (the ``press`` kernel)
     rng: str = "philox4x32-10"   # run.rng (formulae/philox.py GENERATORS)
 
-    @property
-    def K(self) -> int:
-        """Columns served by one Philox call."""
-        return COLUMNS_PER_CALL[self.precision]
+    ROW_SLOTS = (("profile", ("S1", "S2")), ("response", ("CX",)), ("outflow", ("LL", "LR")))
+    HIST_SLOTS = ("HS1", "HS2")
 
     @property
     def draws(self) -> int:
@@ -79,27 +77,6 @@ class Spec:
     def strips(self) -> bool:
         """The state uses the strip-major layout and one thread per (realisation, strip): ROWS, TILE."""
         return self.scheme in (ROWS, TILE)
-
-    @property
-    def nstrips(self) -> int:
-        return -(-self.width // self.strip)
-
-    @property
-    def slots(self) -> dict[str, int]:
-        names = []
-        if self.profile:
-            names += ["S1", "S2"]
-        if self.response:
-            names += ["CX"]
-        if self.outflow:
-            names += ["LL", "LR"]
-        n_row = len(names)
-        if self.hist:
-            names += ["HS1", "HS2"]
-        out = {n: i for i, n in enumerate(names)}
-        out["n_row"] = n_row
-        out["n"] = max(1, len(names))
-        return out
 
 
 def make_spec(plan: QPlan, scheme: str, strip: int) -> Spec:

@@ -23,6 +23,7 @@ from functools import lru_cache
 
 import warp as wp
 
+from .accumulator import acc_type
 from .prims import REAL
 from .tensorial_site import coef_value, layout, observer, uniform
 from .tensorial_spec import PARAMS, STREAM_COEF, STREAM_P, TF, TSpec, generator
@@ -34,7 +35,7 @@ def row_emitter(spec: TSpec):
     real, W, K = REAL[spec.precision], spec.width, spec.K
     Fp = TF[spec.precision]
     Params = PARAMS[spec.precision]
-    AV = wp.types.vector(length=spec.slots["n"], dtype=wp.float64)
+    AV = acc_type(spec)
     V4 = wp.types.vector(length=4, dtype=real)     # (T_t(+1), T_t(0), T_x(+1), T_x(0)) of one parent
     load, store = layout(spec)
     observe = observer(spec)

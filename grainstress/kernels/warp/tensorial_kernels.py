@@ -22,9 +22,12 @@ from functools import lru_cache
 import warp as wp
 
 from ...models.qmodel import STREAM_OVERLOAD
+from .accumulator import acc_type, row_writer
+from .corr import corr_kernel
+from .overload import overload_adder
 from .prims import REAL
 from .tensorial_emit import row_emitter
-from .tensorial_site import layout, observer, uniform, writer
+from .tensorial_site import layout, observer, uniform
 from .tensorial_spec import PARAMS, ROWS, SWEEP, TF, TSpec, generator
 
 
@@ -38,12 +41,13 @@ def build(spec: TSpec) -> types.SimpleNamespace:
     name = "grainstress_warp_tensorial_" + hashlib.sha1(repr(spec).encode()).hexdigest()[:16]
     wp.set_module_options(MODULE_OPTIONS, module=name)
     kernel = wp.kernel(enable_backward=False, module=name)
-    AV = wp.types.vector(length=spec.slots["n"], dtype=wp.float64)
+    AV = acc_type(spec)
     load, store = layout(spec)
     observe = observer(spec)
-    write = writer(spec)
+    write = row_writer(spec)
     row, body = row_emitter(spec)
     WO, u1 = uniform(spec.precision, 1)
+    overload = overload_adder(spec.overload, real, Params, WO, u1)
     SWt, ov, resp, periodic = spec.strip, spec.overload, spec.response, spec.periodic
     A4 = wp.array4d(dtype=real)
     I1 = wp.array(dtype=wp.int32)
@@ -80,13 +84,7 @@ def build(spec: TSpec) -> types.SimpleNamespace:
                 j = c * K + sl
                 if j >= j0 and j < j1:
                     wv = body(j, 0, prm)
-                    if wp.static(ov == "uniform"):
-                        wv = wv + prm.ov_add
-                    if wp.static(ov == "random"):
-                        wv = wv + (prm.ov_add + prm.ov_amp * (real(2.0) * u1(m, 0, sl) - real(1.0)))
-                    if wp.static(ov == "point"):
-                        if j == prm.ov_col:
-                            wv = wv + prm.ov_add
+                    wv = overload(wv, j, m, sl, prm)
                     store(f, 0, 0, j, b, wv)
                     store(f, 1, 0, j, b, real(0.0))
                     gv = real(0.0)
@@ -186,28 +184,12 @@ def build(spec: TSpec) -> types.SimpleNamespace:
         out.emit = emit
 
     if spec.corr:
-        @kernel
-        def corr(f: A4, par: int, mu: wp.float64, cd: int, max_lag: int, cbuf: F3, width: wp.float64):
-            b, x = wp.tid()
-            a = wp.float64(0.0)
-            if x <= max_lag:
-                if wp.static(periodic):
-                    for i in range(W):
-                        a = a + (wp.float64(load(f, 0, par, i, b)) - mu) * (
-                            wp.float64(load(f, 0, par, (i + x) % W, b)) - mu)
-                    a = a / width
-                else:
-                    for i in range(W - x):
-                        a = a + (wp.float64(load(f, 0, par, i, b)) - mu) * (
-                            wp.float64(load(f, 0, par, i + x, b)) - mu)
-                    a = a / wp.float64(W - x)
-            else:
-                for i in range(W):
-                    a = a + (wp.float64(load(f, 0, par, i, b)) - mu)
-                a = a / width
-            cbuf[cd, x, b] = a
+        @wp.func
+        def load_t(buf: A4, par: int, j: int, b: int):
+            """F_t (component 0) of the stored row: what a(x) correlates."""
+            return load(buf, 0, par, j, b)
 
-        out.corr = corr
+        out.corr = corr_kernel(kernel, load_t, A4, W, periodic)
     return out
 
 

@@ -12,13 +12,14 @@ contiguous memory.  Row t lives in parity t % 2.
 The observer measures, site by site and in float64, exactly what
 ``kernels/numpy/tobserve.py`` does (the accumulator slots are listed in
 :mod:`.tensorial_spec`); histogram counts are integer atomics (exact, order-free).
+The accumulator type, its shared sums and the row writer are :mod:`.accumulator`'s.
 """
 
 from functools import lru_cache
 
 import warp as wp
 
-from ...observables.moments import GRANULE
+from .accumulator import acc_type, field_keeper, hist_counter, pair_adder
 from .prims import REAL
 from .tensorial_spec import PARAMS, ROWS, TF, TSpec
 
@@ -102,13 +103,16 @@ def observer(spec: TSpec):
     mu = <σzz>_d (nominal); hd/rd/pd the histogram/response/pressure depth index or -1.
     """
     real, W = REAL[spec.precision], spec.width
-    AV = wp.types.vector(length=spec.slots["n"], dtype=wp.float64)
+    AV = acc_type(spec)
     Params = PARAMS[spec.precision]
     O = TF["float64"]
     sl = spec.slots
-    g = {n: sl.get(n, 0) for n in ("S1", "S2", "X1", "X2", "CX", "HS1", "HS2", "VS1", "VS2")}
-    S1, S2, X1, X2, CX = g["S1"], g["S2"], g["X1"], g["X2"], g["CX"]
-    HS1, HS2, VS1, VS2 = g["HS1"], g["HS2"], g["VS1"], g["VS2"]
+    CX = sl.get("CX", 0)
+    profile = pair_adder(AV, sl.get("S1", 0), sl.get("S2", 0))
+    profile_x = pair_adder(AV, sl.get("X1", 0), sl.get("X2", 0))
+    count = hist_counter(AV, O.hist_bin, sl.get("HS1", 0), sl.get("HS2", 0))
+    shear = pair_adder(AV, sl.get("VS1", 0), sl.get("VS2", 0))
+    keep = field_keeper(real, spec.response)
     C3, I3 = wp.array3d(dtype=wp.int64), wp.array3d(dtype=wp.int32)
     F3, F4 = wp.array3d(dtype=wp.float64), wp.array4d(dtype=wp.float64)
 
@@ -119,24 +123,15 @@ def observer(spec: TSpec):
         w64 = wp.float64(ft)
         x64 = wp.float64(fx)
         if wp.static(spec.profile):
-            dd = w64 - mu
-            acc[S1] = acc[S1] + dd
-            acc[S2] = acc[S2] + dd * dd
-            acc[X1] = acc[X1] + x64
-            acc[X2] = acc[X2] + x64 * x64
+            acc = profile(acc, w64 - mu)
+            acc = profile_x(acc, x64)
         if wp.static(spec.hist):
             if hd >= 0:
-                uu = w64 / mu
-                k = O.hist_bin(uu, prm.bpu, prm.bins)
-                wp.atomic_add(counts, b // GRANULE, hd, k + 1, wp.int64(1))
-                du = uu - wp.float64(1.0)
-                acc[HS1] = acc[HS1] + du
-                acc[HS2] = acc[HS2] + du * du
+                acc = count(acc, w64, mu, b, hd, prm.bpu, prm.bins, counts)
                 v = x64 / mu
                 kx = O.sxz_bin(v, prm.umax, prm.bpu_x, prm.bins)
                 wp.atomic_add(sxz, hd, kx + 1, b, 1)
-                acc[VS1] = acc[VS1] + v
-                acc[VS2] = acc[VS2] + v * v
+                acc = shear(acc, v)
         if wp.static(spec.pressure):
             if pd >= 0:
                 pbuf[pd, j, b] = w64
@@ -148,29 +143,7 @@ def observer(spec: TSpec):
                 rbuf[rd, j, b] = g64
                 rsbuf[rd, j, b] = wp.float64(gx)
         if wp.static(spec.fields):
-            if b < nf:
-                fbuf[b, 0, t, j] = w64
-                if wp.static(spec.response):
-                    fbuf[b, 1, t, j] = wp.float64(gt)
+            keep(fbuf, b, nf, t, j, w64, gt)
         return acc
 
     return observe
-
-
-def writer(spec: TSpec):
-    AV = wp.types.vector(length=spec.slots["n"], dtype=wp.float64)
-    sl = spec.slots
-    n_row = sl["n_row"]
-    HS = sl.get("HS1", 0)
-
-    @wp.func
-    def write(acc: AV, rows: wp.array4d(dtype=wp.float64), tl: int, b: int, s: int,
-              hub: wp.array4d(dtype=wp.float64), hd: int):
-        for a in range(wp.static(n_row)):
-            rows[tl, a, b, s] = acc[a]
-        if wp.static(spec.hist):
-            if hd >= 0:
-                for a in range(wp.static(4)):
-                    hub[hd, a, b, s] = acc[HS + a]
-
-    return write

@@ -8,7 +8,7 @@ exist.  Means, amplitudes, clips, tan ψ, seed, correlation lengths, bins and
 the source column travel in the :data:`PARAMS` struct, so scenes differing
 only in numbers share one compiled module.
 
-Slots of the per-thread accumulator (float64), in order (the *row* slots,
+Slots of the per-thread accumulator (float64, :mod:`.specs`), in order (the *row* slots,
 stored per row of a chunk): profile ``S1, S2`` (sums of F_t - <σzz>_d and its
 square) and ``X1, X2`` (of F_x), centroid ``CX`` (Σ g_t·x), outflow ``LL, LR, XL, XR`` (F_t and F_x leaving left/right); then the
 histogram slots ``HS1, HS2`` (sums of u - 1, u = σzz/<σzz>_d) and ``VS1, VS2``
@@ -23,10 +23,10 @@ import warp as wp
 
 from ...formulae import noise, observe, observe_tensorial, philox, tensorial, uniform
 from ...formulae.bind import bind_modules
-from ...formulae.uniform import COLUMNS_PER_CALL
 from ...models.tensorial import STREAM_COEF, STREAM_P, TPlan
 from ...scene.tensorial import COEFFICIENTS
 from .prims import REAL, namespace
+from .specs import SpecBase
 
 SWEEP = "sweep"   # one thread per realisation, all rows of a chunk in one launch
 ROWS = "rows"     # one thread per (realisation, strip of columns), one launch per row
@@ -63,7 +63,7 @@ class CoefShape:
 
 
 @dataclass(frozen=True)
-class TSpec:
+class TSpec(SpecBase):
     precision: str
     width: int
     periodic: bool
@@ -85,30 +85,9 @@ class TSpec:
     blocked: bool = False        # corr_columns > 1 (else no integer division per grain)
     coalesced: bool = True       # GPU state layouts (see tensorial_site.layout); False: realisation-major (CPU)
 
-    @property
-    def K(self) -> int:
-        return COLUMNS_PER_CALL[self.precision]
-
-    @property
-    def nstrips(self) -> int:
-        return -(-self.width // self.strip)
-
-    @property
-    def slots(self) -> dict[str, int]:
-        names = []
-        if self.profile:
-            names += ["S1", "S2", "X1", "X2"]
-        if self.response:
-            names += ["CX"]
-        if self.outflow:
-            names += ["LL", "LR", "XL", "XR"]
-        n_row = len(names)
-        if self.hist:
-            names += ["HS1", "HS2", "VS1", "VS2"]
-        out = {n: i for i, n in enumerate(names)}
-        out["n_row"] = n_row
-        out["n"] = max(1, len(names))
-        return out
+    ROW_SLOTS = (("profile", ("S1", "S2", "X1", "X2")), ("response", ("CX",)),
+                 ("outflow", ("LL", "LR", "XL", "XR")))
+    HIST_SLOTS = ("HS1", "HS2", "VS1", "VS2")
 
 
 def ordered(plan: TPlan) -> list:
