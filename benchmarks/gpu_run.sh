@@ -29,14 +29,14 @@ bench() {  # python -m benchmarks kernels on the GPU: SECONDS OUTDIR ARGS...
     --out "$OUT/$2" "${@:3}" 2>&1 | tee "$OUT/$2.log" | grep -v "^|" | tail -40
 }
 case "$what" in
-kernels)  # the CUDA cases of the register schemes, then the narrow shapes with every peer
+kernels)  # the CUDA cases of the register schemes, the narrow shapes with every peer, what the RNG costs
   tests 170 tests/kernels/test_warp_equivalence.py -k "reg or tile or philox7" | tee "$OUT/cuda_tests.txt"
-  bench 380 kernels_narrow --shapes narrow,narrow32 --models q --schemes sweep,philox4x32-7
-  ;;
-kernels2)  # the 1024-column and 2^22-column shapes, and the tensorial kernels
-  bench 300 kernels_wide --shapes medium,wide --models q --schemes sweep,rows,philox4x32-7 --backends numpy,warp,taichi,peers
+  bench 300 kernels_narrow --shapes narrow,narrow32 --models q --schemes sweep,philox4x32-7
   bench 60 kernels_rng --shapes narrow32 --models q --schemes philox4x32-7,fixed --backends warp
-  bench 220 tensorial --shapes narrow,narrow32,wide --models tensorial --backends numpy,warp,taichi
+  ;;
+kernels2)  # the 1024-column and 2^22-column shapes, and the tensorial kernels (7 files in $OUT)
+  bench 300 kernels_wide --shapes medium,wide --models q --schemes sweep,rows,philox4x32-7
+  bench 220 tensorial --shapes narrow,narrow32,wide --models tensorial --backends numpy,warp,taichi --schemes sweep
   ;;
 extra)  # accuracy on the GPU, runner end to end, --gpus, the remaining CUDA tests, validation --full
   timeout 120 python3 -m benchmarks accuracy --size gpu --out "$OUT/accuracy" 2>&1 | tail -30
