@@ -75,6 +75,9 @@ def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, ov
         _check_writable(out)
 
     prov = provenance(scene, backend, device, plan.effects())
+    scheme = getattr(getattr(kernel, "spec", None), "scheme", None)
+    if isinstance(scheme, str):
+        prov["kernel_scheme"] = scheme   # e.g. Warp's reg / tile / sweep / rows: the order of its float sums
     res = Results(scene, plan, tree.result() if tree.nodes else {}, done, samples, fields, prov,
                   str(out) if out else None, tree)
     t0 = time.perf_counter()
