@@ -1,4 +1,4 @@
-"""``python -m benchmarks kernels [--size cpu|gpu|ci] [--out DIR]``."""
+"""``python -m benchmarks kernels|accuracy|runner|effects ...`` (``--help`` for each)."""
 from __future__ import annotations
 
 import argparse
@@ -36,6 +36,15 @@ def main(argv=None):
     r.add_argument("--workers", default="1,2")
     r.add_argument("--gpu", action="store_true")
     r.add_argument("--out", default="benchmarks/results")
+    e = sub.add_parser("effects", help="what each effect costs: the kernel scene with one effect added at a time")
+    e.add_argument("--silos", type=int, default=4096)
+    e.add_argument("--columns", type=int, default=32)
+    e.add_argument("--rows", type=int, default=256)
+    e.add_argument("--precision", default="float32")
+    e.add_argument("--backend", default="auto")
+    e.add_argument("--device", default=None)
+    e.add_argument("--repeat", type=int, default=3)
+    e.add_argument("--out", default="benchmarks/results")
     args = ap.parse_args(argv)
     if args.what == "kernels":
         from .kernels import run_kernels
@@ -43,6 +52,9 @@ def main(argv=None):
     elif args.what == "runner":
         from .runner import run_runner
         run_runner(args)
+    elif args.what == "effects":
+        from .effects import run_effects
+        run_effects(args)
     elif args.what == "accuracy":
         from .accuracy import run_accuracy
         run_accuracy(args)

@@ -34,9 +34,11 @@ kernels)  # the CUDA cases of the register schemes, the narrow shapes with every
   bench 300 kernels_narrow --shapes narrow,narrow32 --models q --schemes sweep,philox4x32-7
   bench 60 kernels_rng --shapes narrow32 --models q --schemes philox4x32-7,fixed --backends warp
   ;;
-kernels2)  # the 1024-column and 2^22-column shapes, and the tensorial kernels (7 files in $OUT)
+kernels2)  # the 1024-column and 2^22-column shapes, the tensorial kernels, what each effect costs (8 files)
   bench 300 kernels_wide --shapes medium,wide --models q --schemes sweep,rows,philox4x32-7
   bench 220 tensorial --shapes narrow,narrow32,wide --models tensorial --backends numpy,warp,taichi --schemes sweep
+  timeout 120 python3 -m benchmarks effects --backend warp --device cuda --silos 262144 --columns 32 --rows 1024 \
+    --out /tmp/effects 2>&1 | tail -16 && cp /tmp/effects/effects.md "$OUT/effects.md"
   ;;
 extra)  # accuracy on the GPU, runner end to end, --gpus, the remaining CUDA tests, validation --full
   timeout 120 python3 -m benchmarks accuracy --size gpu --out "$OUT/accuracy" 2>&1 | tail -30

@@ -1,0 +1,88 @@
+"""What each effect costs: the benchmark scene with one effect (or observable) added at a time.
+
+Every row is the q-model benchmark scene (:func:`benchmarks.shapes.bench_scene`: N = 2 uniform q,
+periodic, histogram at the bottom depth only) with one change, timed through ``kernel.run_batch``
+as in ``python -m benchmarks kernels`` (warm-up batch, best of ``--repeat``).  The cost is the
+ratio of wall times against the base row of the same run, so that only effects compiled in are
+paid for (a base-like ratio means the effect is free).  The sandpile is not a row: its base must
+fit in the silo (width >= 2·height at 45°), so it cannot share the narrow shape.
+"""
+from __future__ import annotations
+
+import json
+import platform
+import time
+from pathlib import Path
+
+# name -> changes to the benchmark scene's dict (dotted keys)
+EFFECTS = {
+    "base (histogram at the bottom)": {},
+    "fixed q (no random number)": {"model.q": {"family": "fixed"}},
+    "philox4x32-7": {"run.rng": "philox4x32-7"},
+    "profile at every depth": {"observe.profile": True},
+    "point response": {"observe.response": {"samples": 0}},
+    "correlation C(x) at the bottom": {"observe.correlation": {"max_lag": 8}},
+    "random overload": {"load.overload": {"kind": "random", "A0": 0.5, "mean": 1.0}},
+    "open sides + outflow": {"silo.boundary": "open", "observe.outflow": True},
+    "reflecting walls": {"silo.boundary": "reflecting"},
+    "Edwards bias": {"model.q": {"family": "fixed"}, "model.bias": {"V0": 0.3, "noise": 0.3}},
+    "pressure profile at the bottom": {"observe.pressure": True},
+    "N = 3 legs": {"model.legs": 3},
+}
+
+
+def _scene(silos, cols, rows, precision, backend, device, changes):
+    import grainstress
+
+    from .shapes import bench_scene
+
+    d = bench_scene(silos, cols, rows, precision, backend, device).to_dict()
+    for dotted, value in changes.items():
+        node = d
+        *head, last = dotted.split(".")
+        for k in head:
+            node = node.setdefault(k, {})
+        node[last] = value
+    return grainstress.Scene.from_dict(d)
+
+
+def _time(scene, silos, repeat):
+    from grainstress.kernels.registry import make_kernel
+
+    kernel = make_kernel(scene)
+    kernel.run_batch(0, min(silos, 64))      # compile
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        kernel.run_batch(0, silos)
+        best = min(best, time.perf_counter() - t0)
+    return best, getattr(getattr(kernel, "spec", None), "scheme", "")
+
+
+def run_effects(args):
+    from grainstress.kernels.registry import cuda_present, resolve
+
+    silos, cols, rows = args.silos, args.columns, args.rows
+    device = args.device or ("cuda" if cuda_present() else "cpu")
+    out_rows, base = [], None
+    for name, changes in EFFECTS.items():
+        sc = _scene(silos, cols, rows, args.precision, args.backend, device, changes)
+        backend, dev = resolve(sc)
+        sec, scheme = _time(sc, silos, args.repeat)
+        base = base or sec
+        r = {"effect": name, "backend": backend, "device": dev, "scheme": scheme, "seconds": sec,
+             "site_updates_per_s": silos * cols * rows / sec, "cost": sec / base}
+        out_rows.append(r)
+        print(f"{name:34s} {backend}/{dev} {scheme:6s} {r['site_updates_per_s'] / 1e9:8.3f} G/s  x{r['cost']:.2f}",
+              flush=True)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    meta = {"shape": [silos, cols, rows], "precision": args.precision, "host": platform.node(),
+            "time": time.strftime("%Y-%m-%d %H:%M:%S")}
+    (out / "effects.json").write_text(json.dumps({"meta": meta, "rows": out_rows}, indent=1))
+    lines = [f"# What each effect costs ({silos} × {cols} × {rows}, {args.precision})", "",
+             "| effect | backend | scheme | G site-updates/s | wall time / base |", "| --- | --- | --- | --- | --- |"]
+    lines += [f"| {r['effect']} | {r['backend']} ({r['device']}) | {r['scheme']} | "
+              f"{r['site_updates_per_s'] / 1e9:.3f} | {r['cost']:.2f} |" for r in out_rows]
+    (out / "effects.md").write_text("\n".join(lines) + "\n")
+    print((out / "effects.md").read_text())
