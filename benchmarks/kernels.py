@@ -61,10 +61,11 @@ def _backend_variants(backend, device, precision, cols, schemes=None):
         [f"warp[auto,{v}]" for v in ("philox4x32-7", "fixed") if v in wanted]
 
 
-def _time_in_process(backend, device, precision, shape, repeat):
+def warp_variant(backend):
+    """``(backend, rng, family)`` of a row's backend name, the scheme set: "warp[scheme,rng]" sets
+    GRAINSTRESS_WARP_SCHEME = scheme (unless "auto") and runs "warp" with that generator ("fixed":
+    the q-model without any random number); any other name runs as it is, with the scheme auto."""
     import os
-
-    from grainstress.kernels.registry import make_kernel
 
     rng, family = "philox4x32-10", "uniform"
     os.environ.pop("GRAINSTRESS_WARP_SCHEME", None)
@@ -76,6 +77,13 @@ def _time_in_process(backend, device, precision, shape, repeat):
         if scheme != "auto":
             os.environ["GRAINSTRESS_WARP_SCHEME"] = scheme
         backend = "warp"
+    return backend, rng, family
+
+
+def _time_in_process(backend, device, precision, shape, repeat):
+    from grainstress.kernels.registry import make_kernel
+
+    backend, rng, family = warp_variant(backend)
     silos, cols, rows = shape
     full_rows = rows
     if device == "cpu":

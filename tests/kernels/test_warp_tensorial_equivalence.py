@@ -9,12 +9,16 @@ coefficients, correlation lengths ℓ_x, ℓ_t > 1 (ℓ_x not dividing the width
 shared noises and the side texture μ·sign(x) (FPA) under a sandpile with its
 pressure profile; the RW, μ-model and double-scalar presets; periodic and open
 sides; the point response (R and R_s, peaks, samples); random, uniform and point
-overloads; float32 and float64; both schemes (``sweep``: a thread per
-realisation; ``rows``: a thread per strip of columns, forced on narrow silos
+overloads; float32 and float64; the three schemes (``reg``: a thread per
+realisation with the row in registers, what narrow silos run by default;
+``sweep``: the same with the row in memory, forced with
+``TKernel.use_registers = False``; ``rows``: a thread per strip of columns, forced on narrow silos
 with 4- or 8-column strips and short row chunks so that halos, wrapped halos
 and chunk boundaries all occur), each in the CPU state layout and, forced with
 ``TKernel.coalesced`` (``gpu_layout``), in the CUDA one; ensembles that
-batches do not divide.  Cases
+batches do not divide.  ``reg`` and ``sweep`` give the same bits (the same
+arithmetic in the same order, the same Philox calls): checked with rtol = atol = 0
+on several scenes, over chunk boundaries.  Cases
 are grouped so that each compiles one Warp module (seconds on a CPU).
 
 Tolerances (|warp - numpy| <= atol + rtol·|numpy|, element-wise):
@@ -106,19 +110,53 @@ def tolerances(ref, width: int, rtol: float) -> dict:
     return atol
 
 
-def run_both(sc, monkeypatch, scheme="sweep", strip=4, chunk=None, gpu_layout=False):
-    """Run ``sc`` on both backends; ``gpu_layout`` forces the CUDA state layouts on the CPU device."""
-    if gpu_layout:
-        monkeypatch.setattr(wt.TKernel, "coalesced", True)
+def use_scheme(monkeypatch, scheme=None, strip=4, chunk=None, gpu_layout=False):
+    """Force a scheme (None: what the width picks; "reg": the register scheme, forced with
+    GRAINSTRESS_WARP_SCHEME beyond its automatic bound; "sweep": ``use_registers = False``; "rows": strips
+    of ``strip`` columns), ``chunk`` rows per chunk and (``gpu_layout``) the CUDA state layouts on the CPU."""
+    monkeypatch.delenv("GRAINSTRESS_WARP_SCHEME", raising=False)
+    if scheme == "reg":
+        monkeypatch.setenv("GRAINSTRESS_WARP_SCHEME", "reg")
+    monkeypatch.setattr(wt.TKernel, "use_registers", scheme != "sweep")
+    monkeypatch.setattr(wt.TKernel, "coalesced", True if gpu_layout else None)
     if scheme == "rows":
         monkeypatch.setattr(wt.TKernel, "sweep_max_width", 0)
         monkeypatch.setattr(wt.TKernel, "rows_strip", strip)
     if chunk:
         monkeypatch.setattr(wt.TKernel, "max_rows_per_chunk", chunk)
-    ref = grainstress.run(sc).dataset
+
+
+def run_warp(sc):
     out = grainstress.run(sc.replace(**{"run.backend": "warp", "run.device": DEVICE})).dataset
-    assert (ref.attrs["backend"], out.attrs["backend"], out.attrs["device"]) == ("numpy", "warp", DEVICE)
+    assert (out.attrs["backend"], out.attrs["device"]) == ("warp", DEVICE)
+    return out
+
+
+def run_both(sc, monkeypatch, scheme=None, strip=4, chunk=None, gpu_layout=False):
+    """Run ``sc`` on both backends (warp with ``use_scheme``'s settings); ``scheme="reg"`` also checks that
+    the register scheme is the one that ran."""
+    use_scheme(monkeypatch, scheme, strip, chunk, gpu_layout)
+    if scheme == "reg":
+        assert warp_kernel(sc).spec.scheme == "reg"
+    ref = grainstress.run(sc).dataset
+    out = run_warp(sc)
+    assert ref.attrs["backend"] == "numpy"
     return ref, out
+
+
+def reg_equals_sweep(sc, monkeypatch, chunk=None, gpu_layout=False):
+    """The register scheme gives the sweep's bits, and makes the same Philox calls."""
+    use_scheme(monkeypatch, "reg", chunk=chunk, gpu_layout=gpu_layout)
+    k = warp_kernel(sc)
+    assert k.spec.scheme == "reg"
+    reg = run_warp(sc)
+    calls = k.run_batch(0, 5).rng_calls
+    use_scheme(monkeypatch, "sweep", chunk=chunk, gpu_layout=gpu_layout)
+    k = warp_kernel(sc)
+    assert k.spec.scheme == "sweep"
+    sweep = run_warp(sc)
+    assert_equivalent(reg, sweep, rtol=0.0, atol=0.0)
+    assert k.run_batch(0, 5).rng_calls == calls
 
 
 def check(ref, out, width, rtol, moved=0):
@@ -164,7 +202,7 @@ DG_ALL = {"kind": "de_gennes", "tan_psi": 1.5, "corr_rows": 3, "corr_columns": 2
 def test_f64_three_leg_fixed_p_periodic_draws_nothing_and_is_batch_invariant(monkeypatch):
     sc = scene({"kind": "three_leg", "p": 0.3, "tan_psi": 0.8}, 16, 12,
                overload={"kind": "uniform", "B0": 2.0}, fields=True)
-    ref, out = run_both(sc, monkeypatch)
+    ref, out = run_both(sc, monkeypatch, scheme="reg")
     check(ref, out, 16, 1e-12)
     again = grainstress.run(sc.replace(**{"run.backend": "warp", "run.device": DEVICE, "ensemble.batch": 32}))
     assert_equivalent(out, again.dataset, rtol=0.0, atol=0.0)
@@ -176,7 +214,7 @@ def test_f64_three_leg_random_p_open_random_overload_counts_philox_calls(monkeyp
     W, H, R = 13, 10, 70
     sc = scene({"kind": "three_leg", "p": {"kind": "uniform", "p_max": 1.0}, "tan_psi": 1.1}, W, H,
                boundary="open", overload={"kind": "random", "A0": 0.5, "mean": 1.0}, realisations=R)
-    ref, out = run_both(sc, monkeypatch, gpu_layout=True)
+    ref, out = run_both(sc, monkeypatch, scheme="reg", gpu_layout=True)
     check(ref, out, W, 1e-12)
     # open sides, one thread per realisation: one call per block of K = 2 columns per row for p,
     # and one per block for the overload of the top row
@@ -185,24 +223,24 @@ def test_f64_three_leg_random_p_open_random_overload_counts_philox_calls(monkeyp
 
 def test_f64_de_gennes_all_random_with_side_texture_and_correlation_lengths(monkeypatch):
     sc = scene(DG_ALL, 13, 10, boundary="open", overload={"kind": "random", "A0": 0.5, "mean": 1.0}, fields=True)
-    ref, out = run_both(sc, monkeypatch, gpu_layout=True)
+    ref, out = run_both(sc, monkeypatch, scheme="reg", chunk=3, gpu_layout=True)
     check(ref, out, 13, 1e-12)
 
 
 def test_f64_random_symmetric_angle_law_periodic_with_point_overload(monkeypatch):
     model = {**RW, "distribution": "angle", "sigma": 0.3, "corr_columns": 3, "corr_rows": 2}
     sc = scene(model, 14, 12, overload={"kind": "point", "column": 3, "magnitude": 2.5})
-    ref, out = run_both(sc, monkeypatch)
+    ref, out = run_both(sc, monkeypatch, scheme="sweep")
     check(ref, out, 14, 1e-12)
 
 
 def test_f64_mu_model_gaussian_and_double_scalar_shared_noise(monkeypatch):
     mu = {"kind": "mu_model", "c0": 0.5, "sigma": 0.15, "on": "mu_prime", "spread_t": 0.7, "spread_x": 0.9,
           "distribution": "gaussian"}
-    ref, out = run_both(scene(mu, 12, 10, boundary="open"), monkeypatch)
+    ref, out = run_both(scene(mu, 12, 10, boundary="open"), monkeypatch, scheme="sweep")
     check(ref, out, 12, 1e-12)
     ds = {"kind": "double_scalar", "c0": 0.5, "sigma1": 0.2, "sigma2": 0.3, "corr_rows": 3, "corr_columns": 2}
-    ref, out = run_both(scene(ds, 15, 10, overload={"kind": "uniform", "B0": 1.0}), monkeypatch)
+    ref, out = run_both(scene(ds, 15, 10, overload={"kind": "uniform", "B0": 1.0}), monkeypatch, scheme="reg")
     check(ref, out, 15, 1e-12)
 
 
@@ -211,7 +249,7 @@ def test_f64_fpa_side_texture_under_a_sandpile_pressure_profile(monkeypatch):
     H = 10
     sc = scene(model, 2 * H + 5, H, pile={"slope_deg": 45, "cap": 1}, pressure=True,
                realisations=3, batch=32, response=False, corr=False)
-    ref, out = run_both(sc, monkeypatch)
+    ref, out = run_both(sc, monkeypatch, scheme="reg")
     check(ref, out, 2 * H + 5, 1e-12)
     assert float(ref.pressure_mean.sel(pressure_depth=H).sum()) > 0
 
@@ -244,7 +282,7 @@ def test_f32_three_leg_random_p_periodic_matches_exactly_and_calls_philox_once_p
     W, H, R = 32, 16, 70
     sc = scene({"kind": "three_leg", "p": {"kind": "uniform", "p_max": 0.6}}, W, H, precision="float32",
                realisations=R)
-    ref, out = run_both(sc, monkeypatch, gpu_layout=True)
+    ref, out = run_both(sc, monkeypatch, scheme="reg", gpu_layout=True)
     check(ref, out, W, 1e-12)
     # periodic sweep: W/4 blocks per row, plus the block of the wrapped left halo parent (column W-1);
     # the right halo (column 0) reuses the legs of parent 0
@@ -254,7 +292,7 @@ def test_f32_three_leg_random_p_periodic_matches_exactly_and_calls_philox_once_p
 def test_f32_random_symmetric_uniform_open_matches_exactly(monkeypatch):
     sc = scene({**RW, "corr_rows": 2}, 15, 12, boundary="open", precision="float32",
                overload={"kind": "uniform", "B0": 1.5})
-    ref, out = run_both(sc, monkeypatch)
+    ref, out = run_both(sc, monkeypatch, scheme="sweep")
     check(ref, out, 15, 1e-12)
 
 
@@ -263,13 +301,13 @@ def test_f32_benchmark_like_scene_histogram_only_runs_all_rows_in_one_sweep(monk
     sc = scene(RW, 24, 20, precision="float32", depths=[20], response=False, corr=False, profile=False)
     k = warp_kernel(sc)
     assert k._rows_per_chunk(64) == 19 and k.spec.slots["n_row"] == 0
-    ref, out = run_both(sc, monkeypatch, gpu_layout=True)
+    ref, out = run_both(sc, monkeypatch, scheme="reg", gpu_layout=True)
     check(ref, out, 24, 1e-12)
 
 
 def test_f32_de_gennes_gaussian_within_transcendental_rounding(monkeypatch):
     sc = scene(DG_ALL, 13, 12, precision="float32", overload={"kind": "random", "A0": 0.5, "mean": 1.0})
-    ref, out = run_both(sc, monkeypatch)
+    ref, out = run_both(sc, monkeypatch, scheme="reg")
     check(ref, out, 13, rtol_f32(12), moved=2)
 
 
@@ -278,3 +316,58 @@ def test_f32_rows_scheme_angle_law_within_transcendental_rounding(monkeypatch):
     sc = scene(model, 21, 12, boundary="open", precision="float32", fields=True)
     ref, out = run_both(sc, monkeypatch, scheme="rows", strip=8, chunk=5)
     check(ref, out, 21, rtol_f32(12), moved=2)
+
+
+# -- the register scheme ----------------------------------------------------------------------------
+
+def test_register_scheme_is_chosen_when_the_row_fits_and_sweep_can_be_forced(monkeypatch):
+    use_scheme(monkeypatch)
+    three = {"kind": "three_leg", "p": 0.3}
+
+    def chosen(width, precision, response, **kw):
+        return warp_kernel(scene(three, width, 4, precision=precision, response=response, **kw)).spec.scheme
+
+    # W·2 components·channels values, float64 twice the registers, at most MAX_REGISTERS = 64
+    assert (chosen(32, "float32", False), chosen(33, "float32", False), chosen(16, "float32", True),
+            chosen(17, "float32", True)) == ("reg", "sweep", "reg", "sweep")
+    assert (chosen(16, "float64", False), chosen(17, "float64", False), chosen(8, "float64", True),
+            chosen(9, "float64", True)) == ("reg", "sweep", "reg", "sweep")
+    monkeypatch.setattr(wt.TKernel, "use_registers", False)
+    assert chosen(32, "float32", False) == "sweep"
+    monkeypatch.setattr(wt.TKernel, "use_registers", True)
+    monkeypatch.setenv("GRAINSTRESS_WARP_SCHEME", "sweep")
+    assert chosen(32, "float32", False) == "sweep"
+    # forced, up to FORCED_MAX_REGISTERS = 256
+    monkeypatch.setenv("GRAINSTRESS_WARP_SCHEME", "reg")
+    assert (chosen(64, "float32", True), chosen(64, "float64", False)) == ("reg", "reg")
+    with pytest.raises(ValueError, match="does not fit in registers"):
+        chosen(33, "float64", True)
+    monkeypatch.setenv("GRAINSTRESS_WARP_SCHEME", "tile")
+    with pytest.raises(ValueError, match="sweep, reg or rows"):
+        chosen(32, "float32", False)
+
+
+def test_reg_equals_sweep_bit_for_bit_f32_three_leg_random_p_response_fields_over_chunks(monkeypatch):
+    sc = scene({"kind": "three_leg", "p": {"kind": "uniform", "p_max": 0.6}}, 32, 12, precision="float32",
+               overload={"kind": "random", "A0": 0.5, "mean": 1.0}, fields=True)
+    reg_equals_sweep(sc, monkeypatch, chunk=4, gpu_layout=True)
+
+
+def test_reg_equals_sweep_bit_for_bit_f64_de_gennes_open_outflow(monkeypatch):
+    reg_equals_sweep(scene(DG_ALL, 13, 10, boundary="open"), monkeypatch, chunk=3)
+
+
+def test_reg_equals_sweep_bit_for_bit_f32_side_texture_sandpile_pressure(monkeypatch):
+    model = {"kind": "de_gennes", "eta": 0.36, "tan_psi": 1.0, "mu": {"kind": "side", "value": -0.3}}
+    sc = scene(model, 25, 10, precision="float32", pile={"slope_deg": 45, "cap": 1}, pressure=True,
+               realisations=3, batch=32, response=False, corr=False)
+    reg_equals_sweep(sc, monkeypatch)
+
+
+def test_f32_reg_side_texture_sandpile_pressure_response_over_chunks(monkeypatch):
+    model = {"kind": "de_gennes", "eta": 0.36, "tan_psi": 1.0, "mu": {"kind": "side", "value": -0.3}}
+    H = 10
+    sc = scene(model, 2 * H + 5, H, precision="float32", pile={"slope_deg": 45, "cap": 1},
+               pressure=True, realisations=37, batch=16)
+    ref, out = run_both(sc, monkeypatch, scheme="reg", chunk=4)
+    check(ref, out, 2 * H + 5, 1e-12)

@@ -12,8 +12,21 @@ reference): ``run_batch(r0, r1)`` returns a ``BatchResult`` whose summaries
 ``kernels/numpy/tobserve.py``; ``rng_calls`` counts Philox evaluations (none
 for a deterministic scene).
 
-Schemes, chosen by width alone (so a plan always runs the same code):
+Schemes, chosen by width, precision and response alone (so a plan always runs the same code,
+whatever the batch):
 
+* ``REG`` (narrow silos whose row fits in registers, :func:`.tensorial_register.fits`:
+  W·2 components·channels values in :data:`.tensorial_register.MAX_REGISTERS` = 64 32-bit
+  registers, i.e. float32 W <= 32, or W <= 16 with a response, float64 half that; on CPU
+  and CUDA alike):
+  ``SWEEP`` with the row kept in local vectors indexed by compile-time constants,
+  loaded from and stored to the ``SWEEP`` buffers once per chunk of rows
+  (:mod:`.tensorial_register`); bit-identical to ``SWEEP``.  It supports every plan
+  ``SWEEP`` does (sandpile, pressure, response, side textures, correlation lengths).
+  :attr:`TKernel.use_registers` = False, or the environment variable
+  ``GRAINSTRESS_WARP_SCHEME`` = ``sweep`` | ``reg`` | ``rows``, forces a scheme
+  (benchmarks, tests; ``reg`` may be forced up to
+  :data:`.tensorial_register.FORCED_MAX_REGISTERS`, beyond it is an error).
 * ``SWEEP`` (width <= :attr:`TKernel.sweep_max_width`): one thread per
   realisation sweeps all rows of a chunk in one launch; state
   [component][parity][column][realisation] on CUDA (coalesced across
@@ -46,6 +59,7 @@ realisation sums them in two passes over the completed row, as the reference
 does (inside the sweep; a ``peak_row`` launch per row in ``ROWS``).
 """
 
+import os
 from functools import partial
 
 import numpy as np
@@ -55,14 +69,18 @@ from ...models.tensorial import TPlan
 from ..numpy.qmodel import BatchResult
 from . import tensorial_kernels as tk
 from . import tensorial_reduce as tr
+from . import tensorial_register as treg
 from .host import WarpHost
-from .tensorial_spec import ROWS, SWEEP, make_params, make_spec
+from .tensorial_spec import REG, ROWS, SWEEP, make_params, make_spec
 
 
 class TKernel(WarpHost):
     """Warp kernel of every tensorial model, specialised on a :class:`TPlan` (cached on its spec)."""
 
     rows_strip = 64                 # columns per ROWS thread (a multiple of K = 4)
+    # narrow silos whose row fits in registers run REG (tensorial_register.fits); the environment
+    # variable GRAINSTRESS_WARP_SCHEME = sweep | reg | rows forces a scheme (benchmarks, tests)
+    use_registers = True
     coalesced = None                # state layout: None = the GPU layouts on CUDA only (tests force True on CPU)
     state = "f"                     # F_t is channel 0 of ``f``
     profile_slots = (("prof", "S1", "S2", "nominal"), ("profx", "X1", "X2", "zeros"))
@@ -71,7 +89,7 @@ class TKernel(WarpHost):
 
     def __init__(self, plan: TPlan, device: str = "cpu"):
         self._open(plan, device)
-        scheme = SWEEP if plan.width <= self.sweep_max_width else ROWS
+        scheme = self._scheme(plan)
         coalesced = device == "cuda" if self.coalesced is None else bool(self.coalesced)
         self.spec = make_spec(plan, scheme, self.rows_strip, coalesced)
         self.k = tk.build(self.spec)
@@ -79,6 +97,23 @@ class TKernel(WarpHost):
         self.batch_budget_bytes = self._budget()
         self._const = self._constants()
         self._bufs = None
+
+    def _scheme(self, plan: TPlan) -> str:
+        forced = os.environ.get("GRAINSTRESS_WARP_SCHEME", "")
+        if forced:
+            if forced not in (SWEEP, REG, ROWS):
+                raise ValueError(f"GRAINSTRESS_WARP_SCHEME: the tensorial kernels run sweep, reg or rows, "
+                                 f"got {forced!r}")
+            if forced == REG and not treg.fits(plan.precision, plan.width, plan.response,
+                                               treg.FORCED_MAX_REGISTERS):
+                raise ValueError(f"GRAINSTRESS_WARP_SCHEME = 'reg': a {plan.precision} row of width {plan.width} "
+                                 f"(response {plan.response}) does not fit in registers (width·2·channels·"
+                                 f"words <= {treg.FORCED_MAX_REGISTERS})")
+            return forced
+        fits = treg.fits(plan.precision, plan.width, plan.response)
+        if self.use_registers and fits and plan.width <= self.sweep_max_width:
+            return REG
+        return ROWS if plan.width > self.sweep_max_width else SWEEP
 
     def _constants(self):
         c = self._depth_constants()
@@ -100,7 +135,7 @@ class TKernel(WarpHost):
 
     def _state_shape(self, B: int) -> tuple:
         s = self.spec
-        return ((2, 2, B, s.width) if not s.coalesced else (2, 2, s.width, B) if s.scheme == SWEEP
+        return ((2, 2, B, s.width) if not s.coalesced else (2, 2, s.width, B) if s.scheme != ROWS
                 else (2, 2, B, s.nstrips * s.strip))
 
     def _add_buffers(self, b: dict):
@@ -150,7 +185,7 @@ class TKernel(WarpHost):
                                  record_cmd=True)
                 after_row = partial(self._replay_peak, peak)
         for t, t1 in self._chunks(b["rc"], self.corr_rows):
-            if s.scheme == SWEEP:
+            if s.scheme != ROWS:
                 wp.launch(k.sweep, dim=B, inputs=[b["f"], b["g"], r0, t, t1, self.prm] + common + [b["pk"]],
                           device=dev)
             else:

@@ -4,7 +4,9 @@
   F_x = 0; response g_t = δ(j - source), g_x = 0;
 * ``sweep`` (batch): ``SWEEP``, one thread per realisation emits rows t0+1..t1
   (:func:`.tensorial_emit.row_emitter` over the whole row) and sums the response
-  peaks of each new row;
+  peaks of each new row; with ``REG`` the same launch keeps the row in registers
+  (:mod:`.tensorial_register`) and touches the state buffers at t0 and t1 only (and
+  g_t of each row, for the peaks, with a response);
 * ``emit`` (batch, strips): ``ROWS``, row t+1 from row t, one launch per row;
 * ``peak_row`` (batch): the response peaks of one completed row (after ``top``,
   and after each ``ROWS`` row);
@@ -22,13 +24,14 @@ from functools import lru_cache
 import warp as wp
 
 from ...models.qmodel import STREAM_OVERLOAD
+from . import tensorial_register as treg
 from .accumulator import acc_type, row_writer
 from .corr import corr_kernel
 from .overload import overload_adder
 from .prims import REAL
 from .tensorial_emit import row_emitter
 from .tensorial_site import layout, observer, uniform
-from .tensorial_spec import PARAMS, ROWS, SWEEP, TF, TSpec, generator
+from .tensorial_spec import PARAMS, REG, ROWS, SWEEP, TF, TSpec, generator
 
 
 MODULE_OPTIONS = {"fuse_fp": False, "enable_backward": False, "max_unroll": 1}
@@ -148,7 +151,12 @@ def build(spec: TSpec) -> types.SimpleNamespace:
 
     out.peak_row = peak_row
 
-    if spec.scheme == SWEEP:
+    if spec.scheme != ROWS:
+        reg = spec.scheme == REG
+        rrow = treg.row_function(spec) if reg else None
+        load_row, store_row = treg.row_io(spec) if reg else (None, None)
+        VW = treg.vector_type(spec) if reg else None
+
         @kernel
         def sweep(f: A4, g: A4, r0: int, t0: int, t1: int, prm: Params, nominal: R1, hist_idx: I1,
                   resp_idx: I1, pres_idx: I1, nf: int, rows: F4, hub: F4, counts: C3, sxz: I3, rbuf: F3,
@@ -156,14 +164,38 @@ def build(spec: TSpec) -> types.SimpleNamespace:
             b = wp.tid()
             r = wp.uint32(r0 + b)
             calls = wp.int64(0)
+            if wp.static(reg):
+                # REG: the row in registers, loaded at t0 (stored at t1)
+                gt = VW()
+                gx = VW()
+                ft = load_row(f, 0, t0 % 2, b)
+                fx = load_row(f, 1, t0 % 2, b)
+                if wp.static(resp):
+                    gt = load_row(g, 0, t0 % 2, b)
+                    gx = load_row(g, 1, t0 % 2, b)
             for t in range(t0, t1):
                 hd = hist_idx[t + 1]
-                acc, c = row(f, g, b, r, t, 0, W, nominal[t + 1], hd, resp_idx[t + 1], pres_idx[t + 1], nf,
-                             prm, counts, sxz, rbuf, rsbuf, pbuf, fbuf)
+                acc = AV()
+                c = int(0)
+                if wp.static(reg):
+                    ft, fx, gt, gx, acc, c = rrow(ft, fx, gt, gx, b, r, t, nominal[t + 1], hd, resp_idx[t + 1],
+                                                  pres_idx[t + 1], nf, prm, counts, sxz, rbuf, rsbuf, pbuf, fbuf)
+                    if wp.static(resp):
+                        # the peaks sum the completed g_t row twice: from the state buffer
+                        store_row(g, 0, (t + 1) % 2, b, gt)
+                else:
+                    acc, c = row(f, g, b, r, t, 0, W, nominal[t + 1], hd, resp_idx[t + 1], pres_idx[t + 1], nf,
+                                 prm, counts, sxz, rbuf, rsbuf, pbuf, fbuf)
                 write(acc, rows, t - t0, b, 0, hub, hd)
                 if wp.static(resp):
                     peak_store(g, (t + 1) % 2, b, t - t0, pk, prm)
                 calls += wp.int64(c)
+            if wp.static(reg):
+                store_row(f, 0, t1 % 2, b, ft)
+                store_row(f, 1, t1 % 2, b, fx)
+                if wp.static(resp):
+                    store_row(g, 0, t1 % 2, b, gt)
+                    store_row(g, 1, t1 % 2, b, gx)
             ncalls[b, 0] = ncalls[b, 0] + calls
 
         out.sweep = sweep
@@ -193,4 +225,4 @@ def build(spec: TSpec) -> types.SimpleNamespace:
     return out
 
 
-__all__ = ["build", "MODULE_OPTIONS", "SWEEP", "ROWS"]
+__all__ = ["build", "MODULE_OPTIONS", "SWEEP", "REG", "ROWS"]

@@ -30,6 +30,7 @@ from .specs import SpecBase
 
 SWEEP = "sweep"   # one thread per realisation, all rows of a chunk in one launch
 ROWS = "rows"     # one thread per (realisation, strip of columns), one launch per row
+REG = "reg"       # SWEEP with the row in registers (narrow silos, kernels/warp/tensorial_register.py)
 
 
 def tensor_namespace(precision: str) -> dict:
@@ -67,8 +68,8 @@ class TSpec(SpecBase):
     precision: str
     width: int
     periodic: bool
-    scheme: str
-    strip: int              # columns per thread (ROWS); the width (SWEEP)
+    scheme: str             # SWEEP | REG | ROWS
+    strip: int              # columns per thread (ROWS); the width (SWEEP, REG)
     random_p: bool
     draws: tuple            # STREAM_COEF draw indices read per grain, sorted
     coefs: tuple            # CoefShape of eta, eta_prime, mu, mu_prime
@@ -102,7 +103,7 @@ def make_spec(plan: TPlan, scheme: str, strip: int, coalesced: bool = True) -> T
                              c.is_zero and c.name in ("mu", "mu_prime")) for c in ordered(plan))
     return TSpec(
         precision=plan.precision, width=plan.width, periodic=plan.periodic, scheme=scheme,
-        strip=plan.width if scheme == SWEEP else strip, random_p=plan.random_p, draws=draws, coefs=shapes,
+        strip=plan.width if scheme != ROWS else strip, random_p=plan.random_p, draws=draws, coefs=shapes,
         overload=plan.overload[0], pile=bool(plan.pile_c), profile=plan.profile, hist=bool(plan.hist_depths),
         response=plan.response, outflow=plan.outflow and not plan.periodic and plan.height > 1,
         fields=plan.fields, corr=bool(plan.corr_depths), pressure=bool(plan.pressure_depths),
@@ -192,4 +193,4 @@ def make_params(plan: TPlan):
 
 
 __all__ = ["TSpec", "CoefShape", "make_spec", "generator", "make_params", "PARAMS", "TF", "SWEEP", "ROWS",
-           "STREAM_COEF", "STREAM_P"]
+           "REG", "STREAM_COEF", "STREAM_P"]
