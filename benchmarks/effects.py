@@ -14,6 +14,8 @@ import platform
 import time
 from pathlib import Path
 
+from .shapes import time_kernel
+
 # name -> changes to the benchmark scene's dict (dotted keys)
 EFFECTS = {
     "base (histogram at the bottom)": {},
@@ -47,15 +49,7 @@ def _scene(silos, cols, rows, precision, backend, device, changes):
 
 
 def _time(scene, silos, repeat):
-    from grainstress.kernels.registry import make_kernel
-
-    kernel = make_kernel(scene)
-    kernel.run_batch(0, min(silos, 64))      # compile
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        kernel.run_batch(0, silos)
-        best = min(best, time.perf_counter() - t0)
+    best, kernel = time_kernel(scene, silos, repeat)
     return best, getattr(getattr(kernel, "spec", None), "scheme", "")
 
 

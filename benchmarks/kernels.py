@@ -15,7 +15,7 @@ import platform
 import time
 from pathlib import Path
 
-from .shapes import SHAPES, bench_scene
+from .shapes import SHAPES, bench_scene, time_kernel
 
 MAX_SLOW_SITES = 2e8  # cap on site-updates for numpy-speed runs (~10 s each)
 
@@ -81,21 +81,13 @@ def warp_variant(backend):
 
 
 def _time_in_process(backend, device, precision, shape, repeat):
-    from grainstress.kernels.registry import make_kernel
-
     backend, rng, family = warp_variant(backend)
     silos, cols, rows = shape
     full_rows = rows
     if device == "cpu":
         silos, rows = slow_size(silos, cols, rows, MAX_SLOW_SITES * (4 if backend != "numpy" else 1))
     scene = bench_scene(silos, cols, rows, precision, backend, device, q=family, rng=rng)
-    kernel = make_kernel(scene)
-    kernel.run_batch(0, min(silos, 64))          # compile
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        kernel.run_batch(0, silos)
-        best = min(best, time.perf_counter() - t0)
+    best, _ = time_kernel(scene, silos, repeat)
     return silos * rows / full_rows, best
 
 

@@ -57,7 +57,7 @@ def run_runner(args):
             cluster = client.cluster
             client.close()
             cluster.close()
-        rows.append({"mode": f"Dask LocalCluster", "workers": n, "seconds": sec, "realisations_per_s": R / sec})
+        rows.append({"mode": "Dask LocalCluster", "workers": n, "seconds": sec, "realisations_per_s": R / sec})
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     meta = {"columns": W, "rows": H, "realisations": R, "batch": B, "backend": args.backend,

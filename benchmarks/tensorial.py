@@ -11,9 +11,7 @@ the scheme).
 """
 from __future__ import annotations
 
-import time
-
-from .shapes import TENSORIAL_SHAPES, tensorial_scene
+from .shapes import TENSORIAL_SHAPES, tensorial_scene, time_kernel
 
 
 def _time(backend, device, precision, shape, repeat, max_sites):
@@ -25,8 +23,6 @@ def _time(backend, device, precision, shape, repeat, max_sites):
 
 
 def _time_in_process(backend, device, precision, shape, repeat, max_sites):
-    from grainstress.kernels.registry import make_kernel
-
     from .kernels import slow_size, warp_variant
 
     backend, _, _ = warp_variant(backend)
@@ -34,13 +30,7 @@ def _time_in_process(backend, device, precision, shape, repeat, max_sites):
     full_rows = rows
     if device == "cpu":
         silos, rows = slow_size(silos, cols, rows, max_sites * (4 if backend != "numpy" else 1))
-    kernel = make_kernel(tensorial_scene(silos, cols, rows, precision, backend, device))
-    kernel.run_batch(0, min(silos, 64))          # compile
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        kernel.run_batch(0, silos)
-        best = min(best, time.perf_counter() - t0)
+    best, _ = time_kernel(tensorial_scene(silos, cols, rows, precision, backend, device), silos, repeat)
     return silos * rows / full_rows, best
 
 
