@@ -43,6 +43,12 @@ the same generation, so the new points have ξ = η = 0.
 
 Speeds (section ``numerics``): θ uniform in ±Δπ/4, c0(x,t) = c0·tan(π/4 + θ).
 
+Sandpile (eq. ``eps``, :mod:`.pile`).  A point of generation n at (x, t)
+holds a grain if |x - x_c| <= c_n·(t/τ0 + cap), c_n = τ0/tan φ the pile's edge
+speed in columns per generation: :func:`pile.inside_pile` with the depth in
+generations, t/τ0 = n + η/τ0 (:func:`generation_depth`), and x relative to
+the axis wrapped into [-W/2, W/2) (:func:`observe.centred_x`); in float64.
+
 Free names: ``real``, ``tan``, ``floor``, ``floor_int``, ``select``,
 ``minimum``, ``maximum``.
 """
@@ -101,6 +107,11 @@ def child_eta(eta_l, eta_r, s, tau0, arch):
     """η of the child (t - (n+1)τ0): the crossing, or the later parent's depth when the cones do not meet."""
     later = maximum(eta_l, eta_r)
     return select(arch, later, eta_l + s) - tau0
+
+
+def generation_depth(n, eta, tau0):
+    """t/τ0 = n + η/τ0: the depth of a point of generation n in generations (the pile's row coordinate)."""
+    return real(n) + eta / tau0
 
 
 def cell_offset(xi):

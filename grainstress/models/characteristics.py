@@ -37,6 +37,39 @@ Readings of section ``numerics`` (where the text leaves a choice):
   under-flow bin (``hist_negative_fraction``) and removed in
   ``hist_positive_density``.
 
+Sandpile and pressure profile (section ``[pile]``, eq. ``eps``; the paper
+runs the network in a periodic silo only, so this reading is ours).  Units
+are physical, as for the network itself: x in a, t in a, and the pile
+|x - x_c| <= c·(t + cap·τ0) with c = 1/tan φ, i.e. ``cap`` generations cut
+off the apex and, in generations, |x - x_c| <= c_n·(t/τ0 + cap) with
+c_n = ``pile_c`` = τ0/tan φ columns per generation
+(:func:`formulae.pile.inside_pile`).  Readings:
+
+* "points are grains" (section ``numerics``): a point of generation n
+  receives the grain weight w_g (on F_t, at its birth, before a restart moves
+  it) only if its *actual* position (x, t) = (i + n/2 + ξ, nτ0 + η) is inside
+  the pile; x is taken relative to the axis and wrapped into [-W/2, W/2)
+  (the silo is periodic).  Without disorder the points are the sites of the
+  N = 2 staggered lattice and hold the grains of the two-leg q-model's pile
+  of slope tan φ' = c0·tan φ (the same edge in columns per row); with
+  disorder the surface grains are those whose crossings fall inside, so the
+  number of grains of a generation fluctuates by O(1) at each edge (the
+  undisordered position is not used: it is not where the grain is);
+* the axis x_c is ``pile.center``, else the silo's middle column W//2, as
+  for the other models; the top generation holds the grains
+  |i - x_c| <= c·cap·τ0;
+* the slope must not exceed the network's cone: c >= c0 (a generation spreads
+  by a/2 over a depth τ0 = a/(2c0), and the force of a point reaches only the
+  index cone of its descendants), so that without disorder no point outside
+  the pile carries weight;
+* the pressure profile (``observe.pressure``) is F_t binned on x per
+  generation as the response is (columns centred on j + h_n): w(x) at the
+  observe depths, moments over realisations (the ``pressure`` variable);
+* the mean force per point at depth d is no longer d·w_g: ``nominal_means``
+  is w_g·(number of undisordered points inside the pile in generations
+  0..d-1)/W + mean overload, exact without disorder (the nominal mean of
+  the histogram's u = F_t/<F_t>_d and of the runner's guard).
+
 What the scheme gives (tests/characteristics/): the force update depends on
 the speeds only (the geometry enters through the restarts and the binning),
 and with independent speeds from one generation to the next the second
@@ -52,9 +85,10 @@ over-flow).  For t_D = 10a, Δ = 0.1 the tail exponent is 2.02 ± 0.01 at
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 from ..scene import Scene
-from .common import ObservedPlan, observed_fields
+from .common import ObservedPlan, nominal_means, observed_fields, pile_effects
 from .qmodel import STREAM_OVERLOAD
 
 STREAM_SPEED = 4
@@ -68,6 +102,11 @@ class CPlan(ObservedPlan):
     delta: float
     restart_depth: float        # t_D in a (0: never)
     restart_generations: int    # n_D (0: never)
+    # sandpile (in generations) and pressure profile: see the module docstring
+    pile_c: float = 0.0         # pile edge speed τ0/tan φ in columns per generation (0: no pile)
+    pile_cap: int = 0           # generations cut off the apex
+    pile_center: float = 0.0    # x of the pile axis, in columns
+    pressure_depths: tuple[int, ...] = ()
 
     characteristics = True
     periodic = True
@@ -94,6 +133,18 @@ class CPlan(ObservedPlan):
         """Generation n (>= 1) is re-laid on the regular lattice."""
         return self.restart_generations > 0 and n > 0 and n % self.restart_generations == 0
 
+
+    @cached_property
+    def nominal_means(self) -> tuple[float, ...]:
+        """<F_t> at every depth 1..height: d·w_g + mean overload, or in a pile w_g·(undisordered points
+        inside the pile in generations 0..d-1)/W + mean overload (exact without disorder)."""
+        if not self.pile_c:
+            return super().nominal_means
+        import numpy as np
+        from ..kernels.numpy.characteristics import pile_inside
+        inside = np.cumsum([int(pile_inside(self, n, 0.0, 0.0).sum()) for n in range(self.height)])
+        overload = nominal_means(self.overload, 0.0, self.width, self.height)
+        return tuple(o + self.grain_weight * k / self.width for o, k in zip(overload, inside))
 
     def derived_variables(self, state: dict) -> dict:
         from ..observables.characteristics import derived_variables
@@ -123,15 +174,21 @@ class CPlan(ObservedPlan):
         if self.hist_depths:
             out.append(f"histogram of F_t/<F_t> at depths {list(self.hist_depths)} ({self.hist_bins} bins on "
                        f"[0, {self.hist_umax:g}), negatives counted)")
-        return out
+        return out + pile_effects(self, "F_t")
 
 
 def plan_from_scene(scene: Scene) -> CPlan:
+    from .tensorial import _pile     # axis, pressure depths and 1/tan φ, as for the lattice models
+
     m = scene.model
+    pile = _pile(scene)
+    if "pile_c" in pile:
+        pile["pile_c"] *= m.tau0     # a per a -> columns per generation
     return CPlan(
         **observed_fields(scene),
         c0=float(m.c0), delta=float(m.delta),
         restart_depth=float(m.restart_depth or 0.0), restart_generations=m.restart_generations,
+        **pile,
     )
 
 

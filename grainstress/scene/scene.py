@@ -178,7 +178,8 @@ def _geometry_checks(s: Scene):
     lattice tensorial models (three-leg, de Gennes and presets), whose legs
     reach one column per row (a = 1 column), so a pile edge c >= 1 keeps every
     emission inside (stability already bounds the stress cone by the lattice
-    cone).
+    cone); and the characteristics network, in physical units (x and t in a),
+    whose undisordered cone is c0: a pile edge c >= c0 (models/characteristics.py).
     """
     walls = s.silo.boundary in ("reflecting", "absorbing")
     lattice_tensorial = s.model.kind in ("three_leg", "de_gennes", "random_symmetric", "mu_model", "double_scalar")
@@ -186,7 +187,7 @@ def _geometry_checks(s: Scene):
         if walls:
             yield (f"silo.boundary: {s.silo.boundary!r} walls are implemented for model.kind = 'q' only; "
                    "use 'periodic' or 'open'")
-        if not lattice_tensorial:
+        if not (lattice_tensorial or s.model.kind == "characteristics"):
             if s.pile is not None:
                 yield f"pile: the sandpile geometry is not implemented for model.kind = {s.model.kind!r}"
             if s.observe.pressure:
@@ -194,6 +195,12 @@ def _geometry_checks(s: Scene):
             return
     if s.observe.pressure and not s.observe.depths:
         yield "observe.pressure: needs observe.depths (the depths at which w(x) is recorded)"
+    if s.model.kind == "characteristics":   # a generation spreads by a/2 over a depth tau0 = a/(2 c0)
+        c0 = s.model.c0
+        yield from _pile_checks(s, a=s.model.tau0, cone=c0,
+                                why=f"the network's cone, c = 1/tan(phi) >= c0 = {c0:g}, the undisordered "
+                                    "characteristics' speed")
+        return
     if s.model.kind != "q":
         yield from _pile_checks(s, a=1.0)
         return
@@ -210,15 +217,17 @@ def _geometry_checks(s: Scene):
     yield from _pile_checks(s, a=(s.model.legs - 1) / 2.0)
 
 
-def _pile_checks(s: Scene, a: float):
-    """``a``: the lattice unit in columns (largest leg displacement)."""
+def _pile_checks(s: Scene, a: float, cone: float = 1.0,
+                 why: str = "the lattice cone, c = 1/tan(phi) >= 1 lattice unit per row"):
+    """``a``: columns per unit of c per row (the lattice unit; the characteristics network: a/(2c0) per
+    generation); ``cone``: the least edge speed c, in the units of c, and ``why`` what it is."""
     p = s.pile
     if p is None:
         return
     import math
     c = 1.0 / math.tan(math.radians(p.slope_deg))
-    if c < 1.0:
-        yield (f"pile.slope_deg: must be <= 45 (the lattice cone, c = 1/tan(phi) >= 1 lattice unit per row), "
+    if c < cone:
+        yield (f"pile.slope_deg: must be <= {math.degrees(math.atan(1.0 / cone)):.6g} ({why}), "
                f"got {p.slope_deg!r} (c = {c:.4g})")
     if s.silo.boundary != "periodic":
         yield f"silo.boundary: a pile sits in an unbounded periodic box; use 'periodic', got {s.silo.boundary!r}"

@@ -10,6 +10,11 @@ regular lattice (:meth:`CKernel.restart`), written in *gather* form: site j
 adds, in increasing order of the (unwrapped) index of the old points, the
 parts deposited on it; the Warp kernel sums in the same order, so both
 backends agree to the rounding of ``tan`` alone.
+
+Sandpile (:func:`pile_inside`): a child receives w_g only if its own place
+(x, t) at birth lies inside the pile (the reading in
+:mod:`grainstress.models.characteristics`); the geometry is float64 on every
+precision, the body w_g or 0 in the state's precision.
 """
 from __future__ import annotations
 
@@ -20,7 +25,7 @@ import numpy as np
 
 from .base import ReferenceKernel
 from ...formulae import characteristics as chf
-from ...formulae import observe
+from ...formulae import observe, pile
 from ...formulae.bind import bind_modules
 from ...models.characteristics import STREAM_SPEED, CPlan
 from ...observables.granules import granule_counts, granule_moments
@@ -31,27 +36,41 @@ from .qmodel import BatchResult
 
 
 def char_namespace(precision: str) -> dict:
-    """The q-model's NumPy names plus ``tan``, ``floor`` and ``maximum``."""
+    """The q-model's NumPy names plus ``tan``, ``floor``, ``maximum`` and ``absolute``."""
     ns = namespace(precision)
-    ns.update({"tan": np.tan, "floor": np.floor, "maximum": np.maximum})
+    ns.update({"tan": np.tan, "floor": np.floor, "maximum": np.maximum, "absolute": np.abs})
     return ns
 
 
-_F = {p: bind_modules([chf], char_namespace(p)) for p in ("float32", "float64")}
-_O = bind_modules([chf, observe], char_namespace("float64"))
+_F = {p: bind_modules([chf, pile], char_namespace(p)) for p in ("float32", "float64")}
+_O = bind_modules([chf, observe, pile], char_namespace("float64"))
+
+
+def pile_inside(plan: CPlan, n: int, xi, eta) -> np.ndarray:
+    """Whether the points of generation n at offsets (ξ, η) (arrays (..., W) or 0) hold a grain of the pile.
+
+    x = (i + ⌊n/2⌋ mod W) + h_n + ξ relative to the axis, wrapped into [-W/2, W/2); depth in generations
+    n + η/τ0; :func:`formulae.pile.inside_pile` with the edge speed in columns per generation.  Float64.
+    """
+    W = plan.width
+    j = (np.arange(W) + (n // 2) % W) % W
+    x = _O.centred_x(j + np.asarray(xi, np.float64), 0.5 * (n % 2), plan.pile_center, W, True)
+    t = _O.generation_depth(n, np.asarray(eta, np.float64), plan.tau0)
+    return _O.inside_pile(x, plan.pile_c, t, float(plan.pile_cap))
 
 
 @dataclass
 class Net:
     """One generation of a batch: offsets (ξ, η) from (i + n/2, nτ0) and forces; each (batch, width).
 
-    ``g`` = (g_x, g_t) of the response channel, or None.
+    ``g`` = (g_x, g_t) of the response channel, or None; ``n`` the generation.
     """
 
     xi: np.ndarray
     eta: np.ndarray
     f: tuple
     g: Optional[tuple]
+    n: int = 0
 
 
 class CKernel(ReferenceKernel):
@@ -73,12 +92,20 @@ class CKernel(ReferenceKernel):
             return real(p.c0)
         return self.F.speed(self._uniforms(rs, n, 0, STREAM_SPEED), real(p.c0), real(p.delta))
 
+    # -- the grains' weight ---------------------------------------------------------
+    def body(self, n: int, xi, eta):
+        """w_g of the points of generation n at offsets (ξ, η): w_g, or in a pile w_g inside and 0 outside."""
+        p, real = self.plan, self.real
+        if not p.pile_c:
+            return real(p.grain_weight)
+        return self.F.pile_body(pile_inside(p, n, xi, eta), real(p.grain_weight))
+
     # -- generation 0 -----------------------------------------------------------
     def top(self, rs: np.ndarray) -> Net:
         """Regular points (ξ = η = 0), F_t = w_g + overload, F_x = 0; response g_t = δ(i - source), g_x = 0."""
         p, real = self.plan, self.real
         B, W = len(rs), p.width
-        ft = self.loaded_top(rs, np.full(W, p.grain_weight, dtype=real))
+        ft = self.loaded_top(rs, np.broadcast_to(self.body(0, 0.0, 0.0), (W,)).astype(real))
         zero = np.zeros((B, W), dtype=real)
         g = (zero.copy(), self.unit_source(B)) if p.response else None
         return Net(zero.copy(), zero.copy(), (zero.copy(), ft), g)
@@ -93,9 +120,9 @@ class CKernel(ReferenceKernel):
         arch = F.arches(s, net.eta, eta_r)
         xi = F.child_xi(net.xi, xi_r, net.eta, eta_r, c, s, arch).astype(real, copy=False)
         eta = F.child_eta(net.eta, eta_r, s, real(self.plan.tau0), arch).astype(real, copy=False)
-        f = self._emit(net.f, c, self.plan.grain_weight, roll)
+        f = self._emit(net.f, c, self.body(net.n + 1, xi, eta), roll)
         g = None if net.g is None else self._emit(net.g, c, 0.0, roll)
-        return Net(xi, eta, f, g), np.asarray(arch)
+        return Net(xi, eta, f, g, net.n + 1), np.asarray(arch)
 
     def _emit(self, fv, c, body, roll):
         """(F_x, F_t) of the children: body + right-going leg of parent i + left-going leg of parent i+1."""
@@ -106,7 +133,7 @@ class CKernel(ReferenceKernel):
         tl = F.emit_rest(ft, tr)
         xl = F.emit_rest(fx, xr)
         new_x = F.gather(real(0.0), xr, roll(xl))
-        new_t = F.gather(real(body), tr, roll(tl))
+        new_t = F.gather(np.asarray(body, dtype=real), tr, roll(tl))
         return new_x.astype(real, copy=False), new_t.astype(real, copy=False)
 
     # -- restart on the regular lattice ------------------------------------------
@@ -173,7 +200,8 @@ class CharObservers(RowObservers):
     ``profile_shear`` (F_x), ``response_shear`` (g_x binned on x),
     ``gen_depth`` (the depth t of the points, in a) and ``arch_fraction``
     (per realisation, the fraction of the generation's points born by the
-    arching rule).
+    arching rule); ``pressure`` (F_t binned on x at the pressure depths, as
+    the response).
 
     Binning on x: column j of generation n collects the points whose x is
     nearest to j + h_n, h_n = (n mod 2)/2 (the undisordered positions of that
@@ -193,6 +221,12 @@ class CharObservers(RowObservers):
             self._histogram(ft / p.nominal_means[n])
         if p.response:
             self._response(n, net)
+        if d in p.pressure_depths:
+            self._add("pressure", granule_moments(binned(self._columns(n, net), ft)))
+
+    def _columns(self, n: int, net: Net) -> np.ndarray:
+        """The column of every point of generation n (nearest undisordered position j + h_n), (B, W)."""
+        return _O.nearest_column(self.cols, (n // 2) % self.p.width, net.xi.astype(np.float64), self.p.width)
 
     def _histogram(self, u: np.ndarray):
         """As the q-model's, with :func:`formulae.characteristics.hist_bin_finite` (overflowed forces go over)."""
@@ -215,7 +249,7 @@ class CharObservers(RowObservers):
         self._add("centroid2", granule_moments(cx * cx))
         if d in p.response_depths:
             j = p.response_depths.index(d)
-            cols = _O.nearest_column(self.cols, half, xi, W)
+            cols = self._columns(n, net)
             bt, bx = binned(cols, gt), binned(cols, gx)
             self._add("response", granule_moments(bt))
             self._add("response_shear", granule_moments(bx))

@@ -20,7 +20,10 @@ Parallelism (kernels in :mod:`.characteristics_kernels`):
   makes them the same bits on every run, device and batch size, and the same
   order as the NumPy reference;
 * statistics are per realisation (one thread loops over the points in order)
-  and merged into granule moments on the host in realisation order.
+  and merged into granule moments on the host in realisation order;
+* the sandpile (``CPlan.pile_c``) is compiled into ``top`` and ``step`` only
+  for a pile scene: each child tests its own place, in float64, as the
+  reference's ``pile_inside``; the pressure profile is binned as the response.
 
 Statistics of the site moments (profile, hist_u): the kernel stores each
 realisation's sum S_r and centred M2_r over its W points; the host merges
@@ -64,7 +67,7 @@ class CKernel:
         self.dev = wp.get_device(device)
         self.backend_version = wp.config.version
         self.real = np.float32 if plan.precision == "float32" else np.float64
-        self.k = ck.build(plan.precision, plan.random, plan.response, plan.overload[0])
+        self.k = ck.build(plan.precision, plan.random, plan.response, plan.overload[0], bool(plan.pile_c))
         self.rng_calls = 0
         self.batch_budget_bytes = (int(min(4 << 30, 0.4 * getattr(self.dev, "free_memory", 8 << 30)))
                                    if device == "cuda" else 128 << 20)
@@ -103,6 +106,9 @@ class CKernel:
         nr = len(resp_rows)
         rbuf = self._zeros((max(nr, 1), W if nr else 1, B), wp.float64)
         rxbuf = self._zeros((max(nr, 1), W if nr else 1, B), wp.float64)
+        npd = len(p.pressure_depths)
+        pbuf = self._zeros((max(npd, 1), W if npd else 1, B), wp.float64)
+        geo = [float(p.tau0), float(p.pile_c), float(p.pile_cap), float(p.pile_center)]   # pile (float64)
         seed = wp.uint32(p.seed)
         ov = p.overload
         ov_add = {"none": 0.0, "uniform": ov[-1], "random": ov[-1] if ov[0] == "random" else 0.0,
@@ -110,7 +116,7 @@ class CKernel:
         ov_amp = ov[1] * math.sqrt(3.0) if ov[0] == "random" else 0.0
         ov_col = ov[1] if ov[0] == "point" else -1
         wp.launch(k.top, dim=(W, B), inputs=[*cur, seed, r0, rreal(p.grain_weight), rreal(ov_add), rreal(ov_amp),
-                                             ov_col, p.response_source], device=self.dev)
+                                             ov_col, p.response_source, W, *geo], device=self.dev)
         if ov[0] == "random":
             self.rng_calls += 1
         obs = RowObservers(p, r0, r1)          # the accumulator and granule cutter of the reference
@@ -118,7 +124,7 @@ class CKernel:
         nblk = -(-W // k.K)
         c0, delta, tau0 = rreal(p.c0), rreal(p.delta), rreal(p.tau0)
         for n in range(p.height):
-            self._observe(n, cur, arch, rows, len(pending), counts, hub, rbuf, rxbuf)
+            self._observe(n, cur, arch, rows, len(pending), counts, hub, rbuf, rxbuf, pbuf)
             pending.append(n)
             if len(pending) == RC or n == p.height - 1:
                 self._flush(obs, pending, rows, B)
@@ -128,33 +134,36 @@ class CKernel:
             if p.random:
                 wp.launch(k.speeds, dim=(nblk, B), inputs=[c, seed, r0, n, c0, delta, W], device=self.dev)
                 self.rng_calls += 1
-            wp.launch(k.step, dim=(W, B), inputs=[*cur, c, *nxt, arch, c0, tau0, rreal(p.grain_weight), W],
-                      device=self.dev)
+            m = n + 1                                                  # the children's generation
+            wp.launch(k.step, dim=(W, B), inputs=[*cur, c, *nxt, arch, c0, tau0, rreal(p.grain_weight), W,
+                                                  m, (m // 2) % W, 0.5 * (m % 2), *geo], device=self.dev)
             cur, nxt = nxt, cur
             if p.restarts_at(n + 1):
                 wp.launch(k.cells, dim=(W, B), inputs=[cur[0], d, frac], device=self.dev)
                 wp.launch(k.window, dim=(B,), inputs=[d, lohi, W], device=self.dev)
                 wp.launch(k.deposit, dim=(W, B), inputs=[d, frac, lohi, *cur[2:], *nxt, W], device=self.dev)
                 cur, nxt = nxt, cur
-        self._finish(obs, counts, hub, rbuf, rxbuf, B)
+        self._finish(obs, counts, hub, rbuf, rxbuf, pbuf, B)
         res = BatchResult(r0, r1, _sorted_granules(obs), obs.samples, obs.fields)
         res.rng_calls = self.rng_calls - calls0
         return res
 
     # -- statistics ---------------------------------------------------------------
-    def _observe(self, n, cur, arch, rows, slot, counts, hub, rbuf, rxbuf):
+    def _observe(self, n, cur, arch, rows, slot, counts, hub, rbuf, rxbuf, pbuf):
         p, W = self.plan, self.plan.width
         d = n + 1
         hd = p.hist_depths.index(d) if d in p.hist_depths else -1
         rd = p.response_depths.index(d) if (p.response and d in p.response_depths) else -1
-        if not (p.profile or p.response or hd >= 0):
+        pd = p.pressure_depths.index(d) if d in p.pressure_depths else -1
+        if not (p.profile or p.response or hd >= 0 or pd >= 0):
             return                                                     # nothing observed at this depth
         mean_d = float(p.nominal_means[n]) if hd >= 0 else 1.0
         umax = float(p.hist_umax) if p.hist_bins else 1.0
         bpu = p.hist_bins / p.hist_umax if p.hist_bins else 1.0
         wp.launch(self.k.observe, dim=(rows.shape[2],),
                   inputs=[*cur, arch, W, n, float(p.tau0), slot, rows, int(p.profile), hd, mean_d, umax, bpu,
-                          p.hist_bins, counts, hub, rd, (n // 2) % W, 0.5 * (n % 2), p.response_source, rbuf, rxbuf],
+                          p.hist_bins, counts, hub, rd, (n // 2) % W, 0.5 * (n % 2), p.response_source, rbuf, rxbuf,
+                          pd, pbuf],
                   device=self.dev)
 
     def _flush(self, obs: RowObservers, pending: list, rows, B: int):
@@ -172,8 +181,8 @@ class CKernel:
                 obs._add("centroid", granule_moments(cx))
                 obs._add("centroid2", granule_moments(cx * cx))
 
-    def _finish(self, obs: RowObservers, counts, hub, rbuf, rxbuf, B: int):
-        """Histogram and binned-response statistics, in the reference's order of depths."""
+    def _finish(self, obs: RowObservers, counts, hub, rbuf, rxbuf, pbuf, B: int):
+        """Histogram, binned-response and pressure statistics, in the reference's order of depths."""
         p, W = self.plan, self.plan.width
         if p.hist_depths:
             C = counts.numpy()                                         # (nh, bins + 2, B)
@@ -189,6 +198,10 @@ class CKernel:
                 obs._add("response_shear", granule_moments(Rx[rd].T))
                 for r, s in obs.samples.items():
                     s[rd] = bt[r - obs.r0]
+        if p.pressure_depths:
+            P = pbuf.numpy()                                           # (npd, W, B), depths increasing
+            for pd in range(len(p.pressure_depths)):
+                obs._add("pressure", granule_moments(P[pd].T))
 
 
 def site_moments(sums: np.ndarray, m2: np.ndarray, width: int) -> Moments:

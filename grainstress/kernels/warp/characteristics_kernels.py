@@ -1,4 +1,4 @@
-"""Warp kernels of the characteristics network, specialised on (precision, random, response, overload).
+"""Warp kernels of the characteristics network, specialised on (precision, random, response, overload, pile).
 
 Layout: every per-point array is (width, batch), indexed [i, b], and every
 per-point kernel is launched over dim (width, batch) (or (blocks, batch)),
@@ -6,12 +6,14 @@ so that consecutive threads touch consecutive realisations (coalesced on
 CUDA).  Per-realisation kernels run over dim (batch,) and loop over the
 points in increasing i.
 
-* ``top``     (W, B): generation 0;
+* ``top``     (W, B): generation 0 (in a pile, w_g only on the points inside it: :func:`grain`);
 * ``speeds``  (blocks, B): one Philox call per block of K points, K speeds
   (only compiled when Δ > 0);
 * ``step``    (W, B): child i from parents i and i+1: its place and the two
   force vectors that reach it (gather form: each child reads its two parents,
-  nothing is scattered, so there is no race and no atomic);
+  nothing is scattered, so there is no race and no atomic); in a pile the
+  child's body is w_g only if its own place lies inside the pile (float64
+  geometry, the NumPy reference's ``pile_inside``);
 * ``cells`` (W, B) and ``window`` (B,): d = floor ξ and f of every point,
   then the range [d_min, d_max] of each realisation (a sequential loop:
   deterministic, no atomics);
@@ -25,8 +27,8 @@ points in increasing i.
   NumPy reference, so the sums are the same bits;
 * ``observe`` (B,): per-realisation statistics of one generation: sums and
   centred second moments of F_t, F_x and depth, arching fraction, centroid,
-  histogram counts, binned response (points in increasing i, as the NumPy
-  reference's ``bincount``).
+  histogram counts, binned response and pressure (points in increasing i,
+  as the NumPy reference's ``bincount``).
 
 Floating-point contraction (FMA) is off, as in the q-model's Warp kernels,
 so the arithmetic is the reference's operation by operation; what differs is
@@ -41,7 +43,7 @@ from functools import lru_cache
 import warp as wp
 
 from ...formulae import characteristics as chf
-from ...formulae import observe, philox, uniform
+from ...formulae import observe, philox, pile, uniform
 from ...formulae.bind import bind_modules
 from ...formulae.uniform import COLUMNS_PER_CALL
 from ...models.characteristics import STREAM_OVERLOAD, STREAM_SPEED
@@ -55,7 +57,7 @@ ROW_SLOTS = ("ft_s", "ft_m2", "fx_s", "fx_m2", "t_s", "t_m2", "arch", "cx")
 def _namespace(precision: str) -> dict:
     return {"u32": wp.uint32, "u64": wp.uint64, "real": REAL[precision], "log": wp.log, "exp": wp.exp,
             "tan": wp.tan, "floor": wp.floor, "select": _select, "minimum": wp.min, "maximum": wp.max,
-            "floor_int": _floor_int,
+            "floor_int": _floor_int, "absolute": wp.abs,
             **{n: wp.uint32(getattr(philox, n)) for n in ("PHILOX_M0", "PHILOX_M1", "PHILOX_W0", "PHILOX_W1")}}
 
 
@@ -67,17 +69,20 @@ def _wrapper(tag: str):
     return wrap
 
 
-F = {p: bind_modules([philox, uniform, chf, observe], _namespace(p), wrap=_wrapper(p), annotate=typing.Any)
+F = {p: bind_modules([philox, uniform, chf, observe, pile], _namespace(p), wrap=_wrapper(p), annotate=typing.Any)
      for p in REAL}
 
 
 @lru_cache(maxsize=16)
-def build(precision: str, random: bool, response: bool, overload: str) -> types.SimpleNamespace:
-    """The kernels of one specialisation, compiled together as one Warp module."""
+def build(precision: str, random: bool, response: bool, overload: str, pile: bool = False) -> types.SimpleNamespace:
+    """The kernels of one specialisation, compiled together as one Warp module.
+
+    ``pile``: the sandpile body is compiled in; its numbers (``pile_c``, cap, axis) are arguments.
+    """
     real, Fp, O = REAL[precision], F[precision], F["float64"]
     K = COLUMNS_PER_CALL[precision]
     name = "grainstress_warp_characteristics_" + hashlib.sha1(
-        repr((precision, random, response, overload)).encode()).hexdigest()[:16]
+        repr((precision, random, response, overload, pile)).encode()).hexdigest()[:16]
     wp.set_module_options(MODULE_OPTIONS, module=name)
     kernel = wp.kernel(enable_backward=False, module=name)
     A = wp.array2d(dtype=real)
@@ -106,11 +111,21 @@ def build(precision: str, random: bool, response: bool, overload: str) -> types.
                 u = Fp.u01_f64(w2, w3)
             return u
 
+    @wp.func
+    def grain(i: int, xi: real, eta: real, wg: real, n: int, half: int, h: f64, W: int, tau0: f64,
+              pc: f64, cap: f64, centre: f64):
+        # w_g if point i of generation n at offsets (ξ, η) lies inside the pile, else 0 (reference pile_inside)
+        x = O.centred_x(f64((i + half) % W) + f64(xi), h, centre, W, 1)
+        t = O.generation_depth(n, f64(eta), tau0)
+        return Fp.pile_body(O.inside_pile(x, pc, t, cap), wg)
+
     @kernel
     def top(xi: A, eta: A, fx: A, ft: A, gx: A, gt: A, seed: wp.uint32, r0: int, wg: real, ov_add: real,
-            ov_amp: real, ov_col: int, source: int):
+            ov_amp: real, ov_col: int, source: int, W: int, tau0: f64, pc: f64, cap: f64, centre: f64):
         i, b = wp.tid()
         v = wg
+        if wp.static(pile):
+            v = grain(i, real(0.0), real(0.0), wg, 0, 0, f64(0.0), W, tau0, pc, cap, centre)
         if wp.static(overload == "uniform"):
             v = v + ov_add
         if wp.static(overload == "random"):
@@ -152,7 +167,9 @@ def build(precision: str, random: bool, response: bool, overload: str) -> types.
     @kernel
     def step(xi: A, eta: A, fx: A, ft: A, gx: A, gt: A, c: A,
              xi2: A, eta2: A, fx2: A, ft2: A, gx2: A, gt2: A, arch: I2,
-             c0: real, tau0: real, wg: real, W: int):
+             c0: real, tau0: real, wg: real, W: int,
+             gen: int, half: int, h: f64, tau0_64: f64, pc: f64, cap: f64, centre: f64):
+        # gen, half = ⌊gen/2⌋ mod W, h = (gen mod 2)/2: the children's generation (pile body only)
         i, b = wp.tid()
         r = (i + 1) % W
         c_l = c0
@@ -163,10 +180,15 @@ def build(precision: str, random: bool, response: bool, overload: str) -> types.
         xl, xr, el, er = xi[i, b], xi[r, b], eta[i, b], eta[r, b]
         s = Fp.crossing(xl, xr, el, er, c_l, c_r)
         a = Fp.arches(s, el, er)
-        xi2[i, b] = Fp.child_xi(xl, xr, el, er, c_l, s, a)
-        eta2[i, b] = Fp.child_eta(el, er, s, tau0, a)
+        xc = Fp.child_xi(xl, xr, el, er, c_l, s, a)
+        ec = Fp.child_eta(el, er, s, tau0, a)
+        xi2[i, b] = xc
+        eta2[i, b] = ec
         arch[i, b] = wp.where(a, 1, 0)
-        nx, nt = emit(fx[i, b], ft[i, b], c_l, fx[r, b], ft[r, b], c_r, wg)
+        body = wg
+        if wp.static(pile):
+            body = grain(i, xc, ec, wg, gen, half, h, W, tau0_64, pc, cap, centre)
+        nx, nt = emit(fx[i, b], ft[i, b], c_l, fx[r, b], ft[r, b], c_r, body)
         fx2[i, b] = nx
         ft2[i, b] = nt
         if wp.static(response):
@@ -227,10 +249,20 @@ def build(precision: str, random: bool, response: bool, overload: str) -> types.
             gx2[j, b] = bx
             gt2[j, b] = bt
 
+    @wp.func
+    def bin_columns(buf: D3, k: int, b: int, xi: A, v: A, half: int, W: int):
+        # Σ of v over the points of each column (nearest undisordered position), points in increasing i
+        for j in range(W):
+            buf[k, j, b] = f64(0.0)
+        for i in range(W):
+            j = O.nearest_column(i, half, f64(xi[i, b]), W)
+            buf[k, j, b] = buf[k, j, b] + f64(v[i, b])
+
     @kernel
     def observe(xi: A, eta: A, fx: A, ft: A, gx: A, gt: A, arch: I2, W: int, n: int, tau0: f64,
                 slot: int, rows: D3, profile: int, hd: int, mean_d: f64, umax: f64, bpu: f64, bins: int,
-                counts: C3, hub: D3, rd: int, half: int, h: f64, source: int, rbuf: D3, rxbuf: D3):
+                counts: C3, hub: D3, rd: int, half: int, h: f64, source: int, rbuf: D3, rxbuf: D3,
+                pd: int, pbuf: D3):
         b = wp.tid()
         inv = f64(1.0) / f64(W)
         if profile != 0:
@@ -284,13 +316,10 @@ def build(precision: str, random: bool, response: bool, overload: str) -> types.
                 cx = cx + f64(gt[i, b]) * x
             rows[7, slot, b] = cx
             if rd >= 0:
-                for j in range(W):
-                    rbuf[rd, j, b] = f64(0.0)
-                    rxbuf[rd, j, b] = f64(0.0)
-                for i in range(W):
-                    j = O.nearest_column(i, half, f64(xi[i, b]), W)
-                    rbuf[rd, j, b] = rbuf[rd, j, b] + f64(gt[i, b])
-                    rxbuf[rd, j, b] = rxbuf[rd, j, b] + f64(gx[i, b])
+                bin_columns(rbuf, rd, b, xi, gt, half, W)
+                bin_columns(rxbuf, rd, b, xi, gx, half, W)
+        if pd >= 0:
+            bin_columns(pbuf, pd, b, xi, ft, half, W)
 
     return types.SimpleNamespace(module=name, top=top, speeds=speeds, step=step, cells=cells, window=window,
                                  deposit=deposit, observe=observe, K=K)
