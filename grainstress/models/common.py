@@ -72,8 +72,28 @@ class ObservedPlan:
 
     @cached_property
     def nominal_means(self) -> tuple[float, ...]:
-        """<vertical force> at every depth 1..height (exact for periodic sides)."""
+        """<vertical force> at every depth 1..height (exact for periodic sides; in a sandpile, the mean
+        over the row of the grains inside the pile so far, :func:`lattice_pile_means`)."""
+        if getattr(self, "pile_c", 0.0):
+            return lattice_pile_means(self)
         return nominal_means(self.overload, self.grain_weight, self.width, self.height)
+
+
+def lattice_pile_means(plan) -> tuple[float, ...]:
+    """<w> at depths 1..height under a sandpile on the lattice (eq. ``eps``): w_g times the grains of rows
+    0..d-1 inside the pile, per column, plus the mean overload.  Exact: a periodic silo loses nothing,
+    and the grains are those of :mod:`grainstress.formulae.pile` (column i of row t at x = i + s_t - x_c)."""
+    import numpy as np
+
+    from ..formulae import lattice, pile
+    from ..formulae.bind import bind_modules
+
+    F = bind_modules([pile, lattice], {"real": np.float64, "select": np.where, "absolute": np.abs})
+    cols = np.arange(plan.width)
+    grains = np.cumsum([int(F.inside_pile(F.pile_x(cols, F.row_shift(plan.legs, t), plan.pile_center),
+                                          plan.pile_c, t, plan.pile_cap).sum()) for t in range(plan.height)])
+    overload = nominal_means(plan.overload, 0.0, plan.width, plan.height)
+    return tuple(o + plan.grain_weight * g / plan.width for o, g in zip(overload, grains))
 
 
 def observed_fields(scene) -> dict:

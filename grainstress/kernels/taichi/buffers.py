@@ -92,3 +92,17 @@ class Buffers:
 
 def _dummy(dtype, ndim: int):
     return ti.ndarray(dtype, (1,) * ndim)
+
+
+_NOMINAL: dict = {}
+
+
+def nominal_field(plan):
+    """``plan.nominal_means`` (<w> at depths 1..H, exact also under a sandpile) as a float64 field of
+    shape (H,), made once per plan (the observers read <w>_d from it instead of re-deriving it)."""
+    f = _NOMINAL.get(plan)
+    if f is None:
+        f = ti.field(ti.f64, shape=max(1, plan.height))
+        f.from_numpy(np.asarray(plan.nominal_means, dtype=np.float64))
+        _NOMINAL[plan] = f
+    return f

@@ -23,13 +23,13 @@ import taichi as ti
 from ...models.qmodel import QPlan
 from ...observables.moments import GRANULE
 from .prims import observers
+from .buffers import nominal_field
 from .spec import MAX_FIELDS, TILE, Spec
 
 
 def make_observe(plan: QPlan, sp: Spec, ix):
     O = observers()
     W, N, CH = sp.W, sp.N, sp.CH
-    gw, mean_ov = plan.grain_weight, sp.mean_overload
     profile, response, fields = plan.profile, plan.response, plan.fields
     hist, corr, resp_rows = bool(sp.hist_slots), bool(sp.corr_slots), bool(sp.resp_slots)
     pres, NRD = bool(sp.pres_slots), len(sp.resp_slots)
@@ -41,10 +41,12 @@ def make_observe(plan: QPlan, sp: Spec, ix):
     iper = 1 if periodic else 0
     src = plan.response_source
 
+    nominal = nominal_field(plan)
+
     @ti.func
     def nominal_mean(t):
-        """<w> at depth t + 1, as ``QPlan.nominal_means``."""
-        return ti.f64(t + 1) * gw + mean_ov
+        """<w> at depth t + 1: ``QPlan.nominal_means`` (exact also under a sandpile)."""
+        return nominal[t]
 
     @ti.func
     def tile_moments_w(S: ti.template(), b, par, c0, c1, scale: ti.template(), nm):

@@ -26,6 +26,7 @@ import taichi as ti
 from ...models.tensorial import TPlan
 from ...observables.moments import GRANULE
 from ..numpy.observe import MAX_FIELDS
+from .buffers import nominal_field
 from .reduce import chan, granule_range, over_realisations
 from .tensorial_physics import FT, FX, GT, GX
 from .tensorial_spec import TSpec, tobservers
@@ -38,7 +39,7 @@ def make_tobserve(plan: TPlan, sp: TSpec, s):
     O = tobservers()
     W = sp.W
     WF = float(W)
-    gw, mean_ov = plan.grain_weight, sp.mean_overload
+    nominal = nominal_field(plan)
     profile, response, fields = plan.profile, plan.response, plan.fields
     hist, corr = bool(sp.hist_slots), bool(sp.corr_slots)
     resp_rows, pres = bool(sp.resp_slots), bool(sp.pres_slots)
@@ -101,7 +102,7 @@ def make_tobserve(plan: TPlan, sp: TSpec, s):
                     PC: ti.template(), RS: ti.template(), PP: ti.template(), FW: ti.template(),
                     DX: ti.template(), b, r, t, tt):
         par = t % 2
-        nm = ti.f64(t + 1) * gw + mean_ov
+        nm = nominal[t]   # TPlan.nominal_means: exact also under a sandpile
         if ti.static(profile):
             m, m2 = site_moments(S, b, FT, par, 1.0)
             PR[b, tt, C_PROF] = m
