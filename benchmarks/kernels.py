@@ -114,23 +114,20 @@ def _time_peer(name, precision, shape, repeat, on_gpu):
 
 
 def run_kernels(args):
-    if not hasattr(args, "devices"):
-        args.devices = "cpu,cuda"
-    args.schemes = getattr(args, "schemes", None)
     from grainstress.kernels.registry import BACKENDS, cuda_present
 
     size = args.size or ("gpu" if cuda_present() else "cpu")
     wanted = args.backends.split(",")
     rows_out = []
     global MAX_SLOW_SITES
-    MAX_SLOW_SITES = getattr(args, "max_slow_sites", MAX_SLOW_SITES)
+    MAX_SLOW_SITES = args.max_slow_sites
     shapes = SHAPES[size]
-    if getattr(args, "shapes", None):
+    if args.shapes:
         unknown = set(args.shapes.split(",")) - set(shapes)
         if unknown:
             raise SystemExit(f"--shapes: unknown {sorted(unknown)}; size {size!r} has {sorted(shapes)}")
         shapes = {k: v for k, v in shapes.items() if k in args.shapes.split(",")}
-    models = getattr(args, "models", "q,tensorial").split(",")
+    models = args.models.split(",")
 
     def devices(backend):
         return [d for d in _devices(backend) if backend == "numpy" or d in args.devices.split(",")]

@@ -64,7 +64,9 @@ def _check(plan, granules: dict, r0: int, r1: int) -> None:
                                  f"{int(where[0])}, index {tuple(int(i) for i in where[1:])}); {_hint(plan)}")
     limit = EPS[plan.precision] ** -0.5
     nominal = np.abs(np.asarray(plan.nominal_means, dtype=np.float64))
-    for key, scale in (("profile", nominal), ("hist_u", None)):
+    # (observable, the <w>_d it is relative to or None when already normalised, its depth axis)
+    axes = (("profile", nominal, list(range(1, plan.height + 1))), ("hist_u", None, sorted(set(plan.hist_depths))))
+    for key, scale, depths in axes:
         m = granules.get(key)
         if not isinstance(m, Moments):
             continue
@@ -79,9 +81,7 @@ def _check(plan, granules: dict, r0: int, r1: int) -> None:
             ratio = std
         if (ratio > limit).any():
             where = np.argwhere(ratio > limit)[0]
-            depths = plan.hist_depths if key == "hist_u" else range(1, plan.height + 1)
-            d = sorted(set(depths))[int(where[-1])] if key == "hist_u" else int(where[-1]) + 1
             raise NumericalError(
-                f"{key}: at depth {d} the vertical force fluctuates {float(ratio[tuple(where)]):.3g} times its "
+                f"{key}: at depth {depths[int(where[-1])]} the vertical force fluctuates {float(ratio[tuple(where)]):.3g} times its "
                 f"mean (realisations {r0}..{r1 - 1}), beyond the {limit:.3g} = eps^-1/2 that {plan.precision} "
                 f"resolves: row sums lose the mean to rounding; {_hint(plan)}")

@@ -87,7 +87,6 @@ def build(precision: str, random: bool, response: bool, overload: str, pile: boo
     kernel = wp.kernel(enable_backward=False, module=name)
     A = wp.array2d(dtype=real)
     I2 = wp.array2d(dtype=wp.int32)
-    D2 = wp.array2d(dtype=wp.float64)
     D3 = wp.array3d(dtype=wp.float64)
     C3 = wp.array3d(dtype=wp.int32)
     f64 = wp.float64

@@ -41,7 +41,7 @@ MODULE_OPTIONS = {"fuse_fp": False, "enable_backward": False, "max_unroll": 1}
 
 @lru_cache(maxsize=64)
 def build(spec: Spec) -> types.SimpleNamespace:
-    real, N, W, K = REAL[spec.precision], spec.legs, spec.width, spec.K
+    real, W, K = REAL[spec.precision], spec.width, spec.K
     Params = PARAMS[spec.precision]
     name = "grainstress_warp_" + hashlib.sha1(repr(spec).encode()).hexdigest()[:16]
     wp.set_module_options(MODULE_OPTIONS, module=name)
@@ -157,7 +157,7 @@ def build(spec: Spec) -> types.SimpleNamespace:
         trow0, trow1 = tile.row_function(spec, 0), tile.row_function(spec, 1)
         load_window, store_strip = tile.window_io(spec)
         VV = tile.window_type(spec)
-        geo = tile.geometry(spec.precision, spec.width, spec.legs, spec.response, spec.strip)
+        geo = tile.geometry_of(spec)
         TS, THL = geo.S, geo.hL
 
         @kernel

@@ -95,7 +95,6 @@ def row_emitters(spec: Spec):
     PS = min(N - 2, W - 1)          # the parent after which the periodic ring is saved
     U = max(1, TILE // K)           # Philox blocks per tile
     TK = U * K
-    NT = -(-W // TK)
     TileV = wp.types.vector(length=TK, dtype=real)
     A3 = wp.array3d(dtype=real)
     C3 = wp.array3d(dtype=wp.int64)

@@ -83,14 +83,15 @@ def geometry(precision: str, width: int, legs: int, response: bool, strip_cols: 
     return g if words <= MAX_WINDOW_WORDS else None
 
 
-def _geometry(spec: Spec) -> Geometry:
+def geometry_of(spec: Spec) -> Geometry:
+    """The tile of a TILE spec."""
     g = geometry(spec.precision, spec.width, spec.legs, spec.response, spec.strip)
     assert g is not None, "TILE spec without a tile geometry"
     return g
 
 
 def window_type(spec: Spec):
-    return wp.types.vector(length=_geometry(spec).V, dtype=REAL[spec.precision])
+    return wp.types.vector(length=geometry_of(spec).V, dtype=REAL[spec.precision])
 
 
 @lru_cache(maxsize=None)
@@ -104,7 +105,7 @@ def row_function(spec: Spec, parity: int):
     """
     real, N, W, K, D = REAL[spec.precision], spec.legs, spec.width, spec.K, spec.draws
     periodic, resp, outf = spec.periodic, spec.response, spec.outflow
-    geo = _geometry(spec)
+    geo = geometry_of(spec)
     V, S, hL = geo.V, geo.S, geo.hL
     Params = PARAMS[spec.precision]
     AV = site.acc_type(spec)
@@ -183,7 +184,7 @@ def row_function(spec: Spec, parity: int):
 @lru_cache(maxsize=None)
 def window_io(spec: Spec):
     """``(load_window(w, par, b, j0) -> (V,), store_strip(w, par, b, j0, x))`` on the ROWS layout."""
-    geo = _geometry(spec)
+    geo = geometry_of(spec)
     V, S, hL, W = geo.V, geo.S, geo.hL, spec.width
     real = REAL[spec.precision]
     VV = window_type(spec)
@@ -211,4 +212,4 @@ def window_io(spec: Spec):
     return load_window, store_strip
 
 
-__all__ = ["Geometry", "ROWS_PER_LAUNCH", "geometry", "row_function", "window_io", "window_type"]
+__all__ = ["Geometry", "ROWS_PER_LAUNCH", "geometry", "geometry_of", "row_function", "window_io", "window_type"]
