@@ -193,21 +193,25 @@ def run_accuracy(args):
 
     size = args.size or ("gpu" if cuda_present() else "cpu")
     cfg = SIZES[size]
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
     rows = []
     for name in (args.studies.split(",") if args.studies else STUDIES):
         t0 = time.perf_counter()
         rows += STUDIES[name](cfg, args.backend)
         print(f"{name}: {time.perf_counter() - t0:.1f} s", flush=True)
+        _write(out, size, args.backend, rows)    # after every study: a time-limited run keeps what it did
+    print((out / "accuracy.md").read_text())
+
+
+def _write(out, size, backend, rows):
     front = pareto(rows)
     for r in rows:
         r["pareto"] = r in front
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "accuracy.json").write_text(json.dumps({"size": size, "backend": args.backend, "rows": rows},
+    (out / "accuracy.json").write_text(json.dumps({"size": size, "backend": backend, "rows": rows},
                                                   indent=1, default=str))
-    (out / "accuracy.md").write_text(_markdown(size, args.backend, rows))
+    (out / "accuracy.md").write_text(_markdown(size, backend, rows))
     _plot(rows, out / "accuracy.png", size)
-    print((out / "accuracy.md").read_text())
 
 
 def _markdown(size, backend, rows):

@@ -10,10 +10,14 @@
 #   run carry=[".gpu/part3"] 'bash benchmarks/gpu_stage.sh 3 3 bash benchmarks/gpu_run.sh kernels'
 # and each later call on the warm machine: 'bash benchmarks/gpu_stage.sh 0 3 bash benchmarks/gpu_run.sh PHASE'.
 # Each phase fits the device tool's 10-minute call and leaves at most 8 files in $OUT (the tool's limit).
+#   probe     CUDA equivalence of the register schemes, `python -m benchmarks.probe` (where the time
+#             goes: marginal-row rates of scheme / RNG / block-size variants) and Nsight Compute on
+#             the q-model and tensorial REG kernels
 #   kernels   CUDA equivalence of the register schemes, then `python -m benchmarks kernels --size gpu`
 #             on the narrow shapes with the JAX/CuPy peers
 #   kernels2  the same on the 1024-column and 2^22-column shapes, and the tensorial kernels
-#   extra     accuracy on the GPU, runner end to end, `run --gpus`, the other CUDA tests, validation --full
+#   extra     the other CUDA equivalence tests (features, tensorial, Taichi, characteristics), validation --full
+#   extra2    accuracy on the GPU, runner end to end, `run --gpus`, `grainstress report --full`
 set -uo pipefail
 what=${1:-kernels}
 export PYTHONUNBUFFERED=1 MPLBACKEND=Agg NCCL_NVLS_ENABLE=0
@@ -28,7 +32,22 @@ bench() {  # python -m benchmarks kernels on the GPU: SECONDS OUTDIR ARGS...
   timeout "$1" python3 -m benchmarks kernels --size gpu --repeat 3 --devices cuda --max-slow-sites 5e7 \
     --out "$OUT/$2" "${@:3}" 2>&1 | tee "$OUT/$2.log" | grep -v "^|" | tail -40
 }
+ncu_one() {  # Nsight Compute on the first full-size sweep launch of one probe case: CASE OUTFILE
+  local ncu; ncu=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu 2>/dev/null | head -1)
+  [ -n "$ncu" ] || { echo "no ncu" > "$OUT/$2"; return; }
+  timeout 150 "$ncu" --clock-control none --kernel-name regex:sweep --launch-skip 1 --launch-count 1 \
+    --section SpeedOfLight --section Occupancy --section LaunchStats --section WarpStateStats \
+    --section SchedulerStats --section ComputeWorkloadAnalysis --section InstructionStats \
+    python3 -m benchmarks.probe --cases "$1" --rows 64,128 --repeat 1 --out /tmp/ncu-probe > "$OUT/$2" 2>&1
+  grep -E "Registers Per|Achieved Occupancy|Theoretical Occupancy|Compute \(SM\) Th|Memory Th|Issue Slots Busy|No Eligible|Executed Ipc A|Warp Cycles Per Issued|Block Limit Reg|Duration" "$OUT/$2" | head -20
+}
 case "$what" in
+probe)  # where the time goes (benchmarks/probe.py), Nsight Compute on the REG kernels (6 files)
+  tests 170 tests/kernels/test_warp_equivalence.py -k "reg or tile or philox7" | tee "$OUT/cuda_tests.txt"
+  timeout 260 python3 -m benchmarks.probe --out "$OUT" 2>&1 | grep -v "^ \|^Warp\|^$" | tail -25
+  ncu_one "reg f32" ncu_q_reg_f32.txt
+  ncu_one "tensorial reg f32" ncu_t_reg_f32.txt
+  ;;
 kernels)  # the CUDA cases of the register schemes, the narrow shapes with every peer, what the RNG costs
   tests 170 tests/kernels/test_warp_equivalence.py -k "reg or tile or philox7" | tee "$OUT/cuda_tests.txt"
   bench 300 kernels_narrow --shapes narrow,narrow32 --models q --schemes sweep,philox4x32-7
@@ -40,18 +59,22 @@ kernels2)  # the 1024-column and 2^22-column shapes, the tensorial kernels, what
   timeout 120 python3 -m benchmarks effects --backend warp --device cuda --silos 262144 --columns 32 --rows 1024 \
     --out /tmp/effects 2>&1 | tail -16 && cp /tmp/effects/effects.md "$OUT/effects.md"
   ;;
-extra)  # accuracy on the GPU, runner end to end, --gpus, the remaining CUDA tests, validation --full
-  timeout 120 python3 -m benchmarks accuracy --size gpu --out "$OUT/accuracy" 2>&1 | tail -30
-  timeout 50 python3 -m benchmarks runner --gpu --backend warp --columns 32 --rows 256 --realisations 1048576 \
-    --batch 262144 --workers 1 --precision float32 --out "$OUT/runner" 2>&1 | tail -12
-  timeout 45 python3 -m grainstress run default --gpus -o /tmp/gpus.h5 --overwrite 2>&1 | tail -5
-  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 200 python3 -m pytest -q -p no:cacheprovider \
+extra)  # the remaining CUDA equivalence tests, validation --full (2 files)
+  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 240 python3 -m pytest -q -p no:cacheprovider \
     tests/kernels/test_warp_features_equivalence.py tests/kernels/test_warp_tensorial_equivalence.py \
     tests/kernels/test_taichi_cuda.py tests/characteristics/test_warp_matches_numpy.py \
     tests/kernels/test_taichi_tensorial_equivalence.py -k "not cpu_layout" 2>&1 | tail -25 | tee "$OUT/tests.txt"
-  timeout 110 python3 -m pytest -q -p no:cacheprovider --full tests/validation -m "slow or not slow" \
-    --durations=15 2>&1 | tail -40 | tee -a "$OUT/tests.txt"
+  timeout 300 python3 -m pytest -q -p no:cacheprovider --full tests/validation -m "slow or not slow" \
+    --durations=15 2>&1 | tail -40 | tee "$OUT/validation_full.txt"
+  ;;
+extra2)  # accuracy on the GPU, runner end to end and --gpus, report --full (at most 8 files)
+  timeout 150 python3 -m benchmarks accuracy --size gpu --out "$OUT/accuracy" 2>&1 | tail -30
+  timeout 60 python3 -m benchmarks runner --gpu --backend warp --columns 32 --rows 256 --realisations 1048576 \
+    --batch 262144 --workers 1 --precision float32 --out "$OUT/runner" 2>&1 | tail -12
+  timeout 60 python3 -m grainstress run default --gpus -o /tmp/gpus.h5 --overwrite 2>&1 | tail -5 | tee "$OUT/gpus.txt"
+  timeout 240 python3 -m grainstress report /tmp/report --full 2>&1 | tail -15
+  tar -C /tmp -czf "$OUT/report_full.tar.gz" report 2>/dev/null
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (kernels | kernels2 | extra)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | kernels | kernels2 | extra | extra2)"; exit 2 ;;
 esac

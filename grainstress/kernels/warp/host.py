@@ -29,6 +29,9 @@ class WarpHost:
 
     backend = "warp"
     sweep_max_width = 1024          # SWEEP up to this width, ROWS beyond
+    # threads per block of the one-thread-per-realisation launches (SWEEP, REG): Warp's default;
+    # benchmarks/probe.py measures the others on the GPU
+    sweep_block_dim = 256
     stats_budget_bytes = 16 << 20   # per-chunk partial sums (at least; see _rows_per_chunk)
     max_rows_per_chunk = None       # tests lower it to exercise chunking
     state = "w"                     # key of the state buffer (``corr`` reads its loaded channel)

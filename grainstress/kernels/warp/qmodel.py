@@ -172,7 +172,7 @@ class QKernel(WarpHost):
                 self._tiles(b, r0, t, t1, common)
             elif s.scheme != ROWS:
                 wp.launch(k.sweep, dim=B, inputs=[b["w"], b["g"], r0, t, t1, self.prm] + common + [self._n_tiles],
-                          device=dev)
+                          device=dev, block_dim=self.sweep_block_dim)
             else:
                 self._replay(emit, t, t1)
             self._reduce_rows(b, t, t1 - t)

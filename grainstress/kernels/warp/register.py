@@ -70,10 +70,11 @@ def row_function(spec: Spec, parity: int):
     WM = philox.words_type(D)
     q_of = family.fractions(spec.family, spec.precision, D)
     split = family.amounts(N, spec.precision)
-    observe = site.observer(spec)
     lost = site.outflow(spec)
     off0 = lattice.leg_offset(0, N, parity)
     PS = min(N - 2, W - 1)          # the parent after which the periodic ring is saved
+    observe_row = row_observer(spec, completion_order(spec, parity))
+    every_row = spec.profile or spec.response or spec.fields
     C3 = wp.array3d(dtype=wp.int64)
     F3 = wp.array3d(dtype=wp.float64)
     F4 = wp.array4d(dtype=wp.float64)
@@ -108,14 +109,9 @@ def row_function(spec: Spec, parity: int):
                         S = R
                         Sg = Rg
                     if wp.static((periodic and c * K + s >= N - 1) or (not periodic and c * K + s + off0 >= 0)):
-                        cw = gather(R, body)
-                        x[wp.static((c * K + s + off0) % W)] = cw
-                        cg = real(0.0)
+                        x[wp.static((c * K + s + off0) % W)] = gather(R, body)
                         if wp.static(resp):
-                            cg = gather(Rg, real(0.0))
-                            xg[wp.static((c * K + s + off0) % W)] = cg
-                        acc = observe(acc, cw, cg, wp.static((c * K + s + off0) % W), b, t + 1, mu, xs, hd, rd,
-                                      nf, prm, counts, rbuf, fbuf)
+                            xg[wp.static((c * K + s + off0) % W)] = gather(Rg, real(0.0))
         # the N-1 virtual parents W..W+N-2: parents 0..N-2 again (periodic) or missing (open)
         for i in range(wp.static(N - 1)):
             T = TV()
@@ -127,17 +123,54 @@ def row_function(spec: Spec, parity: int):
             if wp.static(resp):
                 Rg = push(Rg, Tg)
             if wp.static((periodic and W + i >= N - 1) or (not periodic and W + i + off0 < W)):
-                cw = gather(R, body)
-                x[wp.static((W + i + off0) % W)] = cw
-                cg = real(0.0)
+                x[wp.static((W + i + off0) % W)] = gather(R, body)
                 if wp.static(resp):
-                    cg = gather(Rg, real(0.0))
-                    xg[wp.static((W + i + off0) % W)] = cg
-                acc = observe(acc, cw, cg, wp.static((W + i + off0) % W), b, t + 1, mu, xs, hd, rd,
-                              nf, prm, counts, rbuf, fbuf)
+                    xg[wp.static((W + i + off0) % W)] = gather(Rg, real(0.0))
+        # the observers, after the emission and in the order its children were completed (so every sum
+        # is the reference's, bit for bit); with nothing observed on every row, only on histogram rows
+        if wp.static(every_row):
+            acc = observe_row(acc, x, xg, b, t + 1, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
+        elif hd >= 0:
+            acc = observe_row(acc, x, xg, b, t + 1, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
         return x, xg, acc, calls
 
     return row
+
+
+def completion_order(spec: Spec, parity: int) -> tuple:
+    """The columns of row t+1 in the order :func:`row_function` completes them (t of this parity)."""
+    N, W, off0 = spec.legs, spec.width, lattice.leg_offset(0, spec.legs, parity)
+    parents = [p for p in range(W) if (spec.periodic and p >= N - 1) or (not spec.periodic and p + off0 >= 0)]
+    parents += [W + i for i in range(N - 1)
+                if (spec.periodic and W + i >= N - 1) or (not spec.periodic and W + i + off0 < W)]
+    return tuple((p + off0) % W for p in parents)
+
+
+@lru_cache(maxsize=None)
+def row_observer(spec: Spec, order: tuple):
+    """``acc = observe_row(acc, v, vg, b, t, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)``: the site
+    observers (:func:`site.observer`) of every column of a finished row, in the given column order.
+
+    Kept apart from the emission so that the unrolled emission has no per-site branch: with only
+    a histogram observed, the row pays one test of hd, not W.
+    """
+    Params = PARAMS[spec.precision]
+    AV = site.acc_type(spec)
+    VW = vector_type(spec)
+    observe = site.observer(spec)
+    C3 = wp.array3d(dtype=wp.int64)
+    F3 = wp.array3d(dtype=wp.float64)
+    F4 = wp.array4d(dtype=wp.float64)
+
+    @wp.func
+    def observe_row(acc: AV, v: VW, vg: VW, b: int, t: int, mu: wp.float64, xs: wp.float64, hd: int, rd: int,
+                    nf: int, prm: Params, counts: C3, rbuf: F3, fbuf: F4):
+        for n in range(wp.static(len(order))):
+            acc = observe(acc, v[wp.static(order[n])], vg[wp.static(order[n])], wp.static(order[n]), b, t, mu,
+                          xs, hd, rd, nf, prm, counts, rbuf, fbuf)
+        return acc
+
+    return observe_row
 
 
 @lru_cache(maxsize=None)
@@ -162,4 +195,4 @@ def row_io(spec: Spec):
     return load_row, store_row
 
 
-__all__ = ["MAX_WIDTH", "fits", "row_function", "row_io", "vector_type"]
+__all__ = ["MAX_WIDTH", "completion_order", "fits", "row_function", "row_io", "row_observer", "vector_type"]

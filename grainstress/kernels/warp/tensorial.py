@@ -187,7 +187,7 @@ class TKernel(WarpHost):
         for t, t1 in self._chunks(b["rc"], self.corr_rows):
             if s.scheme != ROWS:
                 wp.launch(k.sweep, dim=B, inputs=[b["f"], b["g"], r0, t, t1, self.prm] + common + [b["pk"]],
-                          device=dev)
+                          device=dev, block_dim=self.sweep_block_dim)
             else:
                 self._replay(emit, t, t1, after_row)
             self._reduce_rows(b, t, t1 - t)

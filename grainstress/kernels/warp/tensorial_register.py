@@ -44,7 +44,7 @@ import warp as wp
 
 from .prims import REAL
 from .tensorial_emit import parent_pieces
-from .tensorial_site import layout, observer
+from .tensorial_site import acc_type, layout, observer
 from .tensorial_spec import PARAMS, TSpec
 
 # 32-bit registers of row state (of a thread's 255) up to which narrow silos run REG by default,
@@ -76,7 +76,8 @@ def row_function(spec: TSpec):
     VW = vector_type(spec)
     pc = parent_pieces(spec)
     V6, parent, child, start, ring = pc.V6, pc.parent, pc.child, pc.start, pc.ring
-    observe = observer(spec)
+    observe_row = row_observer(spec)
+    every_row = spec.profile or spec.response or spec.fields
     periodic, resp = spec.periodic, spec.response
     C3, I3 = wp.array3d(dtype=wp.int64), wp.array3d(dtype=wp.int32)
     F3, F4 = wp.array3d(dtype=wp.float64), wp.array4d(dtype=wp.float64)
@@ -122,16 +123,46 @@ def row_function(spec: TSpec):
                 if wp.static(resp):
                     yt[wp.static(i - 2)] = ht
                     yx[wp.static(i - 2)] = hx
-                acc = observe(acc, ct, cx, ht, hx, wp.static(i - 2), b, t + 1, mu0, hd, rd, pd, nf, prm, counts,
-                              sxz, rbuf, rsbuf, pbuf, fbuf)
             a2 = a1
             a1 = L
             if wp.static(resp):
                 b2 = b1
                 b1 = Lg
+        # the observers after the emission, children in increasing column as the emission completes them
+        # (the same sums, bit for bit): no per-site branch in the unrolled emission, and with nothing
+        # observed on every row, one test per row instead of W
+        if wp.static(every_row):
+            acc = observe_row(acc, xt, xx, yt, yx, b, t + 1, mu0, hd, rd, pd, nf, prm, counts, sxz, rbuf, rsbuf,
+                              pbuf, fbuf)
+        elif hd >= 0 or pd >= 0:
+            acc = observe_row(acc, xt, xx, yt, yx, b, t + 1, mu0, hd, rd, pd, nf, prm, counts, sxz, rbuf, rsbuf,
+                              pbuf, fbuf)
         return xt, xx, yt, yx, acc, calls
 
     return row
+
+
+@lru_cache(maxsize=None)
+def row_observer(spec: TSpec):
+    """``acc = observe_row(acc, ft, fx, gt, gx, b, t, mu, hd, rd, pd, nf, prm, ...)``: the site observers
+    (:func:`.tensorial_site.observer`) of columns 0..W-1 of a finished row, in that order."""
+    W = spec.width
+    Params = PARAMS[spec.precision]
+    VW = vector_type(spec)
+    AV = acc_type(spec)
+    observe = observer(spec)
+    C3, I3 = wp.array3d(dtype=wp.int64), wp.array3d(dtype=wp.int32)
+    F3, F4 = wp.array3d(dtype=wp.float64), wp.array4d(dtype=wp.float64)
+
+    @wp.func
+    def observe_row(acc: AV, ft: VW, fx: VW, gt: VW, gx: VW, b: int, t: int, mu0: wp.float64, hd: int, rd: int,
+                    pd: int, nf: int, prm: Params, counts: C3, sxz: I3, rbuf: F3, rsbuf: F3, pbuf: F3, fbuf: F4):
+        for j in range(wp.static(W)):
+            acc = observe(acc, ft[j], fx[j], gt[j], gx[j], j, b, t, mu0, hd, rd, pd, nf, prm, counts, sxz, rbuf,
+                          rsbuf, pbuf, fbuf)
+        return acc
+
+    return observe_row
 
 
 @lru_cache(maxsize=None)

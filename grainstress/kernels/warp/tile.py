@@ -115,7 +115,8 @@ def row_function(spec: Spec, parity: int):
     WM = philox.words_type(D)
     q_of = family.fractions(spec.family, spec.precision, D)
     split = family.amounts(N, spec.precision)
-    observe = site.observer(spec)
+    observe_strip = strip_observer(spec)
+    every_row = spec.profile or spec.response or spec.fields
     lost = site.outflow(spec)
     off0 = lattice.leg_offset(0, N, parity)
     NB = V // K
@@ -171,14 +172,43 @@ def row_function(spec: Spec, parity: int):
                     y[wp.static(c * K + s + off0)] = cw
                     if wp.static(resp):
                         yg[wp.static(c * K + s + off0)] = cg
-                    if wp.static(hL <= c * K + s + off0 < hL + S):
-                        j = j0 + wp.static(c * K + s + off0)
-                        if wp.static(periodic):
-                            j = strip.fmod(j, W)
-                        acc = observe(acc, cw, cg, j, b, t + 1, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
+        # the owner's observers after the emission, its S children in increasing column as the emission
+        # completes them (the same sums, bit for bit); only on histogram rows when nothing else is observed
+        if wp.static(every_row):
+            acc = observe_strip(acc, y, yg, b, t + 1, j0, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
+        elif hd >= 0:
+            acc = observe_strip(acc, y, yg, b, t + 1, j0, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
         return y, yg, acc, calls
 
     return row
+
+
+@lru_cache(maxsize=None)
+def strip_observer(spec: Spec):
+    """``acc = observe_strip(acc, y, yg, b, t, j0, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)``: the site
+    observers (:func:`site.observer`) of the strip's S children of a finished row (window indices hL..hL+S-1,
+    global column j0 + i), in increasing column.  Apart from the emission, so that it has no per-site branch."""
+    geo = geometry_of(spec)
+    S, hL, W, periodic = geo.S, geo.hL, spec.width, spec.periodic
+    Params = PARAMS[spec.precision]
+    AV = site.acc_type(spec)
+    VV = window_type(spec)
+    observe = site.observer(spec)
+    C3 = wp.array3d(dtype=wp.int64)
+    F3 = wp.array3d(dtype=wp.float64)
+    F4 = wp.array4d(dtype=wp.float64)
+
+    @wp.func
+    def observe_strip(acc: AV, y: VV, yg: VV, b: int, t: int, j0: int, mu: wp.float64, xs: wp.float64, hd: int,
+                      rd: int, nf: int, prm: Params, counts: C3, rbuf: F3, fbuf: F4):
+        for i in range(wp.static(hL), wp.static(hL + S)):
+            j = j0 + i
+            if wp.static(periodic):
+                j = strip.fmod(j, W)
+            acc = observe(acc, y[i], yg[i], j, b, t, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
+        return acc
+
+    return observe_strip
 
 
 @lru_cache(maxsize=None)
