@@ -85,7 +85,7 @@ over-flow).  For t_D = 10a, Δ = 0.1 the tail exponent is 2.02 ± 0.01 at
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 from ..scene import Scene
 from .common import ObservedPlan, nominal_means, observed_fields, pile_effects
@@ -141,7 +141,6 @@ class CPlan(ObservedPlan):
         if not self.pile_c:
             return super().nominal_means
         import numpy as np
-        from ..kernels.numpy.characteristics import pile_inside
         inside = np.cumsum([int(pile_inside(self, n, 0.0, 0.0).sum()) for n in range(self.height)])
         overload = nominal_means(self.overload, 0.0, self.width, self.height)
         return tuple(o + self.grain_weight * k / self.width for o, k in zip(overload, inside))
@@ -193,3 +192,33 @@ def plan_from_scene(scene: Scene) -> CPlan:
 
 
 __all__ = ["CPlan", "plan_from_scene", "STREAM_SPEED", "STREAM_OVERLOAD"]
+
+
+@lru_cache(maxsize=1)
+def _pile_formulae():
+    """The formulae of :func:`pile_inside`, bound once to float64 NumPy."""
+    import numpy as np
+
+    from ..formulae import characteristics as chf
+    from ..formulae import observe, pile
+    from ..formulae.bind import bind_modules
+
+    return bind_modules([chf, observe, pile], {"real": np.float64, "select": np.where, "absolute": np.abs,
+                                               "floor": np.floor})
+
+
+def pile_inside(plan: CPlan, n: int, xi, eta):
+    """Whether the points of generation n at offsets (ξ, η) (arrays (..., W) or 0) hold a grain of the pile.
+
+    x = (i + ⌊n/2⌋ mod W) + h_n + ξ relative to the axis, wrapped into [-W/2, W/2) (column spacings);
+    depth in generations n + η/τ0; :func:`formulae.pile.inside_pile` with the edge speed c in columns per
+    generation.  Float64 NumPy: the plan's exact means use it, and so does the NumPy reference kernel.
+    """
+    import numpy as np
+
+    F = _pile_formulae()
+    W = plan.width
+    j = (np.arange(W) + (n // 2) % W) % W
+    x = F.centred_x(j + np.asarray(xi, np.float64), 0.5 * (n % 2), plan.pile_center, W, True)
+    t = F.generation_depth(n, np.asarray(eta, np.float64), plan.tau0)
+    return F.inside_pile(x, plan.pile_c, t, float(plan.pile_cap))

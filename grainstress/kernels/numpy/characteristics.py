@@ -27,7 +27,7 @@ from .base import ReferenceKernel
 from ...formulae import characteristics as chf
 from ...formulae import observe, pile
 from ...formulae.bind import bind_modules
-from ...models.characteristics import STREAM_SPEED, CPlan
+from ...models.characteristics import STREAM_SPEED, CPlan, pile_inside
 from ...observables.granules import granule_counts, granule_moments
 from ...runners.batching import NUMPY_BUDGET_BYTES
 from .observe import RowObservers
@@ -44,19 +44,6 @@ def char_namespace(precision: str) -> dict:
 
 _F = {p: bind_modules([chf, pile], char_namespace(p)) for p in ("float32", "float64")}
 _O = bind_modules([chf, observe, pile], char_namespace("float64"))
-
-
-def pile_inside(plan: CPlan, n: int, xi, eta) -> np.ndarray:
-    """Whether the points of generation n at offsets (ξ, η) (arrays (..., W) or 0) hold a grain of the pile.
-
-    x = (i + ⌊n/2⌋ mod W) + h_n + ξ relative to the axis, wrapped into [-W/2, W/2); depth in generations
-    n + η/τ0; :func:`formulae.pile.inside_pile` with the edge speed in columns per generation.  Float64.
-    """
-    W = plan.width
-    j = (np.arange(W) + (n // 2) % W) % W
-    x = _O.centred_x(j + np.asarray(xi, np.float64), 0.5 * (n % 2), plan.pile_center, W, True)
-    t = _O.generation_depth(n, np.asarray(eta, np.float64), plan.tau0)
-    return _O.inside_pile(x, plan.pile_c, t, float(plan.pile_cap))
 
 
 @dataclass
