@@ -35,8 +35,9 @@ def _time_grainstress(backend, device, precision, shape, repeat):
         # Taichi holds one architecture per process: every (device, precision) runs in a fresh child
         import multiprocessing as mp
         with mp.get_context("spawn").Pool(1) as pool:
-            return pool.apply(_time_in_process, (backend, device, precision, shape, repeat))
-    return _time_in_process(backend, device, precision, shape, repeat)
+            # the cap travels as an argument: a spawned child re-imports this module with the default
+            return pool.apply(_time_in_process, (backend, device, precision, shape, repeat, MAX_SLOW_SITES))
+    return _time_in_process(backend, device, precision, shape, repeat, MAX_SLOW_SITES)
 
 
 # Warp schemes timed side by side on CUDA (kernels/warp/qmodel.py chooses one per width; these
@@ -80,12 +81,12 @@ def warp_variant(backend):
     return backend, rng, family
 
 
-def _time_in_process(backend, device, precision, shape, repeat):
+def _time_in_process(backend, device, precision, shape, repeat, max_sites):
     backend, rng, family = warp_variant(backend)
     silos, cols, rows = shape
     full_rows = rows
     if device == "cpu":
-        silos, rows = slow_size(silos, cols, rows, MAX_SLOW_SITES * (4 if backend != "numpy" else 1))
+        silos, rows = slow_size(silos, cols, rows, max_sites * (4 if backend != "numpy" else 1))
     scene = bench_scene(silos, cols, rows, precision, backend, device, q=family, rng=rng)
     best, _ = time_kernel(scene, silos, repeat)
     return silos * rows / full_rows, best
