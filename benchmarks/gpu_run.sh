@@ -13,8 +13,7 @@
 #   probe     CUDA equivalence of the register schemes, `python -m benchmarks.probe` (where the time
 #             goes: marginal-row rates of scheme / RNG / block-size variants) and Nsight Compute on
 #             the q-model and tensorial REG kernels
-#   kernels   CUDA equivalence of the register schemes, then `python -m benchmarks kernels --size gpu`
-#             on the narrow shapes with the JAX/CuPy peers
+#   kernels   `python -m benchmarks kernels --size gpu` on the narrow shapes with the JAX/CuPy/Taichi peers
 #   kernels2  the same on the 1024-column and 2^22-column shapes, and the tensorial kernels
 #   extra     the other CUDA equivalence tests (features, tensorial, Taichi, characteristics), validation --full
 #   extra2    accuracy on the GPU, runner end to end, `run --gpus`, `grainstress report --full`
@@ -48,13 +47,11 @@ probe)  # where the time goes (benchmarks/probe.py), Nsight Compute on the REG k
   ncu_one "reg f32" ncu_q_reg_f32.txt
   ncu_one "tensorial reg f32" ncu_t_reg_f32.txt
   ;;
-kernels)  # the CUDA cases of the register schemes, the narrow shapes with every peer, what the RNG costs
-  tests 170 tests/kernels/test_warp_equivalence.py -k "reg or tile or philox7" | tee "$OUT/cuda_tests.txt"
-  bench 300 kernels_narrow --shapes narrow,narrow32 --models q --schemes sweep,philox4x32-7
-  bench 60 kernels_rng --shapes narrow32 --models q --schemes philox4x32-7,fixed --backends warp
+kernels)  # the narrow shapes with every peer, what the RNG costs (4 files)
+  bench 400 kernels_narrow --shapes narrow,narrow32 --models q --schemes philox4x32-7,fixed
   ;;
 kernels2)  # the 1024-column and 2^22-column shapes, the tensorial kernels, what each effect costs (8 files)
-  bench 300 kernels_wide --shapes medium,wide --models q --schemes sweep,rows,philox4x32-7
+  bench 300 kernels_wide --shapes medium,wide --models q --schemes philox4x32-7
   bench 220 tensorial --shapes narrow,narrow32,wide --models tensorial --backends numpy,warp,taichi --schemes sweep
   timeout 120 python3 -m benchmarks effects --backend warp --device cuda --silos 262144 --columns 32 --rows 1024 \
     --out /tmp/effects 2>&1 | tail -16 && cp /tmp/effects/effects.md "$OUT/effects.md"
