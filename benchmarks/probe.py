@@ -14,10 +14,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import time
 from pathlib import Path
 
-from .shapes import bench_scene, tensorial_scene
+from .shapes import bench_scene, tensorial_scene, time_kernel
 
 # name, model, silos, columns, precision, scheme, rng, q family, threads per block
 CASES = [
@@ -37,7 +36,6 @@ CASES = [
 
 
 def _time(model, silos, cols, rows, prec, scheme, rng, q, block, repeat, device):
-    from grainstress.kernels.registry import make_kernel
     from grainstress.kernels.warp.host import WarpHost
 
     os.environ["GRAINSTRESS_WARP_SCHEME"] = scheme
@@ -46,14 +44,8 @@ def _time(model, silos, cols, rows, prec, scheme, rng, q, block, repeat, device)
         sc = bench_scene(silos, cols, rows, prec, "warp", device, q=q, rng=rng)
     else:
         sc = tensorial_scene(silos, cols, rows, prec, "warp", device)
-    kernel = make_kernel(sc)
+    best, kernel = time_kernel(sc, silos, repeat)
     assert kernel.spec.scheme == scheme, (kernel.spec.scheme, scheme)
-    kernel.run_batch(0, min(silos, 64))
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        kernel.run_batch(0, silos)
-        best = min(best, time.perf_counter() - t0)
     return best
 
 
