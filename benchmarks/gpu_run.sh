@@ -34,7 +34,7 @@ bench() {  # python -m benchmarks kernels on the GPU: SECONDS OUTDIR ARGS...
 ncu_one() {  # Nsight Compute on the first full-size sweep launch of one probe case: CASE OUTFILE
   local ncu; ncu=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu 2>/dev/null | head -1)
   [ -n "$ncu" ] || { echo "no ncu" > "$OUT/$2"; return; }
-  timeout 150 "$ncu" --clock-control none --kernel-name regex:sweep --launch-skip 1 --launch-count 1 \
+  timeout 80 "$ncu" --clock-control none --kernel-name regex:sweep --launch-skip 1 --launch-count 1 \
     --section SpeedOfLight --section Occupancy --section LaunchStats --section WarpStateStats \
     --section SchedulerStats --section ComputeWorkloadAnalysis --section InstructionStats \
     python3 -m benchmarks.probe --cases "$1" --rows 64,128 --repeat 1 --out /tmp/ncu-probe > "$OUT/$2" 2>&1
@@ -42,8 +42,8 @@ ncu_one() {  # Nsight Compute on the first full-size sweep launch of one probe c
 }
 case "$what" in
 probe)  # where the time goes (benchmarks/probe.py), Nsight Compute on the REG kernels (6 files)
-  tests 170 tests/kernels/test_warp_equivalence.py -k "reg or tile or philox7" | tee "$OUT/cuda_tests.txt"
-  timeout 260 python3 -m benchmarks.probe --out "$OUT" 2>&1 | grep -v "^ \|^Warp\|^$" | tail -25
+  tests 120 tests/kernels/test_warp_equivalence.py -k "reg or tile or philox7" | tee "$OUT/cuda_tests.txt"
+  timeout 300 python3 -m benchmarks.probe --out "$OUT" 2>&1 | grep -v "^ \|^Warp\|^$" | tail -25
   ncu_one "reg f32" ncu_q_reg_f32.txt
   ncu_one "tensorial reg f32" ncu_t_reg_f32.txt
   ;;

@@ -3,8 +3,9 @@
 Each case times ``run_batch`` of the benchmark scene (benchmarks/shapes.py) at two heights H1 < H2
 and reports the rate of the *marginal* rows, (H2 - H1)·silos·columns / (t(H2) - t(H1)), which
 leaves out every cost paid once per batch (row 0, the reductions, the copies to the host), beside
-the plain rate at H2.  The cases vary one thing at a time: the scheme, the Philox rounds (or no
-draw at all: fixed q), threads per block, the precision, the model.  Differences between cases
+the plain rate at H2.  The cases vary one thing at a time: the scheme (``reg1``: REG with one row
+body for both parities), the Philox rounds (or no draw at all: fixed q), threads per block, the
+width (the size of the unrolled row), the precision, the model.  Differences between cases
 place the time: RNG = t(philox) - t(fixed), launch and batch overhead = plain - marginal.
 
 Writes probe.json and probe.md in DIR.
@@ -25,6 +26,12 @@ CASES = [
     ("reg f32 block 64", "q", 262144, 32, "float32", "reg", "philox4x32-10", "uniform", 64),
     ("reg f32 philox-7", "q", 262144, 32, "float32", "reg", "philox4x32-7", "uniform", 256),
     ("reg f32 fixed q", "q", 262144, 32, "float32", "reg", "philox4x32-10", "fixed", 256),
+    ("reg1 f32", "q", 262144, 32, "float32", "reg1", "philox4x32-10", "uniform", 256),
+    ("reg1 f32 block 128", "q", 262144, 32, "float32", "reg1", "philox4x32-10", "uniform", 128),
+    ("reg1 f32 fixed q", "q", 262144, 32, "float32", "reg1", "philox4x32-10", "fixed", 256),
+    ("reg f32 W16", "q", 524288, 16, "float32", "reg", "philox4x32-10", "uniform", 256),
+    ("reg1 f64", "q", 262144, 32, "float64", "reg1", "philox4x32-10", "uniform", 256),
+    ("reg1 f32 W64", "q", 131072, 64, "float32", "reg1", "philox4x32-10", "uniform", 256),
     ("reg f64", "q", 262144, 32, "float64", "reg", "philox4x32-10", "uniform", 256),
     ("reg f64 fixed q", "q", 262144, 32, "float64", "reg", "philox4x32-10", "fixed", 256),
     ("reg f32 W64", "q", 131072, 64, "float32", "reg", "philox4x32-10", "uniform", 256),
@@ -37,7 +44,10 @@ CASES = [
 
 def _time(model, silos, cols, rows, prec, scheme, rng, q, block, repeat, device):
     from grainstress.kernels.warp.host import WarpHost
+    from grainstress.kernels.warp.qmodel import QKernel
 
+    QKernel.reg_one_body = scheme == "reg1"      # "reg1": REG with one row body for both parities
+    scheme = "reg" if scheme == "reg1" else scheme
     os.environ["GRAINSTRESS_WARP_SCHEME"] = scheme
     WarpHost.sweep_block_dim = block
     if model == "q":
@@ -64,6 +74,9 @@ def main(argv=None):
 
     wp.config.quiet = True
     wp.init()
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    dev = wp.get_device(a.device).name
     rows = []
     for name, model, silos, cols, prec, scheme, rng, q, block in CASES:
         if pick is not None and name not in pick:
@@ -79,9 +92,10 @@ def main(argv=None):
         rows.append(row)
         print(f"{name:32s} plain {row['plain_Gs']:8.1f} G/s  marginal {row['marginal_Gs']:8.1f} G/s  "
               f"t = {t1 * 1e3:.2f} / {t2 * 1e3:.2f} ms", flush=True)
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
-    dev = wp.get_device(a.device).name
+        _write(out, dev, rows, h1, h2)     # after every case: a time-limited run keeps what it measured
+
+
+def _write(out, dev, rows, h1, h2):
     (out / "probe.json").write_text(json.dumps({"device": dev, "rows": rows}, indent=1))
     lines = [f"# Kernel probe on {dev}", "", f"`python -m benchmarks.probe --rows {h1},{h2}`: plain = the rate "
              f"of run_batch at H = {h2}; marginal = rows {h1}+1..{h2} only (no per-batch cost)", "",

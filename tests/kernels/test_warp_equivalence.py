@@ -8,7 +8,8 @@ four top overloads, float32 and float64, both kernel schemes (``sweep``:
 a thread per realisation; ``rows``: a thread per strip of columns, forced here on
 narrow silos with tiny strips and short row chunks so that halos, wrapped Philox
 blocks and chunk boundaries all occur; ``reg``: ``sweep`` with the row in
-registers, what narrow silos run by default; ``tile``: ``rows`` with T rows per
+registers, what narrow silos run by default; ``reg1``: ``reg`` with one row body for
+both parities (even N, periodic: the child picked at run time from t % 2); ``tile``: ``rows`` with T rows per
 launch from a window in registers, what wide silos run by default, which must
 also give the bits of ``rows``), and batches that do not divide the ensemble.
 
@@ -92,6 +93,10 @@ def tolerances(ref, width: int, rtol: float) -> dict:
 
 
 def run_both(sc, monkeypatch, scheme="reg", strip_calls=2, chunk=None):
+    one_body = scheme == "reg1"      # REG with one row body for both parities (even N, periodic)
+    if one_body:
+        monkeypatch.setattr(wq.QKernel, "reg_one_body", True)
+        scheme = "reg"
     if scheme == "sweep":
         monkeypatch.setattr(wq.QKernel, "use_registers", False)
     if scheme in ("rows", "tile"):
@@ -101,7 +106,8 @@ def run_both(sc, monkeypatch, scheme="reg", strip_calls=2, chunk=None):
         monkeypatch.setattr(wq.QKernel, "max_rows_per_chunk", chunk)
     ref = grainstress.run(sc).dataset
     warp_sc = sc.replace(**{"run.backend": "warp", "run.device": DEVICE})
-    assert make_kernel(warp_sc).spec.scheme == scheme
+    spec = make_kernel(warp_sc).spec
+    assert (spec.scheme, spec.one_body) == (scheme, one_body)
     out = grainstress.run(warp_sc).dataset
     assert (ref.attrs["backend"], out.attrs["backend"], out.attrs["device"]) == ("numpy", "warp", DEVICE)
     return ref, out
@@ -122,7 +128,7 @@ def rtol_f32(legs: int, height: int) -> float:
 
 # -- float64 --------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("scheme", ["reg", "sweep"])
+@pytest.mark.parametrize("scheme", ["reg", "reg1", "sweep"])
 def test_warp_f64_periodic_N2_uniform_matches_numpy(monkeypatch, scheme):
     sc = scene(16, 12, 2, {"family": "uniform"}, fields=True)
     ref, out = run_both(sc, monkeypatch, scheme)
@@ -197,7 +203,7 @@ def test_warp_rows_fixed_q_draws_no_random_number(monkeypatch):
 
 # -- float32 --------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("scheme", ["reg", "sweep"])
+@pytest.mark.parametrize("scheme", ["reg", "reg1", "sweep"])
 def test_warp_f32_periodic_N2_uniform_matches_numpy_and_calls_philox_once_per_4_columns(monkeypatch, scheme):
     R, W, H = 100, 32, 40
     sc = scene(W, H, 2, {"family": "uniform"}, precision="float32", realisations=R, depths=[1, 20, H])
@@ -232,7 +238,7 @@ def test_warp_f32_rows_open_N2_arching_uniform_matches_numpy(monkeypatch):
     check(ref, out, 20, 1e-12)
 
 
-@pytest.mark.parametrize("scheme", ["reg", "tile"])
+@pytest.mark.parametrize("scheme", ["reg", "reg1", "tile"])
 def test_warp_philox7_matches_numpy_and_draws_other_numbers(monkeypatch, scheme):
     # run.rng = "philox4x32-7": same counters and word maps, seven rounds; float32 N = 2 uniform has no
     # log/exp, so the arithmetic is exact IEEE in the reference's order (1e-12 from the statistics sums)

@@ -120,7 +120,8 @@ def build(spec: Spec) -> types.SimpleNamespace:
 
         out.sweep = sweep
     elif spec.scheme == REG:
-        row0, row1 = register.row_function(spec, 0), register.row_function(spec, 1)
+        row0, row1 = register.row_functions(spec)
+        one = row0 is row1
         load_row, store_row = register.row_io(spec)
         VW = register.vector_type(spec)
 
@@ -139,7 +140,10 @@ def build(spec: Spec) -> types.SimpleNamespace:
                 hd = hist_idx[t + 1]
                 acc = AV()
                 c = int(0)
-                if t % 2 == 0:
+                if wp.static(one):
+                    v, vg, acc, c = row0(v, vg, b, r, t, nominal[t + 1], xshift[t + 1], hd, resp_idx[t + 1], nf,
+                                         prm, counts, rbuf, fbuf)
+                elif t % 2 == 0:
                     v, vg, acc, c = row0(v, vg, b, r, t, nominal[t + 1], xshift[t + 1], hd, resp_idx[t + 1], nf,
                                          prm, counts, rbuf, fbuf)
                 else:

@@ -74,12 +74,13 @@ class QKernel(WarpHost):
     # narrow silos whose row fits in registers run REG (register.MAX_WIDTH); the environment
     # variable GRAINSTRESS_WARP_SCHEME = sweep | reg | rows forces a scheme (benchmarks, tests)
     use_registers = True
+    reg_one_body = False            # REG, even N, periodic: one row body for both parities (spec.one_body)
     rows_strip_calls = 16           # Philox blocks per ROWS strip (strip = 16·K columns)
 
     def __init__(self, plan: QPlan, device: str = "cpu"):
         self._open(plan, device)
         scheme = self._scheme(plan)
-        self.spec = make_spec(plan, scheme, self._strip(plan))
+        self.spec = make_spec(plan, scheme, self._strip(plan), self.reg_one_body)
         self.k = kernels.build(self.spec)
         self.prm = make_params(plan)
         self.batch_budget_bytes = self._budget()

@@ -51,14 +51,26 @@ def vector_type(spec: Spec):
     return wp.types.vector(length=spec.width, dtype=REAL[spec.precision])
 
 
+def row_functions(spec: Spec):
+    """``(row0, row1)``: the row functions for even and odd t; one function serves both when the
+    offsets do not depend on the parity (odd N) or when ``spec.one_body`` picks the child at run time."""
+    if spec.legs % 2 or spec.one_body:
+        one = row_function(spec, None)
+        return one, one
+    return row_function(spec, 0), row_function(spec, 1)
+
+
 @lru_cache(maxsize=None)
-def row_function(spec: Spec, parity: int):
+def row_function(spec: Spec, parity):
     """``v, vg, acc, calls = row(v, vg, b, r, t, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)``.
 
     v, vg: (W,) rows t of the loaded and response channels (vg unused
     without a response); returns rows t+1, the row's observer sums (the
     ``site.acc_type`` slots) and the number of Philox calls made.  ``t`` must
-    have the parity this function was built for.
+    have the parity this function was built for; ``parity = None``: any t
+    (odd N, whose offsets do not depend on it, or ``spec.one_body``: even N
+    with periodic sides, where the child of parent P is P + offset(0, t) with
+    offset(0, t) one of two constants, written by two selects on t % 2).
     """
     real, N, W, K, D = REAL[spec.precision], spec.legs, spec.width, spec.K, spec.draws
     NBLK, periodic, resp, outf = spec.nblk, spec.periodic, spec.response, spec.outflow
@@ -71,13 +83,27 @@ def row_function(spec: Spec, parity: int):
     q_of = family.fractions(spec.family, spec.precision, D)
     split = family.amounts(N, spec.precision)
     lost = site.outflow(spec)
-    off0 = lattice.leg_offset(0, N, parity)
+    runtime = parity is None and N % 2 == 0
+    assert not runtime or periodic, "a run-time parity needs periodic sides (open sides: two functions)"
+    off0 = lattice.leg_offset(0, N, parity or 0)
+    off1 = lattice.leg_offset(0, N, 1)          # the odd rows' offset (used when runtime)
     PS = min(N - 2, W - 1)          # the parent after which the periodic ring is saved
-    observe_row = row_observer(spec, completion_order(spec, parity))
+    observe0 = row_observer(spec, completion_order(spec, parity or 0))
+    observe1 = row_observer(spec, completion_order(spec, 1)) if runtime else observe0
     every_row = spec.profile or spec.response or spec.fields
     C3 = wp.array3d(dtype=wp.int64)
     F3 = wp.array3d(dtype=wp.float64)
     F4 = wp.array4d(dtype=wp.float64)
+
+    @wp.func
+    def put(x: VW, j0: int, j1: int, odd: bool, v: real):
+        """x[j0] = v on even rows, x[j1] = v on odd rows (j0, j1 constants after inlining)."""
+        if wp.static(runtime):
+            x[j0] = wp.where(odd, x[j0], v)
+            x[j1] = wp.where(odd, v, x[j1])
+        else:
+            x[j0] = v
+        return x
 
     @wp.func
     def row(v: VW, vg: VW, b: int, r: wp.uint32, t: int, mu: wp.float64, xs: wp.float64,
@@ -92,6 +118,7 @@ def row_function(spec: Spec, parity: int):
         Sg = RM()
         m = WM()
         calls = int(0)
+        odd = (t % 2) == 1
         for c in range(wp.static(NBLK)):
             if wp.static(D > 0):
                 m = load_words(prm.seed, r, c, t, 0)
@@ -109,9 +136,11 @@ def row_function(spec: Spec, parity: int):
                         S = R
                         Sg = Rg
                     if wp.static((periodic and c * K + s >= N - 1) or (not periodic and c * K + s + off0 >= 0)):
-                        x[wp.static((c * K + s + off0) % W)] = gather(R, body)
+                        x = put(x, wp.static((c * K + s + off0) % W), wp.static((c * K + s + off1) % W), odd,
+                                gather(R, body))
                         if wp.static(resp):
-                            xg[wp.static((c * K + s + off0) % W)] = gather(Rg, real(0.0))
+                            xg = put(xg, wp.static((c * K + s + off0) % W), wp.static((c * K + s + off1) % W),
+                                     odd, gather(Rg, real(0.0)))
         # the N-1 virtual parents W..W+N-2: parents 0..N-2 again (periodic) or missing (open)
         for i in range(wp.static(N - 1)):
             T = TV()
@@ -123,15 +152,22 @@ def row_function(spec: Spec, parity: int):
             if wp.static(resp):
                 Rg = push(Rg, Tg)
             if wp.static((periodic and W + i >= N - 1) or (not periodic and W + i + off0 < W)):
-                x[wp.static((W + i + off0) % W)] = gather(R, body)
+                x = put(x, wp.static((W + i + off0) % W), wp.static((W + i + off1) % W), odd, gather(R, body))
                 if wp.static(resp):
-                    xg[wp.static((W + i + off0) % W)] = gather(Rg, real(0.0))
+                    xg = put(xg, wp.static((W + i + off0) % W), wp.static((W + i + off1) % W), odd,
+                             gather(Rg, real(0.0)))
         # the observers, after the emission and in the order its children were completed (so every sum
         # is the reference's, bit for bit); with nothing observed on every row, only on histogram rows
         if wp.static(every_row):
-            acc = observe_row(acc, x, xg, b, t + 1, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
+            if odd:
+                acc = observe1(acc, x, xg, b, t + 1, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
+            else:
+                acc = observe0(acc, x, xg, b, t + 1, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
         elif hd >= 0:
-            acc = observe_row(acc, x, xg, b, t + 1, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
+            if odd:
+                acc = observe1(acc, x, xg, b, t + 1, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
+            else:
+                acc = observe0(acc, x, xg, b, t + 1, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
         return x, xg, acc, calls
 
     return row
@@ -195,4 +231,5 @@ def row_io(spec: Spec):
     return load_row, store_row
 
 
-__all__ = ["MAX_WIDTH", "completion_order", "fits", "row_function", "row_io", "row_observer", "vector_type"]
+__all__ = ["MAX_WIDTH", "completion_order", "fits", "row_function", "row_functions", "row_io", "row_observer",
+           "vector_type"]

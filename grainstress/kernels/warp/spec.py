@@ -59,6 +59,9 @@ class Spec(SpecBase):
     bias: tuple = ()         # Edwards' bias (V0, noise, x_c), N = 2
     pressure: bool = False   # w(x) at the pressure depths (the ``press`` kernel)
     rng: str = "philox4x32-10"   # run.rng (formulae/philox.py GENERATORS)
+    # REG, even N, periodic: one row function for both row parities, the child of each parent picked
+    # at run time from t % 2 (half the unrolled code, two selects per site; kernels/warp/register.py)
+    one_body: bool = False
 
     ROW_SLOTS = (("profile", ("S1", "S2")), ("response", ("CX",)), ("outflow", ("LL", "LR")))
     HIST_SLOTS = ("HS1", "HS2")
@@ -79,7 +82,7 @@ class Spec(SpecBase):
         return self.scheme in (ROWS, TILE)
 
 
-def make_spec(plan: QPlan, scheme: str, strip: int) -> Spec:
+def make_spec(plan: QPlan, scheme: str, strip: int, one_body: bool = False) -> Spec:
     return Spec(
         precision=plan.precision, width=plan.width, legs=plan.legs, periodic=plan.periodic,
         family=family_shape(plan.family), overload=plan.overload[0],
@@ -90,7 +93,8 @@ def make_spec(plan: QPlan, scheme: str, strip: int) -> Spec:
         reflect=plan.boundary == "reflecting",
         pile=(plan.pile_c, plan.pile_cap, plan.pile_center) if plan.pile_c else (),
         bias=(plan.bias_v0, plan.bias_noise, plan.pile_center) if plan.bias_v0 else (),
-        pressure=bool(plan.pressure_depths), rng=plan.rng)
+        pressure=bool(plan.pressure_depths), rng=plan.rng,
+        one_body=one_body and scheme == REG and plan.periodic and plan.legs % 2 == 0)
 
 
 def _params_struct(real):
