@@ -47,6 +47,22 @@ probe)  # where the time goes (benchmarks/probe.py), Nsight Compute on the REG k
   ncu_one "reg f32" ncu_q_reg_f32.txt
   ncu_one "tensorial reg f32" ncu_t_reg_f32.txt
   ;;
+probe2)  # the probe's main cases only, nothing else (a short call: lent machines were taken back mid-call)
+  timeout 300 python3 -m benchmarks.probe --out "$OUT" --cases "reg f32,reg f32 block 128,reg f32 philox-7,\
+reg f32 fixed q,reg1 f32,reg1 f32 fixed q,reg f32 W16,reg f64,reg1 f64,reg1 f32 W64,tensorial reg f32,\
+tensorial reg f64" 2>&1 | grep -v "^ \|^Warp\|^$" | tail -25
+  ;;
+wide)  # the 2^22-column shape with every peer, the tensorial kernels on narrow32 and wide (8 files)
+  bench 240 kernels_wide --shapes wide --models q --schemes philox4x32-7
+  bench 200 tensorial --shapes narrow32,wide --models tensorial --backends numpy,warp,taichi --schemes sweep
+  ;;
+cudatests)  # the CUDA equivalence tests not run yet (features, tensorial, Taichi, characteristics)
+  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 280 python3 -m pytest -q -p no:cacheprovider \
+    tests/kernels/test_warp_features_equivalence.py tests/kernels/test_warp_tensorial_equivalence.py \
+    tests/kernels/test_taichi_cuda.py tests/characteristics/test_warp_matches_numpy.py \
+    tests/kernels/test_taichi_tensorial_equivalence.py -k "not cpu_layout" 2>&1 | tail -25 | tee "$OUT/tests.txt"
+  tests 120 tests/kernels/test_warp_equivalence.py -k "reg or tile or philox7" | tee "$OUT/cuda_tests.txt"
+  ;;
 kernels)  # the narrow shapes with every peer, what the RNG costs (4 files)
   bench 400 kernels_narrow --shapes narrow,narrow32 --models q --schemes philox4x32-7,fixed
   ;;
@@ -73,5 +89,5 @@ extra2)  # accuracy on the GPU, runner end to end and --gpus, report --full (at 
   tar -C /tmp -czf "$OUT/report_full.tar.gz" report 2>/dev/null
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | kernels | kernels2 | extra | extra2)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | wide | cudatests | kernels | kernels2 | extra | extra2)"; exit 2 ;;
 esac
