@@ -47,6 +47,29 @@ probe)  # where the time goes (benchmarks/probe.py), Nsight Compute on the REG k
   ncu_one "reg f32" ncu_q_reg_f32.txt
   ncu_one "tensorial reg f32" ncu_t_reg_f32.txt
   ;;
+t4)  # issue 4: the tensorial kernels on narrow32 (REG against SWEEP, Taichi) and their CUDA equivalence tests
+  bench 170 tensorial --shapes narrow32 --models tensorial --backends numpy,warp,taichi --schemes sweep
+  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 170 python3 -m pytest -q -p no:cacheprovider \
+    tests/kernels/test_warp_tensorial_equivalence.py tests/kernels/test_taichi_tensorial_equivalence.py \
+    -k "not cpu_layout" 2>&1 | tail -15 | tee "$OUT/tests_tensorial.txt"
+  ;;
+q3)  # issue 3: where the q-model time goes (short probe) and the 2^22-column shape with every peer
+  timeout 170 python3 -m benchmarks.probe --out "$OUT" --cases "reg f32,reg1 f32,reg f32 fixed q,reg f32 W16,\
+reg1 f32 W64,reg f64,reg1 f64" 2>&1 | grep "G/s"
+  bench 230 kernels_wide --shapes wide --models q --schemes philox4x32-7
+  ;;
+i7)  # issue 7: the runner end to end on the GPU and run --gpus (dask-cuda)
+  timeout 90 python3 -m benchmarks runner --gpu --backend warp --columns 32 --rows 256 --realisations 1048576 \
+    --batch 262144 --workers 1 --precision float32 --out "$OUT/runner" 2>&1 | tail -12
+  timeout 90 python3 -m grainstress run default --gpus -o /tmp/gpus.h5 --overwrite 2>&1 | tail -5 | tee "$OUT/gpus.txt"
+  ;;
+i6)  # issue 6: accuracy on the GPU, validation --full, report --full
+  timeout 150 python3 -m benchmarks accuracy --size gpu --out "$OUT/accuracy" 2>&1 | tail -30
+  timeout 200 python3 -m pytest -q -p no:cacheprovider --full tests/validation -m "slow or not slow" \
+    --durations=10 2>&1 | tail -30 | tee "$OUT/validation_full.txt"
+  timeout 200 python3 -m grainstress report /tmp/report --full 2>&1 | tail -15
+  tar -C /tmp -czf "$OUT/report_full.tar.gz" report 2>/dev/null
+  ;;
 probe2)  # the probe's main cases only, nothing else (a short call: lent machines were taken back mid-call)
   timeout 300 python3 -m benchmarks.probe --out "$OUT" --cases "reg f32,reg f32 block 128,reg f32 philox-7,\
 reg f32 fixed q,reg1 f32,reg1 f32 fixed q,reg f32 W16,reg f64,reg1 f64,reg1 f32 W64,tensorial reg f32,\
@@ -89,5 +112,5 @@ extra2)  # accuracy on the GPU, runner end to end and --gpus, report --full (at 
   tar -C /tmp -czf "$OUT/report_full.tar.gz" report 2>/dev/null
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | wide | cudatests | kernels | kernels2 | extra | extra2)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (t4 | q3 | i7 | i6 | probe | probe2 | wide | cudatests | kernels | kernels2 | extra | extra2)"; exit 2 ;;
 esac
