@@ -47,6 +47,12 @@ probe)  # where the time goes (benchmarks/probe.py), Nsight Compute on the REG k
   ncu_one "reg f32" ncu_q_reg_f32.txt
   ncu_one "tensorial reg f32" ncu_t_reg_f32.txt
   ;;
+last)  # one short call for the most: tensorial narrow32 (REG, SWEEP, Taichi), its Warp CUDA tests, 3 probe cases
+  bench 120 tensorial --shapes narrow32 --models tensorial --backends warp,taichi --schemes sweep
+  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 110 python3 -m pytest -q -p no:cacheprovider \
+    tests/kernels/test_warp_tensorial_equivalence.py -k "not cpu_layout" 2>&1 | tail -8 | tee "$OUT/tests_tensorial.txt"
+  timeout 90 python3 -m benchmarks.probe --out "$OUT" --cases "reg f32,reg1 f32,reg f32 W16" 2>&1 | grep "G/s"
+  ;;
 t4)  # issue 4: the tensorial kernels on narrow32 (REG against SWEEP, Taichi) and their CUDA equivalence tests
   bench 170 tensorial --shapes narrow32 --models tensorial --backends numpy,warp,taichi --schemes sweep
   GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 170 python3 -m pytest -q -p no:cacheprovider \
@@ -112,5 +118,5 @@ extra2)  # accuracy on the GPU, runner end to end and --gpus, report --full (at 
   tar -C /tmp -czf "$OUT/report_full.tar.gz" report 2>/dev/null
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (t4 | q3 | i7 | i6 | probe | probe2 | wide | cudatests | kernels | kernels2 | extra | extra2)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (last | t4 | q3 | i7 | i6 | probe | probe2 | wide | cudatests | kernels | kernels2 | extra | extra2)"; exit 2 ;;
 esac
