@@ -31,7 +31,7 @@ from ...models.qmodel import STREAM_OVERLOAD
 from . import features, philox, register, site, strip, tile
 from .corr import corr_kernel
 from .overload import overload_adder
-from .prims import REAL
+from .prims import C3, F3, F4, REAL
 from .spec import PARAMS, REG, ROWS, SWEEP, TILE, Spec
 
 # max_unroll = 1: only loops marked wp.static (legs, draws, K columns of a block) unroll;
@@ -60,9 +60,6 @@ def build(spec: Spec) -> types.SimpleNamespace:
     A3 = wp.array3d(dtype=real)
     I1 = wp.array(dtype=wp.int32)
     R1 = wp.array(dtype=wp.float64)
-    C3 = wp.array3d(dtype=wp.int64)
-    F3 = wp.array3d(dtype=wp.float64)
-    F4 = wp.array4d(dtype=wp.float64)
     N2 = wp.array2d(dtype=wp.int64)
 
     @kernel

@@ -20,6 +20,11 @@ from ...formulae import lattice, observe, philox, qsplit, uniform
 from ...formulae.bind import bind_modules
 
 REAL = {"float32": wp.float32, "float64": wp.float64}
+# array annotations shared by the kernels: histogram counts (int64), σxz counts (int32), float64 buffers
+C3 = wp.array3d(dtype=wp.int64)
+I3 = wp.array3d(dtype=wp.int32)
+F3 = wp.array3d(dtype=wp.float64)
+F4 = wp.array4d(dtype=wp.float64)
 
 
 @wp.func

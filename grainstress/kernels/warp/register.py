@@ -31,7 +31,7 @@ import warp as wp
 
 from ...formulae import lattice
 from . import family, philox, site, strip
-from .prims import REAL
+from .prims import C3, F3, F4, REAL
 from .spec import PARAMS, Spec
 
 # Widest silo run with rows in registers, per precision: W values of state
@@ -91,9 +91,6 @@ def row_function(spec: Spec, parity):
     observe0 = row_observer(spec, completion_order(spec, parity or 0))
     observe1 = row_observer(spec, completion_order(spec, 1)) if runtime else observe0
     every_row = spec.profile or spec.response or spec.fields
-    C3 = wp.array3d(dtype=wp.int64)
-    F3 = wp.array3d(dtype=wp.float64)
-    F4 = wp.array4d(dtype=wp.float64)
 
     @wp.func
     def put(x: VW, j0: int, j1: int, odd: bool, v: real):
@@ -194,9 +191,6 @@ def row_observer(spec: Spec, order: tuple):
     AV = site.acc_type(spec)
     VW = vector_type(spec)
     observe = site.observer(spec)
-    C3 = wp.array3d(dtype=wp.int64)
-    F3 = wp.array3d(dtype=wp.float64)
-    F4 = wp.array4d(dtype=wp.float64)
 
     @wp.func
     def observe_row(acc: AV, v: VW, vg: VW, b: int, t: int, mu: wp.float64, xs: wp.float64, hd: int, rd: int,

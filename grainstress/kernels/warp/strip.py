@@ -31,7 +31,7 @@ from functools import lru_cache
 import warp as wp
 
 from . import family, features, philox, site
-from .prims import F, REAL
+from .prims import C3, F, F3, F4, REAL
 from .spec import PARAMS, Spec
 
 
@@ -97,9 +97,6 @@ def row_emitters(spec: Spec):
     TK = U * K
     TileV = wp.types.vector(length=TK, dtype=real)
     A3 = wp.array3d(dtype=real)
-    C3 = wp.array3d(dtype=wp.int64)
-    F3 = wp.array3d(dtype=wp.float64)
-    F4 = wp.array4d(dtype=wp.float64)
 
     # Parents are read a tile ahead: the loads of tile n+1 are issued before the
     # children of tile n are stored (the two parities share one array, so the

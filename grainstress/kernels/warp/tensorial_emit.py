@@ -25,7 +25,7 @@ from functools import lru_cache
 import warp as wp
 
 from .accumulator import acc_type
-from .prims import REAL
+from .prims import C3, F3, F4, I3, REAL
 from .tensorial_site import coef_value, layout, observer, uniform
 from .tensorial_spec import PARAMS, STREAM_COEF, STREAM_P, TF, TSpec, generator
 
@@ -184,8 +184,6 @@ def row_emitter(spec: TSpec):
     observe = observer(spec)
     periodic, resp = spec.periodic, spec.response
     A4 = wp.array4d(dtype=real)
-    C3, I3 = wp.array3d(dtype=wp.int64), wp.array3d(dtype=wp.int32)
-    F3, F4 = wp.array3d(dtype=wp.float64), wp.array4d(dtype=wp.float64)
 
     @wp.func
     def row(f: A4, g: A4, b: int, r: wp.uint32, t: int, j0: int, j1: int, mu0: wp.float64, hd: int, rd: int,

@@ -28,7 +28,7 @@ from . import tensorial_register as treg
 from .accumulator import acc_type, row_writer
 from .corr import corr_kernel
 from .overload import overload_adder
-from .prims import REAL
+from .prims import C3, F3, F4, I3, REAL
 from .tensorial_emit import row_emitter
 from .tensorial_site import layout, observer, uniform
 from .tensorial_spec import PARAMS, REG, ROWS, SWEEP, TF, TSpec, generator
@@ -55,8 +55,6 @@ def build(spec: TSpec) -> types.SimpleNamespace:
     A4 = wp.array4d(dtype=real)
     I1 = wp.array(dtype=wp.int32)
     R1 = wp.array(dtype=wp.float64)
-    C3, I3 = wp.array3d(dtype=wp.int64), wp.array3d(dtype=wp.int32)
-    F3, F4 = wp.array3d(dtype=wp.float64), wp.array4d(dtype=wp.float64)
     N2 = wp.array2d(dtype=wp.int64)
     philox = generator(spec)
 

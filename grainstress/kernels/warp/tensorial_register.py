@@ -42,7 +42,7 @@ from functools import lru_cache
 
 import warp as wp
 
-from .prims import REAL
+from .prims import C3, F3, F4, I3, REAL
 from .tensorial_emit import parent_pieces
 from .tensorial_site import acc_type, layout, observer
 from .tensorial_spec import PARAMS, TSpec
@@ -79,8 +79,6 @@ def row_function(spec: TSpec):
     observe_row = row_observer(spec)
     every_row = spec.profile or spec.response or spec.fields
     periodic, resp = spec.periodic, spec.response
-    C3, I3 = wp.array3d(dtype=wp.int64), wp.array3d(dtype=wp.int32)
-    F3, F4 = wp.array3d(dtype=wp.float64), wp.array4d(dtype=wp.float64)
 
     @wp.func
     def row(ft: VW, fx: VW, gt: VW, gx: VW, b: int, r: wp.uint32, t: int, mu0: wp.float64, hd: int, rd: int,
@@ -151,8 +149,6 @@ def row_observer(spec: TSpec):
     VW = vector_type(spec)
     AV = acc_type(spec)
     observe = observer(spec)
-    C3, I3 = wp.array3d(dtype=wp.int64), wp.array3d(dtype=wp.int32)
-    F3, F4 = wp.array3d(dtype=wp.float64), wp.array4d(dtype=wp.float64)
 
     @wp.func
     def observe_row(acc: AV, ft: VW, fx: VW, gt: VW, gx: VW, b: int, t: int, mu0: wp.float64, hd: int, rd: int,

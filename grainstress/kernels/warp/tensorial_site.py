@@ -20,7 +20,7 @@ from functools import lru_cache
 import warp as wp
 
 from .accumulator import acc_type, field_keeper, hist_counter, pair_adder
-from .prims import REAL
+from .prims import C3, F3, F4, I3, REAL
 from .tensorial_spec import PARAMS, ROWS, TF, TSpec
 
 
@@ -113,8 +113,6 @@ def observer(spec: TSpec):
     count = hist_counter(AV, O.hist_bin, sl.get("HS1", 0), sl.get("HS2", 0))
     shear = pair_adder(AV, sl.get("VS1", 0), sl.get("VS2", 0))
     keep = field_keeper(real, spec.response)
-    C3, I3 = wp.array3d(dtype=wp.int64), wp.array3d(dtype=wp.int32)
-    F3, F4 = wp.array3d(dtype=wp.float64), wp.array4d(dtype=wp.float64)
 
     @wp.func
     def observe(acc: AV, ft: real, fx: real, gt: real, gx: real, j: int, b: int, t: int, mu: wp.float64,

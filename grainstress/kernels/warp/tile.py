@@ -37,7 +37,7 @@ import warp as wp
 
 from ...formulae import lattice
 from . import family, philox, site, strip
-from .prims import REAL
+from .prims import C3, F3, F4, REAL
 from .spec import PARAMS, Spec
 
 ROWS_PER_LAUNCH = 15     # T (odd); fewer when the halos would exceed half the strip (large N)
@@ -120,9 +120,6 @@ def row_function(spec: Spec, parity: int):
     lost = site.outflow(spec)
     off0 = lattice.leg_offset(0, N, parity)
     NB = V // K
-    C3 = wp.array3d(dtype=wp.int64)
-    F3 = wp.array3d(dtype=wp.float64)
-    F4 = wp.array4d(dtype=wp.float64)
 
     @wp.func
     def row(x: VV, xg: VV, b: int, r: wp.uint32, t: int, j0: int, mu: wp.float64, xs: wp.float64,
@@ -194,9 +191,6 @@ def strip_observer(spec: Spec):
     AV = site.acc_type(spec)
     VV = window_type(spec)
     observe = site.observer(spec)
-    C3 = wp.array3d(dtype=wp.int64)
-    F3 = wp.array3d(dtype=wp.float64)
-    F4 = wp.array4d(dtype=wp.float64)
 
     @wp.func
     def observe_strip(acc: AV, y: VV, yg: VV, b: int, t: int, j0: int, mu: wp.float64, xs: wp.float64, hd: int,
