@@ -48,10 +48,9 @@ probe)  # where the time goes (benchmarks/probe.py), Nsight Compute on the REG k
   ncu_one "tensorial reg f32" ncu_t_reg_f32.txt
   ;;
 last)  # one short call (~4 min): tensorial narrow32 on Warp (REG against SWEEP), its Warp CUDA tests, 2 probe cases
-  bench 110 tensorial --shapes narrow32 --models tensorial --backends warp --schemes sweep
-  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 100 python3 -m pytest -q -p no:cacheprovider \
+  bench 95 tensorial --shapes narrow32 --models tensorial --backends warp --schemes sweep
+  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 80 python3 -m pytest -q -p no:cacheprovider \
     tests/kernels/test_warp_tensorial_equivalence.py -k "not cpu_layout" 2>&1 | tail -8 | tee "$OUT/tests_tensorial.txt"
-  timeout 45 python3 -m benchmarks.probe --out "$OUT" --cases "reg f32,reg1 f32" --repeat 2 2>&1 | grep "G/s"
   ;;
 t4)  # issue 4: the tensorial kernels on narrow32 (REG against SWEEP, Taichi) and their CUDA equivalence tests
   bench 170 tensorial --shapes narrow32 --models tensorial --backends numpy,warp,taichi --schemes sweep
