@@ -17,6 +17,10 @@
 #   kernels2  the same on the 1024-column and 2^22-column shapes, and the tensorial kernels
 #   extra     the other CUDA equivalence tests (features, tensorial, Taichi, characteristics), validation --full
 #   extra2    accuracy on the GPU, runner end to end, `run --gpus`, `grainstress report --full`
+# Short phases, one issue each, for when lent machines are taken back mid-call (third session: four
+# times, each early in a call that ran work): t4 (tensorial), q3 (q-model probe + wide shape), i7
+# (runner, --gpus), i6 (accuracy, validation --full, report --full), probe2, wide, cudatests, last.
+# Order for the next session: probe (or probe2), t4, q3, cudatests, i7, i6.
 set -uo pipefail
 what=${1:-kernels}
 export PYTHONUNBUFFERED=1 MPLBACKEND=Agg NCCL_NVLS_ENABLE=0
