@@ -23,13 +23,15 @@ C_N = {2: 1.1, 3: 0.5}
 
 
 @pytest.fixture(scope="module", params=[2, 3], ids=["N2", "N3"])
-def deep_silo(request):
+def deep_silo(request, full):
     N = request.param
+    # CI: the NumPy reference, 64 realisations; --full: 1024 on the fastest backend (the bias law and the
+    # tolerances below do not depend on the ensemble size, which only shrinks the statistical part)
     s = grainstress.Scene.from_dict({
         "silo": {"width": 512, "height": 2048}, "model": {"legs": N, "q": {"family": "uniform"}},
-        "ensemble": {"realisations": 64, "seed": 5},
+        "ensemble": {"realisations": 1024 if full else 64, "seed": 5},
         "observe": {"depths": DEPTHS, "histogram": {"bins": 30, "u_max": 6.0}, "profile": False},
-        "run": {"backend": "numpy"}})
+        "run": {"backend": "auto" if full else "numpy"}})
     return N, grainstress.run(s).dataset
 
 
