@@ -6,9 +6,9 @@ from grainstress.report import build_report
 
 
 @pytest.fixture(scope="module")
-def figs(tmp_path_factory):
+def figs(tmp_path_factory, full):
     out = tmp_path_factory.mktemp("report")
-    return {f.name: f for f in build_report(out, "ci")}, out
+    return {f.name: f for f in build_report(out, "full" if full else "ci")}, out   # --full: the full-size figures
 
 
 def test_report_writes_every_figure_and_the_page(figs):
