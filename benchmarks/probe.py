@@ -4,7 +4,7 @@ Each case times ``run_batch`` of the benchmark scene (benchmarks/shapes.py) at t
 and reports the rate of the *marginal* rows, (H2 - H1)·silos·columns / (t(H2) - t(H1)), which
 leaves out every cost paid once per batch (row 0, the reductions, the copies to the host), beside
 the plain rate at H2.  The cases vary one thing at a time: the scheme (``reg1``: REG with one row
-body for both parities), the Philox rounds (or no draw at all: fixed q), threads per block, the
+body for both parities; ``tile32``: TILE with float32 strips of 32 columns), the Philox rounds (or no draw at all: fixed q), threads per block, the
 width (the size of the unrolled row), the precision, the model.  Differences between cases
 place the time: RNG = t(philox) - t(fixed), launch and batch overhead = plain - marginal.
 
@@ -36,6 +36,9 @@ CASES = [
     ("reg f64 fixed q", "q", 262144, 32, "float64", "reg", "philox4x32-10", "fixed", 256),
     ("reg f32 W64", "q", 131072, 64, "float32", "reg", "philox4x32-10", "uniform", 256),
     ("reg f32 W64 block 128", "q", 131072, 64, "float32", "reg", "philox4x32-10", "uniform", 128),
+    ("tile f32 W1024", "q", 4096, 1024, "float32", "tile", "philox4x32-10", "uniform", 256),
+    ("tile f32 W1024 strip 32", "q", 4096, 1024, "float32", "tile32", "philox4x32-10", "uniform", 256),
+    ("tile f64 W1024", "q", 4096, 1024, "float64", "tile", "philox4x32-10", "uniform", 256),
     ("tensorial reg f32", "t", 262144, 32, "float32", "reg", "", "", 256),
     ("tensorial reg f32 block 128", "t", 262144, 32, "float32", "reg", "", "", 128),
     ("tensorial reg f64", "t", 262144, 16, "float64", "reg", "", "", 256),
@@ -47,7 +50,8 @@ def _time(model, silos, cols, rows, prec, scheme, rng, q, block, repeat, device)
     from grainstress.kernels.warp.qmodel import QKernel
 
     QKernel.reg_one_body = scheme == "reg1"      # "reg1": REG with one row body for both parities
-    scheme = "reg" if scheme == "reg1" else scheme
+    QKernel.rows_strip_calls = 8 if scheme == "tile32" else 16   # "tile32": TILE strips of 8 Philox blocks
+    scheme = {"reg1": "reg", "tile32": "tile"}.get(scheme, scheme)
     os.environ["GRAINSTRESS_WARP_SCHEME"] = scheme
     WarpHost.sweep_block_dim = block
     if model == "q":
