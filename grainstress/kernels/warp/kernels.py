@@ -155,7 +155,9 @@ def build(spec: Spec) -> types.SimpleNamespace:
 
         out.sweep = sweep
     elif spec.scheme == TILE:
-        trow0, trow1 = tile.row_function(spec, 0), tile.row_function(spec, 1)
+        # odd N: the offsets do not depend on the row's parity, so one row function serves both
+        trow0, trow1 = tile.row_function(spec, 0), tile.row_function(spec, 0 if spec.legs % 2 else 1)
+        tone = trow0 is trow1
         load_window, store_strip = tile.window_io(spec)
         VV = tile.window_type(spec)
         geo = tile.geometry_of(spec)
@@ -177,7 +179,7 @@ def build(spec: Spec) -> types.SimpleNamespace:
                 hd = hist_idx[t + 1]
                 acc = AV()
                 c = int(0)
-                if t % 2 == 0:
+                if wp.static(tone) or t % 2 == 0:
                     x, xg, acc, c = trow0(x, xg, b, r, t, j0, nominal[t + 1], xshift[t + 1], hd, resp_idx[t + 1],
                                           nf, prm, counts, rbuf, fbuf)
                 else:
