@@ -21,8 +21,17 @@ from the ring saved after parent N-2, exactly as ``whole_row`` does.  The
 arithmetic, its order and the Philox counters are those of the NumPy
 reference (``kernels/numpy/qmodel.py``), site by site.
 
-The leg offsets depend on the row's parity (even N, figure ``liufig``), so
-there is one row function per parity, each with constant offsets.
+The leg offsets depend on the row's parity for even N (figure ``liufig``), so
+there is one row function per parity, each with constant offsets; odd N has
+one (its offsets are parity-free), and so has even N with periodic sides when
+``spec.one_body`` is set: the child of each parent is then one of two
+constant columns, written by two selects on t % 2 (half the unrolled code).
+
+The site observers are not called inside the emission: they run afterwards
+over the finished row, in the order its children were completed
+(:func:`completion_order`, so every float64 sum is the reference's, bit for
+bit), and only on histogram rows when nothing is observed on every row.  The
+emission is then one straight-line block per row, with no per-site branch.
 """
 
 from functools import lru_cache
