@@ -1,0 +1,91 @@
+"""What a Warp kernel compiles to on the GPU, without a GPU: ``python -m benchmarks.ptx [options]``.
+
+Builds the benchmark scene's Warp kernels on the CPU (benchmarks/shapes.py), compiles their module
+for sm_90 with ``wp.compile_aot_module(..., use_ptx=True)`` (Warp's bundled NVRTC needs no driver)
+and prints, per kernel: the PTX instruction count, the instruction mix, local-memory accesses (a
+register spill or a dynamically indexed vector) and the largest straight-line blocks (basic blocks
+between labels).  PTX is not SASS (ptxas still allocates registers and schedules), but branches,
+local memory and code size show up here already: that is how the REG observer change was checked
+(benchmarks/RESULTS.md, section 1, third session).
+
+    python -m benchmarks.ptx --scheme reg --width 32 --precision float32
+    python -m benchmarks.ptx --scheme reg --width 32 --one-body
+    python -m benchmarks.ptx --model tensorial --width 32
+"""
+from __future__ import annotations
+
+import argparse
+import collections
+import os
+import re
+import tempfile
+
+
+def _instructions(body: str):
+    """The opcodes of a PTX function body, and its basic blocks as (label, [opcodes]): a block starts at a
+    label or after a branch (``label+``: the fall-through of a branch that ended the block at ``label``)."""
+    ops, blocks, label, cur = [], [], "entry", []
+    for line in body.splitlines():
+        if line.startswith("$L"):
+            blocks.append((label, cur))
+            label, cur = line.strip().rstrip(":"), []
+        elif line.startswith("\t") and line.strip() and not line.strip().startswith((".", "//", "{", "}", ")")):
+            op = line.split()[0]
+            if op.startswith("@"):          # predicated: the opcode is the next word
+                op = line.split()[1]
+            ops.append(op)
+            cur.append(op)
+            if op.startswith(("bra", "ret", "exit")):     # a branch ends the block; its fall-through is another
+                blocks.append((label, cur))
+                label, cur = f"{label}+", []
+    blocks.append((label, cur))
+    return ops, blocks
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.ptx")
+    ap.add_argument("--model", choices=["q", "tensorial"], default="q")
+    ap.add_argument("--scheme", default="", help="GRAINSTRESS_WARP_SCHEME (sweep | reg | rows | tile); default auto")
+    ap.add_argument("--width", type=int, default=32)
+    ap.add_argument("--precision", default="float32")
+    ap.add_argument("--rng", default="philox4x32-10")
+    ap.add_argument("--q", default="uniform", help="q family (fixed: no random draw)")
+    ap.add_argument("--one-body", action="store_true", help="REG with one row body (QKernel.reg_one_body)")
+    ap.add_argument("--arch", type=int, default=90)
+    ap.add_argument("--blocks", type=int, default=4, help="largest straight-line blocks to list per kernel")
+    a = ap.parse_args(argv)
+    if a.scheme:
+        os.environ["GRAINSTRESS_WARP_SCHEME"] = a.scheme
+    import warp as wp
+
+    wp.config.quiet = True
+    wp.init()
+    from grainstress.kernels.registry import make_kernel
+    from grainstress.kernels.warp.qmodel import QKernel
+
+    from .shapes import bench_scene, tensorial_scene
+
+    QKernel.reg_one_body = a.one_body
+    if a.model == "q":
+        sc = bench_scene(64, a.width, 64, a.precision, "warp", "cpu", q=a.q, rng=a.rng)
+    else:
+        sc = tensorial_scene(64, a.width, 64, a.precision, "warp", "cpu")
+    kernel = make_kernel(sc)
+    print(f"spec: {kernel.spec}")
+    with tempfile.TemporaryDirectory() as tmp:
+        paths = wp.compile_aot_module(kernel.k.module, arch=a.arch, use_ptx=True, module_dir=tmp)
+        ptx = open(paths[0], errors="replace").read()
+    for entry in re.split(r"\n\.visible \.entry ", ptx)[1:]:
+        name = entry.split("(")[0]
+        ops, blocks = _instructions(entry)
+        mix = collections.Counter(ops)
+        local = sum(v for k, v in mix.items() if ".local" in k)
+        print(f"\n{name}: {len(ops)} instructions, {len(blocks)} basic blocks, {local} local-memory accesses")
+        print("  mix: " + ", ".join(f"{k} {v}" for k, v in mix.most_common(12)))
+        for label, b in sorted(blocks, key=lambda x: -len(x[1]))[:a.blocks]:
+            c = collections.Counter(b)
+            print(f"  block {label}: {len(b)} instructions ({', '.join(f'{k} {v}' for k, v in c.most_common(6))})")
+
+
+if __name__ == "__main__":
+    main()
