@@ -17,29 +17,6 @@ from __future__ import annotations
 import argparse
 import collections
 import os
-import re
-import tempfile
-
-
-def _instructions(body: str):
-    """The opcodes of a PTX function body, and its basic blocks as (label, [opcodes]): a block starts at a
-    label or after a branch (``label+``: the fall-through of a branch that ended the block at ``label``)."""
-    ops, blocks, label, cur = [], [], "entry", []
-    for line in body.splitlines():
-        if line.startswith("$L"):
-            blocks.append((label, cur))
-            label, cur = line.strip().rstrip(":"), []
-        elif line.startswith("\t") and line.strip() and not line.strip().startswith((".", "//", "{", "}", ")")):
-            op = line.split()[0]
-            if op.startswith("@"):          # predicated: the opcode is the next word
-                op = line.split()[1]
-            ops.append(op)
-            cur.append(op)
-            if op.startswith(("bra", "ret", "exit")):     # a branch ends the block; its fall-through is another
-                blocks.append((label, cur))
-                label, cur = f"{label}+", []
-    blocks.append((label, cur))
-    return ops, blocks
 
 
 def main(argv=None):
@@ -62,6 +39,7 @@ def main(argv=None):
     wp.init()
     from grainstress.kernels.registry import make_kernel
     from grainstress.kernels.warp.qmodel import QKernel
+    from grainstress.testing.ptx import module_ptx
 
     from .shapes import bench_scene, tensorial_scene
 
@@ -72,12 +50,7 @@ def main(argv=None):
         sc = tensorial_scene(64, a.width, 64, a.precision, "warp", "cpu")
     kernel = make_kernel(sc)
     print(f"spec: {kernel.spec}")
-    with tempfile.TemporaryDirectory() as tmp:
-        paths = wp.compile_aot_module(kernel.k.module, arch=a.arch, use_ptx=True, module_dir=tmp)
-        ptx = open(paths[0], errors="replace").read()
-    for entry in re.split(r"\n\.visible \.entry ", ptx)[1:]:
-        name = entry.split("(")[0]
-        ops, blocks = _instructions(entry)
+    for name, (ops, blocks) in module_ptx(kernel.k.module, a.arch).items():
         mix = collections.Counter(ops)
         local = sum(v for k, v in mix.items() if ".local" in k)
         print(f"\n{name}: {len(ops)} instructions, {len(blocks)} basic blocks, {local} local-memory accesses")
