@@ -31,7 +31,8 @@ def _sweep_ptx(monkeypatch, one_body):
     # the benchmark scene (benchmarks/shapes.py bench_scene): histogram of w/<w> at the bottom, nothing else
     kernel = make_kernel(grainstress.Scene.from_dict({
         "name": "ptx", "silo": {"width": W, "height": 8}, "model": {"kind": "q", "legs": 2, "q": {"family": "uniform"}},
-        "ensemble": {"realisations": 8, "seed": 1}, "observe": {"depths": [8], "profile": False},
+        "ensemble": {"realisations": 8, "seed": 1},
+        "observe": {"depths": [8], "histogram": {"bins": 64, "u_max": 8.0}, "profile": False},
         "run": {"backend": "warp", "device": "cpu", "precision": "float32"}}))
     assert kernel.spec.scheme == "reg" and kernel.spec.one_body == one_body and kernel.spec.hist
     try:
