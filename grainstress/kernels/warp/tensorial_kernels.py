@@ -24,6 +24,7 @@ from functools import lru_cache
 import warp as wp
 
 from ...models.qmodel import STREAM_OVERLOAD
+from . import philox
 from . import tensorial_register as treg
 from .accumulator import acc_type, row_writer
 from .corr import corr_kernel
@@ -31,7 +32,7 @@ from .overload import overload_adder
 from .prims import C3, F3, F4, I3, REAL
 from .tensorial_emit import row_emitter
 from .tensorial_site import layout, observer, uniform
-from .tensorial_spec import PARAMS, REG, ROWS, SWEEP, TF, TSpec, generator
+from .tensorial_spec import PARAMS, REG, ROWS, SWEEP, TF, TSpec
 
 
 MODULE_OPTIONS = {"fuse_fp": False, "enable_backward": False, "max_unroll": 1}
@@ -56,7 +57,7 @@ def build(spec: TSpec) -> types.SimpleNamespace:
     I1 = wp.array(dtype=wp.int32)
     R1 = wp.array(dtype=wp.float64)
     N2 = wp.array2d(dtype=wp.int64)
-    philox = generator(spec)
+    load1 = philox.loader(1, spec.rng)     # the overload's words, as the q-model's ``top``
 
     @kernel
     def top(f: A4, g: A4, r0: int, prm: Params, nominal: R1, hist_idx: I1, resp_idx: I1, pres_idx: I1,
@@ -74,12 +75,7 @@ def build(spec: TSpec) -> types.SimpleNamespace:
         calls = int(0)
         for c in range(j0 // K, (j1 + K - 1) // K):
             if wp.static(ov == "random"):
-                w0, w1, w2, w3 = philox(wp.uint32(c), wp.uint32(0), wp.uint32(0), wp.uint32(STREAM_OVERLOAD),
-                                        prm.seed, r)
-                m[0, 0] = w0
-                m[0, 1] = w1
-                m[0, 2] = w2
-                m[0, 3] = w3
+                m = load1(prm.seed, r, c, 0, STREAM_OVERLOAD)
                 calls += 1
             for sl in range(wp.static(K)):
                 j = c * K + sl

@@ -19,6 +19,7 @@ from functools import lru_cache
 
 import warp as wp
 
+from . import philox
 from .accumulator import acc_type, field_keeper, hist_counter, pair_adder
 from .prims import C3, F3, F4, I3, REAL
 from .tensorial_spec import PARAMS, ROWS, TF, TSpec
@@ -56,18 +57,9 @@ def layout(spec: TSpec):
 
 
 def uniform(precision: str, nd: int):
-    """``u(m, i, s)``: uniform of draw position i, column s of the block whose words are m."""
-    WM = wp.types.matrix(shape=(max(1, nd), 4), dtype=wp.uint32)
-    Fp = TF[precision]
-    if precision == "float32":
-        @wp.func
-        def u(m: WM, i: int, s: int):
-            return Fp.u01_f32(m[i, s])
-    else:
-        @wp.func
-        def u(m: WM, i: int, s: int):
-            return Fp.u01_f64(m[i, 2 * s], m[i, 2 * s + 1])
-    return WM, u
+    """``(WM, u)``: the words matrix of nd draw positions and ``u(m, i, s)``, the uniform of draw
+    position i for column s of the block whose words are m: the q-model's (:mod:`.philox`)."""
+    return philox.words_type(nd), philox.uniform(precision, nd)
 
 
 def coef_value(spec: TSpec, k: int, WM, u):
