@@ -39,7 +39,7 @@ from functools import lru_cache
 import warp as wp
 
 from ...formulae import lattice
-from . import family, philox, site, strip
+from . import site, strip
 from .prims import C3, F3, F4, REAL
 from .spec import PARAMS, Spec
 
@@ -86,12 +86,9 @@ def row_function(spec: Spec, parity):
     Params = PARAMS[spec.precision]
     AV = site.acc_type(spec)
     VW = vector_type(spec)
-    RM, TV, push, gather = strip._ring(spec)
-    load_words = philox.loader(D, spec.rng)
-    WM = philox.words_type(D)
-    q_of = family.fractions(spec.family, spec.precision, D)
-    split = family.amounts(N, spec.precision)
-    lost = site.outflow(spec)
+    pc = strip.parent_pieces(spec)
+    RM, TV, push, gather, load_words, WM = pc.RM, pc.TV, pc.push, pc.gather, pc.load_words, pc.WM
+    q_of, split, lost = pc.q_of, pc.split, pc.lost
     runtime = parity is None and N % 2 == 0
     assert not runtime or periodic, "a run-time parity needs periodic sides (open sides: two functions)"
     off0 = lattice.leg_offset(0, N, parity or 0)

@@ -26,6 +26,7 @@ so that each thread has 8 loads in flight while it runs Philox.
   Missing parents beyond open sides contribute 0 (w + 0 = w).
 """
 
+import types
 from functools import lru_cache
 
 import warp as wp
@@ -71,6 +72,18 @@ def fmod(a: int, m: int):
 
 
 @lru_cache(maxsize=None)
+def parent_pieces(spec: Spec) -> types.SimpleNamespace:
+    """What every emission scheme (``whole_row``, ``strip``, REG, TILE) splits a parent with: the ring
+    (``RM``, ``TV``, ``push``, ``gather``), the block's Philox words (``load_words``, ``WM``), the fractions
+    and amounts (``q_of``, ``split``) and the outflow counter (``lost``)."""
+    D = spec.draws
+    RM, TV, push, gather = _ring(spec)
+    return types.SimpleNamespace(RM=RM, TV=TV, push=push, gather=gather, load_words=philox.loader(D, spec.rng),
+                                 WM=philox.words_type(D), q_of=family.fractions(spec.family, spec.precision, D),
+                                 split=family.amounts(spec.legs, spec.precision), lost=site.outflow(spec))
+
+
+@lru_cache(maxsize=None)
 def row_emitters(spec: Spec):
     """``(whole_row, strip)``: the two emission functions of ``spec`` (see the module doc)."""
     real, N, W, K, D = REAL[spec.precision], spec.legs, spec.width, spec.K, spec.draws
@@ -78,14 +91,11 @@ def row_emitters(spec: Spec):
     Fp = F[spec.precision]
     Params = PARAMS[spec.precision]
     AV = site.acc_type(spec)
-    RM, TV, push, gather = _ring(spec)
-    load_words = philox.loader(D, spec.rng)
-    WM = philox.words_type(D)
-    q_of = family.fractions(spec.family, spec.precision, D)
-    split = family.amounts(N, spec.precision)
+    pc = parent_pieces(spec)
+    RM, TV, push, gather, load_words, WM = pc.RM, pc.TV, pc.push, pc.gather, pc.load_words, pc.WM
+    q_of, split, lost = pc.q_of, pc.split, pc.lost
     load, store = site.layout(spec)
     observe = site.observer(spec)
-    lost = site.outflow(spec)
     # section 2.5 effects (features.py): compiled only where the spec has them
     pile, bias, reflect = bool(spec.pile), bool(spec.bias), spec.reflect
     body_of = features.body(spec) if pile else None

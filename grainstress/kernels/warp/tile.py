@@ -36,7 +36,7 @@ from functools import lru_cache
 import warp as wp
 
 from ...formulae import lattice
-from . import family, philox, site, strip
+from . import site, strip
 from .prims import C3, F3, F4, REAL
 from .spec import PARAMS, Spec
 
@@ -110,14 +110,11 @@ def row_function(spec: Spec, parity: int):
     Params = PARAMS[spec.precision]
     AV = site.acc_type(spec)
     VV = window_type(spec)
-    RM, TV, push, gather = strip._ring(spec)
-    load_words = philox.loader(D, spec.rng)
-    WM = philox.words_type(D)
-    q_of = family.fractions(spec.family, spec.precision, D)
-    split = family.amounts(N, spec.precision)
+    pc = strip.parent_pieces(spec)
+    RM, TV, push, gather, load_words, WM = pc.RM, pc.TV, pc.push, pc.gather, pc.load_words, pc.WM
+    q_of, split, lost = pc.q_of, pc.split, pc.lost
     observe_strip = strip_observer(spec)
     every_row = spec.profile or spec.response or spec.fields
-    lost = site.outflow(spec)
     off0 = lattice.leg_offset(0, N, parity)
     NB = V // K
 
