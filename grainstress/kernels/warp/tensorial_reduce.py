@@ -14,6 +14,17 @@ F3 = wp.array3d(dtype=wp.float64)
 wp.set_module_options({"fuse_fp": False, "enable_backward": False})
 
 
+@wp.func
+def peak_value(P: F3, t: int, a: int, b: int):
+    """Quantity a of realisation b: the six peak sums (a < 6), or X_+ - X_- (a = 6: P[.,4] - P[.,1])."""
+    v = wp.float64(0.0)
+    if a < 6:
+        v = P[t, a, b]
+    else:
+        v = P[t, 4, b] - P[t, 1, b]
+    return v
+
+
 @wp.kernel
 def peaks(P: F3, t_off: int, nb: int, pm: F3, pm2: F3, px: F3, px2: F3, pv: F3, pv2: F3,
           ps: F3, ps2: F3):
@@ -27,21 +38,11 @@ def peaks(P: F3, t_off: int, nb: int, pm: F3, pm2: F3, px: F3, px2: F3, pv: F3, 
     for a in range(7):
         tot = wp.float64(0.0)
         for b in range(b0, b1):
-            v = wp.float64(0.0)
-            if a < 6:
-                v = P[t, a, b]
-            else:
-                v = P[t, 4, b] - P[t, 1, b]
-            tot = tot + v
+            tot = tot + peak_value(P, t, a, b)
         mu = tot / n
         ss = wp.float64(0.0)
         for b in range(b0, b1):
-            v = wp.float64(0.0)
-            if a < 6:
-                v = P[t, a, b]
-            else:
-                v = P[t, 4, b] - P[t, 1, b]
-            d = v - mu
+            d = peak_value(P, t, a, b) - mu
             ss = ss + d * d
         h = a // 3
         if a == 6:
