@@ -15,7 +15,7 @@ import platform
 import time
 from pathlib import Path
 
-from .shapes import SHAPES, bench_scene, time_kernel
+from .shapes import SHAPES, bench_scene, tensorial_scene, time_kernel
 
 MAX_SLOW_SITES = 2e8  # cap on site-updates for numpy-speed runs (~10 s each)
 
@@ -30,14 +30,16 @@ def _devices(backend):
     return devs
 
 
-def _time_grainstress(backend, device, precision, shape, repeat):
+def _time_grainstress(backend, device, precision, shape, repeat, max_sites=None, model="q"):
+    """(silos run, best seconds) of one benchmark row; ``model``: "q" (bench_scene) or "tensorial"."""
+    args = (backend, device, precision, shape, repeat, MAX_SLOW_SITES if max_sites is None else max_sites, model)
     if backend == "taichi":
         # Taichi holds one architecture per process: every (device, precision) runs in a fresh child
         import multiprocessing as mp
         with mp.get_context("spawn").Pool(1) as pool:
             # the cap travels as an argument: a spawned child re-imports this module with the default
-            return pool.apply(_time_in_process, (backend, device, precision, shape, repeat, MAX_SLOW_SITES))
-    return _time_in_process(backend, device, precision, shape, repeat, MAX_SLOW_SITES)
+            return pool.apply(_time_in_process, args)
+    return _time_in_process(*args)
 
 
 # Warp schemes timed side by side on CUDA (kernels/warp/qmodel.py chooses one per width; these
@@ -81,13 +83,16 @@ def warp_variant(backend):
     return backend, rng, family
 
 
-def _time_in_process(backend, device, precision, shape, repeat, max_sites):
+def _time_in_process(backend, device, precision, shape, repeat, max_sites, model="q"):
     backend, rng, family = warp_variant(backend)
     silos, cols, rows = shape
     full_rows = rows
     if device == "cpu":
         silos, rows = slow_size(silos, cols, rows, max_sites * (4 if backend != "numpy" else 1))
-    scene = bench_scene(silos, cols, rows, precision, backend, device, q=family, rng=rng)
+    if model == "tensorial":
+        scene = tensorial_scene(silos, cols, rows, precision, backend, device)
+    else:
+        scene = bench_scene(silos, cols, rows, precision, backend, device, q=family, rng=rng)
     best, _ = time_kernel(scene, silos, repeat)
     return silos * rows / full_rows, best
 

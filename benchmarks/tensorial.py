@@ -11,27 +11,7 @@ the scheme).
 """
 from __future__ import annotations
 
-from .shapes import TENSORIAL_SHAPES, tensorial_scene, time_kernel
-
-
-def _time(backend, device, precision, shape, repeat, max_sites):
-    if backend == "taichi":
-        import multiprocessing as mp
-        with mp.get_context("spawn").Pool(1) as pool:
-            return pool.apply(_time_in_process, (backend, device, precision, shape, repeat, max_sites))
-    return _time_in_process(backend, device, precision, shape, repeat, max_sites)
-
-
-def _time_in_process(backend, device, precision, shape, repeat, max_sites):
-    from .kernels import slow_size, warp_variant
-
-    backend, _, _ = warp_variant(backend)
-    silos, cols, rows = shape
-    full_rows = rows
-    if device == "cpu":
-        silos, rows = slow_size(silos, cols, rows, max_sites * (4 if backend != "numpy" else 1))
-    best, _ = time_kernel(tensorial_scene(silos, cols, rows, precision, backend, device), silos, repeat)
-    return silos * rows / full_rows, best
+from .shapes import TENSORIAL_SHAPES
 
 
 def _variants(backend, precision, cols):
@@ -49,6 +29,8 @@ def tensorial_rows(shapes: dict, wanted, repeat: int, max_sites: float, devices,
     """Time every tensorial backend x device x precision on the tensorial shapes among ``shapes``."""
     from grainstress.kernels.registry import TENSORIAL_BACKENDS
 
+    from .kernels import _time_grainstress   # here: kernels imports this module lazily too
+
     out = []
     for shape_name in [s for s in TENSORIAL_SHAPES if s in shapes]:
         shape = shapes[shape_name]
@@ -57,7 +39,8 @@ def tensorial_rows(shapes: dict, wanted, repeat: int, max_sites: float, devices,
                 for device, variant in [(d, v) for d in devices(backend)
                                         for v in _variants(backend, precision, shape[1])]:
                     try:
-                        silos, sec = _time(variant, device, precision, shape, repeat, max_sites)
+                        silos, sec = _time_grainstress(variant, device, precision, shape, repeat, max_sites,
+                                                       model="tensorial")
                         r = row(shape_name, shape, variant, device, precision, silos, sec)
                     except Exception as err:  # reported, not fatal (as the q-model rows)
                         r = row(shape_name, shape, variant, device, precision, None, None,
