@@ -161,13 +161,8 @@ def row_function(spec: Spec, parity):
                              gather(Rg, real(0.0)))
         # the observers, after the emission and in the order its children were completed (so every sum
         # is the reference's, bit for bit); with nothing observed on every row, only on histogram rows
-        if wp.static(every_row):
-            if odd:
-                acc = observe1(acc, x, xg, b, t + 1, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
-            else:
-                acc = observe0(acc, x, xg, b, t + 1, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
-        elif hd >= 0:
-            if odd:
+        if wp.static(every_row) or hd >= 0:
+            if wp.static(runtime) and odd:      # the odd rows' completion order (one body only)
                 acc = observe1(acc, x, xg, b, t + 1, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
             else:
                 acc = observe0(acc, x, xg, b, t + 1, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)

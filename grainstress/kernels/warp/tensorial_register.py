@@ -129,10 +129,7 @@ def row_function(spec: TSpec):
         # the observers after the emission, children in increasing column as the emission completes them
         # (the same sums, bit for bit): no per-site branch in the unrolled emission, and with nothing
         # observed on every row, one test per row instead of W
-        if wp.static(every_row):
-            acc = observe_row(acc, xt, xx, yt, yx, b, t + 1, mu0, hd, rd, pd, nf, prm, counts, sxz, rbuf, rsbuf,
-                              pbuf, fbuf)
-        elif hd >= 0 or pd >= 0:
+        if wp.static(every_row) or hd >= 0 or pd >= 0:
             acc = observe_row(acc, xt, xx, yt, yx, b, t + 1, mu0, hd, rd, pd, nf, prm, counts, sxz, rbuf, rsbuf,
                               pbuf, fbuf)
         return xt, xx, yt, yx, acc, calls

@@ -168,9 +168,7 @@ def row_function(spec: Spec, parity: int):
                         yg[wp.static(c * K + s + off0)] = cg
         # the owner's observers after the emission, its S children in increasing column as the emission
         # completes them (the same sums, bit for bit); only on histogram rows when nothing else is observed
-        if wp.static(every_row):
-            acc = observe_strip(acc, y, yg, b, t + 1, j0, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
-        elif hd >= 0:
+        if wp.static(every_row) or hd >= 0:
             acc = observe_strip(acc, y, yg, b, t + 1, j0, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
         return y, yg, acc, calls
 
