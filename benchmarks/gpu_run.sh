@@ -15,11 +15,14 @@
 #             the q-model and tensorial REG kernels
 #   kernels   `python -m benchmarks kernels --size gpu` on the narrow shapes with the JAX/CuPy/Taichi peers
 #   kernels2  the same on the 1024-column and 2^22-column shapes, and the tensorial kernels
-#   extra     the other CUDA equivalence tests (features, tensorial, Taichi, characteristics), validation --full
-#   extra2    accuracy on the GPU, runner end to end, `run --gpus`, `grainstress report --full`
 # Short phases, one issue each, for when lent machines are taken back mid-call (third session: four
-# times, each early in a call that ran work): t4 (tensorial), q3 (q-model probe + wide shape), i7
-# (runner, --gpus), i6 (accuracy, validation --full, report --full), probe2, wide, cudatests, last.
+# times, each early in a call that ran work):
+#   probe2    the probe's main cases only
+#   t4        tensorial narrow32 (REG, SWEEP, Taichi) and the tensorial CUDA equivalence tests
+#   q3        a short probe and the 2^22-column shape with every peer
+#   cudatests the CUDA equivalence tests of features, tensorial, Taichi, characteristics, REG/TILE
+#   i7        the runner end to end on the GPU and `run --gpus`
+#   i6        accuracy on the GPU, validation --full, report --full
 # Order for the next session: probe (or probe2), t4, q3, cudatests, i7, i6.
 set -uo pipefail
 what=${1:-kernels}
@@ -51,11 +54,6 @@ probe)  # where the time goes (benchmarks/probe.py), Nsight Compute on the REG k
   ncu_one "reg f32" ncu_q_reg_f32.txt
   ncu_one "tensorial reg f32" ncu_t_reg_f32.txt
   ;;
-last)  # one short call (~4 min): tensorial narrow32 on Warp (REG against SWEEP), its Warp CUDA tests, 2 probe cases
-  bench 95 tensorial --shapes narrow32 --models tensorial --backends warp --schemes sweep
-  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 80 python3 -m pytest -q -p no:cacheprovider \
-    tests/kernels/test_warp_tensorial_equivalence.py -k "not cpu_layout" 2>&1 | tail -8 | tee "$OUT/tests_tensorial.txt"
-  ;;
 t4)  # issue 4: the tensorial kernels on narrow32 (REG against SWEEP, Taichi) and their CUDA equivalence tests
   bench 170 tensorial --shapes narrow32 --models tensorial --backends numpy,warp,taichi --schemes sweep
   GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 170 python3 -m pytest -q -p no:cacheprovider \
@@ -84,10 +82,6 @@ probe2)  # the probe's main cases only, nothing else (a short call: lent machine
 reg f32 fixed q,reg1 f32,reg1 f32 fixed q,reg f32 W16,reg f64,reg1 f64,reg1 f32 W64,tensorial reg f32,\
 tensorial reg f64" 2>&1 | grep -v "^ \|^Warp\|^$" | tail -25
   ;;
-wide)  # the 2^22-column shape with every peer, the tensorial kernels on narrow32 and wide (8 files)
-  bench 240 kernels_wide --shapes wide --models q --schemes philox4x32-7
-  bench 200 tensorial --shapes narrow32,wide --models tensorial --backends numpy,warp,taichi --schemes sweep
-  ;;
 cudatests)  # the CUDA equivalence tests not run yet (features, tensorial, Taichi, characteristics)
   GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 280 python3 -m pytest -q -p no:cacheprovider \
     tests/kernels/test_warp_features_equivalence.py tests/kernels/test_warp_tensorial_equivalence.py \
@@ -104,22 +98,6 @@ kernels2)  # the 1024-column and 2^22-column shapes, the tensorial kernels, what
   timeout 120 python3 -m benchmarks effects --backend warp --device cuda --silos 262144 --columns 32 --rows 1024 \
     --out /tmp/effects 2>&1 | tail -16 && cp /tmp/effects/effects.md "$OUT/effects.md"
   ;;
-extra)  # the remaining CUDA equivalence tests, validation --full (2 files)
-  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 240 python3 -m pytest -q -p no:cacheprovider \
-    tests/kernels/test_warp_features_equivalence.py tests/kernels/test_warp_tensorial_equivalence.py \
-    tests/kernels/test_taichi_cuda.py tests/characteristics/test_warp_matches_numpy.py \
-    tests/kernels/test_taichi_tensorial_equivalence.py -k "not cpu_layout" 2>&1 | tail -25 | tee "$OUT/tests.txt"
-  timeout 300 python3 -m pytest -q -p no:cacheprovider --full tests/validation -m "slow or not slow" \
-    --durations=15 2>&1 | tail -40 | tee "$OUT/validation_full.txt"
-  ;;
-extra2)  # accuracy on the GPU, runner end to end and --gpus, report --full (at most 8 files)
-  timeout 150 python3 -m benchmarks accuracy --size gpu --out "$OUT/accuracy" 2>&1 | tail -30
-  timeout 60 python3 -m benchmarks runner --gpu --backend warp --columns 32 --rows 256 --realisations 1048576 \
-    --batch 262144 --workers 1 --precision float32 --out "$OUT/runner" 2>&1 | tail -12
-  timeout 60 python3 -m grainstress run default --gpus -o /tmp/gpus.h5 --overwrite 2>&1 | tail -5 | tee "$OUT/gpus.txt"
-  timeout 240 python3 -m grainstress report /tmp/report --full 2>&1 | tail -15
-  tar -C /tmp -czf "$OUT/report_full.tar.gz" report 2>/dev/null
-  ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (last | t4 | q3 | i7 | i6 | probe | probe2 | wide | cudatests | kernels | kernels2 | extra | extra2)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | q3 | cudatests | i7 | i6 | kernels | kernels2)"; exit 2 ;;
 esac
