@@ -18,6 +18,8 @@
 # Short phases, one issue each, for when lent machines are taken back mid-call (third session: four
 # times, each early in a call that ran work):
 #   probe2    the probe's main cases only
+#   final4    medium/wide q-model with peers, tensorial narrow, the runner (fourth session's last call)
+#   t4b       the tensorial register bound (probe) and the tensorial CUDA tests again
 #   t4        tensorial narrow32 (REG, SWEEP, Taichi) and the tensorial CUDA equivalence tests
 #   q3        a short probe and the 2^22-column shape with every peer
 #   cudatests the CUDA equivalence tests of features, tensorial, Taichi, characteristics, REG/TILE
@@ -77,6 +79,22 @@ i6)  # issue 6: accuracy on the GPU, validation --full, report --full
   timeout 200 python3 -m grainstress report /tmp/report --full 2>&1 | tail -15
   tar -C /tmp -czf "$OUT/report_full.tar.gz" report 2>/dev/null
   ;;
+t4b)  # issue 4 (fourth session): the tensorial register bound (REG against SWEEP at 128 words of row state)
+  # and the tensorial CUDA equivalence tests after the peak-width error-bar fix
+  timeout 200 python3 -m benchmarks.probe --out "$OUT" --cases "tensorial reg f32,tensorial reg f64,\
+tensorial reg f64 W32,tensorial sweep f64 W32,tensorial reg f32 W64,tensorial sweep f32 W64" 2>&1 | grep "G/s"
+  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 200 python3 -m pytest -q -p no:cacheprovider \
+    tests/kernels/test_warp_tensorial_equivalence.py tests/kernels/test_taichi_tensorial_equivalence.py \
+    -k "not cpu_layout" 2>&1 | tail -15 | tee "$OUT/tests_tensorial.txt"
+  ;;
+final4)  # fourth session, last call: the q-model medium/wide shapes with TILE's 32-column float32 strips and
+  # the peers, the tensorial narrow shapes under the raised register bound, the runner after its file fix
+  bench 200 kernels_mw --shapes medium,wide --models q --backends numpy,warp,peers --schemes philox4x32-7
+  bench 120 tensorial --shapes narrow32,narrow --models tensorial --backends warp --schemes sweep
+  timeout 90 python3 -m benchmarks runner --gpu --backend warp --columns 32 --rows 256 --realisations 1048576 \
+    --batch 262144 --workers 1 --precision float32 --out /tmp/runner 2>&1 | tail -8
+  cp /tmp/runner/runner.md "$OUT/runner.md"    # 8 files in all (the tool's limit)
+  ;;
 probe2)  # the probe's main cases only, nothing else (a short call: lent machines were taken back mid-call)
   timeout 300 python3 -m benchmarks.probe --out "$OUT" --cases "reg f32,reg f32 block 128,reg f32 philox-7,\
 reg f32 fixed q,reg1 f32,reg1 f32 fixed q,reg f32 W16,reg f64,reg1 f64,reg1 f32 W64,tensorial reg f32,\
@@ -99,5 +117,5 @@ kernels2)  # the 1024-column and 2^22-column shapes, the tensorial kernels, what
     --out /tmp/effects 2>&1 | tail -16 && cp /tmp/effects/effects.md "$OUT/effects.md"
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | q3 | cudatests | i7 | i6 | kernels | kernels2)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2)"; exit 2 ;;
 esac

@@ -54,7 +54,7 @@ def _backend_variants(backend, device, precision, cols, schemes=None):
     from grainstress.kernels.warp.register import fits
     from grainstress.kernels.warp.tile import geometry
 
-    strip = QKernel.rows_strip_calls * (4 if precision == "float32" else 2)
+    strip = QKernel.tile_strip(precision)
     can = {"sweep": cols <= QKernel.sweep_max_width, "reg": fits(precision, cols, False), "rows": True,
            "tile": geometry(precision, cols, 2, False, strip) is not None}
     # and what the cheaper generator buys (run.rng = "philox4x32-7", the scheme auto picks)

@@ -42,6 +42,13 @@ CASES = [
     ("tensorial reg f32", "t", 262144, 32, "float32", "reg", "", "", 256),
     ("tensorial reg f32 block 128", "t", 262144, 32, "float32", "reg", "", "", 128),
     ("tensorial reg f64", "t", 262144, 16, "float64", "reg", "", "", 256),
+    # the tensorial register bound (tensorial_register.MAX_REGISTERS): 128 words of row state against sweep
+    ("tensorial reg f64 W32", "t", 262144, 32, "float64", "reg", "", "", 256),
+    ("tensorial sweep f64 W32", "t", 262144, 32, "float64", "sweep", "", "", 256),
+    ("tensorial reg f32 W64", "t", 131072, 64, "float32", "reg", "", "", 256),
+    ("tensorial sweep f32 W64", "t", 131072, 64, "float32", "sweep", "", "", 256),
+    ("tensorial reg f32 W128", "t", 65536, 128, "float32", "reg", "", "", 256),
+    ("tensorial sweep f32 W128", "t", 65536, 128, "float32", "sweep", "", "", 256),
 ]
 
 
@@ -50,7 +57,8 @@ def _time(model, silos, cols, rows, prec, scheme, rng, q, block, repeat, device)
     from grainstress.kernels.warp.qmodel import QKernel
 
     QKernel.reg_one_body = scheme == "reg1"      # "reg1": REG with one row body for both parities
-    QKernel.rows_strip_calls = 8 if scheme == "tile32" else 16   # "tile32": TILE strips of 8 Philox blocks
+    # "tile": TILE with float32 strips of 64 columns (the default before the fourth session), "tile32": of 32
+    QKernel.tile_strip_max_columns = 32 if scheme == "tile32" else 64
     scheme = {"reg1": "reg", "tile32": "tile"}.get(scheme, scheme)
     os.environ["GRAINSTRESS_WARP_SCHEME"] = scheme
     WarpHost.sweep_block_dim = block

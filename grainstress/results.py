@@ -121,8 +121,9 @@ def _tensorial_derived(state: dict, plan) -> dict[str, tuple]:
     * ``cone_speed``(``_sem``): c_R(t) = tan ψ·<X_+ - X_->/(2t), t = depth - 1 rows below the source
       (physical units, x and t in the same length unit; NaN at depth 1);
     * ``peak_width``(``_sem``): width of each averaged peak, √(<V_h> + var(X_h)) (the realisations'
-      own widths plus the scatter of their centroids), in column spacings; its error bar is the
-      delta-method one, √(sem(V)² + (var(X)·√(2/(n-1)))²)/(2·width).
+      own widths plus the scatter of their centroids), in column spacings; its error bar is
+      √(w² + δs) - w with δs = √(sem(V)² + (var(X)·√(2/(n-1)))²), the delta-method δs/(2w) while
+      δs << w², and √δs, not 0/0, where the width is zero to rounding (a disorder-free peak).
     """
     out = {}
     if "hist_counts" in state:
@@ -151,7 +152,10 @@ def _tensorial_derived(state: dict, plan) -> dict[str, tuple]:
             var_x = np.nan_to_num(X.var)
             w = np.sqrt(V.mean + var_x)
             n = np.broadcast_to(X.n, X.mean.shape).astype(np.float64)
-            sem = np.sqrt(V.sem ** 2 + (var_x * np.sqrt(2.0 / np.maximum(n - 1.0, 1.0))) ** 2) / (2.0 * w)
+            ds = np.sqrt(V.sem ** 2 + (var_x * np.sqrt(2.0 / np.maximum(n - 1.0, 1.0))) ** 2)
+            # sqrt(s + ds) - sqrt(s), written without cancellation: ds/(2w) while ds << w², and still
+            # finite for a width that is zero to rounding (no disorder), where ds/(2w) would be 0/0
+            sem = np.where(ds > 0, ds / (np.sqrt(w * w + ds) + w), 0.0)
         out["peak_width"] = (("depth", "half"), w, {"long_name": "width of each averaged response peak",
                                                     "units": "column spacing"})
         out["peak_width_sem"] = (("depth", "half"), sem, {"long_name": "standard error of peak_width",

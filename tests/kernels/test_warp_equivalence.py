@@ -274,12 +274,14 @@ def test_warp_tile_f64_N3_matches_numpy_and_rows_bit_for_bit(monkeypatch, bounda
 
 
 def test_warp_tile_f32_N2_fifteen_rows_per_launch_matches_numpy(monkeypatch):
-    # the production geometry: S = 64, T = 15, halos 8 + 8; open sides (outflow), N = 2 binary
-    # (no log/exp: exact IEEE arithmetic in the reference's order)
+    # the production geometry: S = 32 (QKernel.tile_strip), T = 15, halos 8 + 8; open sides (outflow),
+    # N = 2 binary (no log/exp: exact IEEE arithmetic in the reference's order); ROWS with the same
+    # 32-column strips (8 Philox blocks) gives the same bits
     sc = scene(128, 40, 2, {"family": "binary"}, boundary="open", precision="float32", realisations=40,
                batch=32, response=False)
-    ref, out, rows = tile_vs_rows(sc, monkeypatch, strip_calls=16)
-    assert tile.geometry("float32", 128, 2, False, 64) == tile.Geometry(S=64, T=15, hL=8, hR=8)
+    assert wq.QKernel.tile_strip("float32") == 32
+    ref, out, rows = tile_vs_rows(sc, monkeypatch, strip_calls=8)
+    assert tile.geometry("float32", 128, 2, False, 32) == tile.Geometry(S=32, T=15, hL=8, hR=8)
     check(ref, out, 128, 1e-12)
     assert_equivalent(rows, out, rtol=0.0, atol=0.0)
 

@@ -76,11 +76,15 @@ class QKernel(WarpHost):
     use_registers = True
     reg_one_body = False            # REG, even N, periodic: one row body for both parities (spec.one_body)
     rows_strip_calls = 16           # Philox blocks per ROWS strip (strip = 16·K columns)
+    # TILE strips are at most this many columns: float32 strips of 32 columns ran 534 G/s against
+    # 462 for strips of 64 (H100, 4096 x 1024 columns, benchmarks/RESULTS.md, fourth session)
+    tile_strip_max_columns = 32
 
     def __init__(self, plan: QPlan, device: str = "cpu"):
         self._open(plan, device)
         scheme = self._scheme(plan)
-        self.spec = make_spec(plan, scheme, self._strip(plan), self.reg_one_body)
+        strip_cols = self.tile_strip(plan.precision) if scheme == TILE else self._strip(plan)
+        self.spec = make_spec(plan, scheme, strip_cols, self.reg_one_body)
         self.k = kernels.build(self.spec)
         self.prm = make_params(plan)
         self.batch_budget_bytes = self._budget()
@@ -90,11 +94,16 @@ class QKernel(WarpHost):
 
     # -- set-up ---------------------------------------------------------------
     def _strip(self, plan: QPlan) -> int:
-        """Columns per strip of ROWS and TILE: ``rows_strip_calls`` Philox blocks."""
+        """Columns per strip of ROWS: ``rows_strip_calls`` Philox blocks."""
         return self.rows_strip_calls * (4 if plan.precision == "float32" else 2)
 
+    @classmethod
+    def tile_strip(cls, precision: str) -> int:
+        """Columns per strip of TILE: ``rows_strip_calls`` Philox blocks, at most ``tile_strip_max_columns``."""
+        return min(cls.rows_strip_calls * (4 if precision == "float32" else 2), cls.tile_strip_max_columns)
+
     def _tile(self, plan: QPlan):
-        return tile.geometry(plan.precision, plan.width, plan.legs, plan.response, self._strip(plan))
+        return tile.geometry(plan.precision, plan.width, plan.legs, plan.response, self.tile_strip(plan.precision))
 
     def _scheme(self, plan: QPlan) -> str:
         forced = os.environ.get("GRAINSTRESS_WARP_SCHEME", "")
@@ -103,8 +112,8 @@ class QKernel(WarpHost):
                 raise ValueError(f"GRAINSTRESS_WARP_SCHEME: must be one of sweep, reg, rows, tile, got {forced!r}")
             if forced == TILE and (_emitter_features(plan) or not self._tile(plan)):
                 raise ValueError(f"GRAINSTRESS_WARP_SCHEME = 'tile': this plan has no tile geometry (needs "
-                                 f"width % {self._strip(plan)} == 0, no walls/pile/bias and a window that "
-                                 f"fits in registers)")
+                                 f"width % {self.tile_strip(plan.precision)} == 0, no walls/pile/bias and a "
+                                 f"window that fits in registers)")
             if forced == REG and _emitter_features(plan):
                 raise ValueError(f"GRAINSTRESS_WARP_SCHEME = 'reg': the REG scheme does not implement "
                                  f"{', '.join(_emitter_features(plan))}; use 'sweep' or 'rows'")

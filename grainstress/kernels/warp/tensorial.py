@@ -16,8 +16,8 @@ Schemes, chosen by width, precision and response alone (so a plan always runs th
 whatever the batch):
 
 * ``REG`` (narrow silos whose row fits in registers, :func:`.tensorial_register.fits`:
-  W·2 components·channels values in :data:`.tensorial_register.MAX_REGISTERS` = 64 32-bit
-  registers, i.e. float32 W <= 32, or W <= 16 with a response, float64 half that; on CPU
+  W·2 components·channels values in :data:`.tensorial_register.MAX_REGISTERS` = 128 32-bit
+  registers, i.e. float32 W <= 64, or W <= 32 with a response, float64 half that; on CPU
   and CUDA alike):
   ``SWEEP`` with the row kept in local vectors indexed by compile-time constants,
   loaded from and stored to the ``SWEEP`` buffers once per chunk of rows

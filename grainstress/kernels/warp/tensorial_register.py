@@ -27,15 +27,15 @@ twice: it is written back to the state buffer after each row (the only
 per-row memory traffic of REG) and ``peak_store`` reads it there.
 
 Fits (:func:`fits`): the W·2 components·channels state values, in 32-bit
-registers (a float64 value takes two), at most :data:`MAX_REGISTERS` = 64 for
-the automatic choice: float32 W <= 32 without a response (W <= 16 with one),
-float64 W <= 16 (8).  The thread also holds the legs ring (4 x 6 values), the
-Philox words and the observer sums.  The bound follows the q-model's
-measurement (:mod:`.register`: 64 registers of row state was still faster
-than ``SWEEP`` on an H100, 128 was slower); the tensorial REG is not yet
-measured on a GPU.  ``GRAINSTRESS_WARP_SCHEME = reg`` forces it up to
-:data:`FORCED_MAX_REGISTERS` (compile time grows with W; registers may
-spill), so that a benchmark can time it beyond the automatic bound.
+registers (a float64 value takes two), at most :data:`MAX_REGISTERS` = 128 for
+the automatic choice: float32 W <= 64 without a response (W <= 32 with one),
+float64 W <= 32 (16).  The thread also holds the legs ring (4 x 6 values), the
+Philox words and the observer sums.  The bound is measured (H100, fourth
+session, benchmarks/RESULTS.md): float64 W = 32, 128 words of row state, ran
+REG at 234 G site-updates/s against SWEEP's 62 (``python -m benchmarks kernels``,
+narrow32); float32 W = 32 at 287 against 110.  ``GRAINSTRESS_WARP_SCHEME = reg``
+forces it up to :data:`FORCED_MAX_REGISTERS` (compile time grows with W;
+registers may spill), so that a benchmark can time it beyond the automatic bound.
 """
 
 from functools import lru_cache
@@ -49,7 +49,7 @@ from .tensorial_spec import PARAMS, TSpec
 
 # 32-bit registers of row state (of a thread's 255) up to which narrow silos run REG by default,
 # and up to which GRAINSTRESS_WARP_SCHEME = reg may force it (see the module docstring)
-MAX_REGISTERS = 64
+MAX_REGISTERS = 128
 FORCED_MAX_REGISTERS = 256
 
 
