@@ -65,6 +65,9 @@ def test_response_is_two_delta_peaks_at_plus_minus_c0_t(model, c0):
     np.testing.assert_array_equal(ds.peak_x_mean.values[:, 1], np.arange(H))
     np.testing.assert_array_equal(ds.peak_x_mean.values[:, 0], -np.arange(H))
     np.testing.assert_array_equal(ds.peak_width.values, 0.0)
+    # and a zero width has a zero error bar, not 0/0 (on CUDA Taichi gave NaN here before
+    # results.py wrote the error bar as sqrt(w² + δs) - w)
+    np.testing.assert_array_equal(ds.peak_width_sem.values, 0.0)
     np.testing.assert_allclose(ds.cone_speed.values[1:], c0, rtol=1e-15)
 
 
