@@ -4,7 +4,10 @@ Every row is the q-model benchmark scene (:func:`benchmarks.shapes.bench_scene`:
 periodic, histogram at the bottom depth only) with one change, timed through ``kernel.run_batch``
 as in ``python -m benchmarks kernels`` (warm-up batch, best of ``--repeat``).  The cost is the
 ratio of wall times against the base row of the same run, so that only effects compiled in are
-paid for (a base-like ratio means the effect is free).  The sandpile is not a row: its base must
+paid for (a base-like ratio means the effect is free).  For the Warp kernels one more batch then
+runs with ``phase_times`` on (a device synchronisation after each phase) and the row reports where
+its time went: the row kernels, the per-row reductions, the per-depth reductions, the download of
+the granule summaries to the host and their assembly (``phases`` in effects.json, ms).  The sandpile is not a row: its base must
 fit in the silo (width >= 2·height at 45°), so it cannot share the narrow shape.
 """
 from __future__ import annotations
@@ -50,7 +53,19 @@ def _scene(silos, cols, rows, precision, backend, device, changes):
 
 def _time(scene, silos, repeat):
     best, kernel = time_kernel(scene, silos, repeat)
-    return best, getattr(getattr(kernel, "spec", None), "scheme", "")
+    return best, getattr(getattr(kernel, "spec", None), "scheme", ""), _phases(kernel, silos)
+
+
+def _phases(kernel, silos):
+    """{phase: ms} of one more batch with the kernel's ``phase_times`` on (Warp QKernel only), else {}."""
+    if not hasattr(kernel, "phase_times") or not hasattr(kernel, "_phase"):
+        return {}
+    kernel.phase_times = {}
+    try:
+        kernel.run_batch(0, silos)
+        return {k: round(v * 1e3, 3) for k, v in kernel.phase_times.items()}
+    finally:
+        kernel.phase_times = None
 
 
 def run_effects(args):
@@ -62,21 +77,24 @@ def run_effects(args):
     for name, changes in EFFECTS.items():
         sc = _scene(silos, cols, rows, args.precision, args.backend, device, changes)
         backend, dev = resolve(sc)
-        sec, scheme = _time(sc, silos, args.repeat)
+        sec, scheme, phases = _time(sc, silos, args.repeat)
         base = base or sec
         r = {"effect": name, "backend": backend, "device": dev, "scheme": scheme, "seconds": sec,
-             "site_updates_per_s": silos * cols * rows / sec, "cost": sec / base}
+             "site_updates_per_s": silos * cols * rows / sec, "cost": sec / base, "phases": phases}
         out_rows.append(r)
-        print(f"{name:34s} {backend}/{dev} {scheme:6s} {r['site_updates_per_s'] / 1e9:8.3f} G/s  x{r['cost']:.2f}",
-              flush=True)
+        split = "  [" + ", ".join(f"{k} {v:.1f}" for k, v in phases.items()) + " ms]" if phases else ""
+        print(f"{name:34s} {backend}/{dev} {scheme:6s} {r['site_updates_per_s'] / 1e9:8.3f} G/s  x{r['cost']:.2f}"
+              + split, flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     meta = {"shape": [silos, cols, rows], "precision": args.precision, "host": platform.node(),
             "time": time.strftime("%Y-%m-%d %H:%M:%S")}
     (out / "effects.json").write_text(json.dumps({"meta": meta, "rows": out_rows}, indent=1))
     lines = [f"# What each effect costs ({silos} × {cols} × {rows}, {args.precision})", "",
-             "| effect | backend | scheme | G site-updates/s | wall time / base |", "| --- | --- | --- | --- | --- |"]
+             "| effect | backend | scheme | G site-updates/s | wall time / base | phases (ms, one more batch) |",
+             "| --- | --- | --- | --- | --- | --- |"]
     lines += [f"| {r['effect']} | {r['backend']} ({r['device']}) | {r['scheme']} | "
-              f"{r['site_updates_per_s'] / 1e9:.3f} | {r['cost']:.2f} |" for r in out_rows]
+              f"{r['site_updates_per_s'] / 1e9:.3f} | {r['cost']:.2f} | "
+              f"{', '.join(f'{k} {v:.1f}' for k, v in r['phases'].items())} |" for r in out_rows]
     (out / "effects.md").write_text("\n".join(lines) + "\n")
     print((out / "effects.md").read_text())

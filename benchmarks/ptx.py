@@ -11,6 +11,8 @@ local memory and code size show up here already: that is how the REG observer ch
     python -m benchmarks.ptx --scheme reg --width 32 --precision float32
     python -m benchmarks.ptx --scheme reg --width 32 --one-body
     python -m benchmarks.ptx --model tensorial --width 32
+    python -m benchmarks.ptx --effect "profile at every depth"     # a row of benchmarks/effects.py
+    python -m benchmarks.ptx --reduce                              # the granule reductions (kernels/warp/reduce.py)
 """
 from __future__ import annotations
 
@@ -30,6 +32,8 @@ def main(argv=None):
     ap.add_argument("--one-body", action="store_true", help="REG with one row body (QKernel.reg_one_body)")
     ap.add_argument("--arch", type=int, default=90)
     ap.add_argument("--blocks", type=int, default=4, help="largest straight-line blocks to list per kernel")
+    ap.add_argument("--effect", default="", help="the benchmark scene with this effect (benchmarks/effects.py EFFECTS)")
+    ap.add_argument("--reduce", action="store_true", help="the granule reduction kernels instead of a scene's")
     a = ap.parse_args(argv)
     if a.scheme:
         os.environ["GRAINSTRESS_WARP_SCHEME"] = a.scheme
@@ -44,16 +48,26 @@ def main(argv=None):
     from .shapes import bench_scene, tensorial_scene
 
     QKernel.reg_one_body = a.one_body
-    if a.model == "q":
-        sc = bench_scene(64, a.width, 64, a.precision, "warp", "cpu", q=a.q, rng=a.rng)
+    if a.reduce:
+        from grainstress.kernels.warp import reduce
+        module = reduce.__name__
     else:
-        sc = tensorial_scene(64, a.width, 64, a.precision, "warp", "cpu")
-    kernel = make_kernel(sc)
-    print(f"spec: {kernel.spec}")
-    for name, (ops, blocks) in module_ptx(kernel.k.module, a.arch).items():
+        if a.effect:
+            from .effects import EFFECTS, _scene
+            sc = _scene(64, a.width, 64, a.precision, "warp", "cpu", EFFECTS[a.effect])
+        elif a.model == "q":
+            sc = bench_scene(64, a.width, 64, a.precision, "warp", "cpu", q=a.q, rng=a.rng)
+        else:
+            sc = tensorial_scene(64, a.width, 64, a.precision, "warp", "cpu")
+        kernel = make_kernel(sc)
+        module = kernel.k.module
+        print(f"spec: {kernel.spec}")
+    for name, (ops, blocks) in module_ptx(module, a.arch).items():
         mix = collections.Counter(ops)
         local = sum(v for k, v in mix.items() if ".local" in k)
-        print(f"\n{name}: {len(ops)} instructions, {len(blocks)} basic blocks, {local} local-memory accesses")
+        f64 = sum(v for k, v in mix.items() if "f64" in k)
+        print(f"\n{name}: {len(ops)} instructions, {len(blocks)} basic blocks, {local} local-memory accesses, "
+              f"{f64} float64 instructions, {sum(v for k, v in mix.items() if k.startswith('ld.global'))} global loads")
         print("  mix: " + ", ".join(f"{k} {v}" for k, v in mix.most_common(12)))
         for label, b in sorted(blocks, key=lambda x: -len(x[1]))[:a.blocks]:
             c = collections.Counter(b)

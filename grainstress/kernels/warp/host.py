@@ -35,6 +35,9 @@ class WarpHost:
     stats_budget_bytes = 16 << 20   # per-chunk partial sums (at least; see _rows_per_chunk)
     max_rows_per_chunk = None       # tests lower it to exercise chunking
     state = "w"                     # key of the state buffer (``corr`` reads its loaded channel)
+    # set to a dict to time the phases of run_batch (benchmarks/effects.py --phases): each phase ends with a
+    # device synchronisation, so the times are the device's, at the cost of the overlap between phases
+    phase_times = None
     profile_slots = (("prof", "S1", "S2", "nominal"),)   # output, shifted-sum slots, shift constant
     outflow_slots = (("out", ("LL", "LR")),)             # output, (left, right) slots
     hist_slots = (("hu", 0, "ones"),)                    # output, first hub slot, shift constant
@@ -120,6 +123,19 @@ class WarpHost:
         self._bufs = b
         return b
 
+    def _phase(self, name: str = ""):
+        """With ``phase_times`` a dict: synchronise, add the seconds since the last mark to phase ``name``
+        (no name: start the clock)."""
+        if self.phase_times is None:
+            return
+        import time
+
+        wp.synchronize_device(self.wp_device)
+        now = time.perf_counter()
+        if name:
+            self.phase_times[name] = self.phase_times.get(name, 0.0) + now - self._phase_t
+        self._phase_t = now
+
     def _start(self, r0: int, r1: int):
         """``(b, fbuf, nf)``: the buffers of batch [r0, r1) with their counters zeroed, and its fields."""
         b = self._buffers(r1 - r0)
@@ -193,21 +209,23 @@ class WarpHost:
         if not sl["n_row"]:
             return
         rows = self._fold(b["rows"], n)
+        assert rows.shape[3] == 1   # folded to one strip (reduce.twopass4x2 reads strip 0 only)
         first = 0 if top else t + 1
         if s.profile:
             for key, s1, s2, shift in self.profile_slots:
-                wp.launch(reduce.shifted, dim=(G, n), device=dev,
+                wp.launch(reduce.shifted, dim=(n, G), device=dev,
                           inputs=[rows, sl[s1], sl[s2], c[shift], first, W, B, b[key][0], b[key][1], 0])
         if s.response:
-            for key, sq in (("cen", 0), ("cen2", 1)):
-                wp.launch(reduce.twopass4, dim=(G, n), device=dev,
-                          inputs=[rows, sl["CX"], sq, first, B, b[key][0], b[key][1], 0])
+            # the centroid and its square from one read of the CX sums (twopass4x2: twopass4's bits)
+            wp.launch(reduce.twopass4x2, dim=(n, G), device=dev,
+                      inputs=[rows, sl["CX"], 0, sl["CX"], 1, first, B, b["cen"][0], b["cen"][1], 0,
+                              b["cen2"][0], b["cen2"][1], 0])
         self._row_extras(b, first, n)
         if s.outflow and not top:
-            for key, slots in self.outflow_slots:
-                for side, slot in enumerate(slots):
-                    wp.launch(reduce.twopass4, dim=(G, n), device=dev,
-                              inputs=[rows, sl[slot], 0, t, B, b[key][0], b[key][1], side])
+            for key, (left, right) in self.outflow_slots:
+                wp.launch(reduce.twopass4x2, dim=(n, G), device=dev,
+                          inputs=[rows, sl[left], 0, sl[right], 0, t, B, b[key][0], b[key][1], 0,
+                                  b[key][0], b[key][1], 1])
 
     def _row_extras(self, b, first: int, n: int):
         """A subclass's own granule moments of the chunk's rows (none here)."""
@@ -227,7 +245,7 @@ class WarpHost:
         G, B, nhd, c = b["G"], b["B"], len(self.hist_rows), self._const
         hub = self._fold(b["hub"], nhd)
         for key, a, shift in self.hist_slots:
-            wp.launch(reduce.shifted, dim=(G, nhd), device=self.wp_device,
+            wp.launch(reduce.shifted, dim=(nhd, G), device=self.wp_device,
                       inputs=[hub, a, a + 1, c[shift], 0, self.plan.width, B, b[key][0], b[key][1], 0])
 
     def _reduce_depths(self, b, keys):
@@ -238,18 +256,43 @@ class WarpHost:
         for key in keys:
             buf, depths, cols = of[key]
             if depths:
-                wp.launch(reduce.twopass3, dim=(b["G"], len(depths), cols), device=self.wp_device,
+                wp.launch(reduce.twopass3, dim=(len(depths), cols, b["G"]), device=self.wp_device,
                           inputs=[b[buf], b["B"], b[key][0], b[key][1]])
 
     # -- the batch's result ------------------------------------------------------------
     def _download(self, b):
         """``(host, counts, calls)``: one host copy per output array (device buffers are reused by the next
         batch), the histogram counts and the batch's Philox calls (added to ``rng_calls``)."""
-        host = {key: (b[key][0].numpy().copy(), b[key][1].numpy().copy()) for key in b["outputs"]}
-        counts = b["counts"].numpy().copy() if self.spec.hist else None
+        arrays = {(key, i): b[key][i] for key in b["outputs"] for i in (0, 1)}
+        if self.spec.hist:
+            arrays["counts"] = b["counts"]
+        got = self._to_host(b, arrays)
+        host = {key: (got[key, 0], got[key, 1]) for key in b["outputs"]}
+        counts = got["counts"] if self.spec.hist else None
         calls = int(b["ncalls"].numpy().sum())
         self.rng_calls += calls
         return host, counts, calls
+
+    def _to_host(self, b, arrays: dict) -> dict:
+        """{name: a NumPy copy of device array} that later batches do not overwrite.
+
+        On the CPU device ``numpy()`` is a view of the buffer, hence one copy.  On CUDA ``numpy()``
+        would allocate pageable host memory, copy into it through the driver's staging buffer, and
+        the copy after it would allocate and fill a second time: the per-row outputs are
+        2 · granules · rows float64 per observable (128 MiB for the profile of 262144 x 1024), so
+        that was two fresh 128 MiB allocations (page faults) per batch.  Instead each array is
+        copied into a pinned host buffer kept with the batch buffers (DMA at the link's speed,
+        no page faults after the first batch), then once into fresh memory.
+        """
+        if not self.wp_device.is_cuda:
+            return {name: a.numpy().copy() for name, a in arrays.items()}
+        pin = b.setdefault("pinned", {})
+        for name, a in arrays.items():
+            if name not in pin:
+                pin[name] = wp.empty(a.shape, dtype=a.dtype, device="cpu", pinned=True)
+            wp.copy(pin[name], a)
+        wp.synchronize_device(self.wp_device)   # copies into pinned memory may be asynchronous
+        return {name: np.array(pin[name].numpy()) for name in arrays}
 
     @staticmethod
     def _adder(host, B: int, G: int, table: dict):

@@ -165,6 +165,7 @@ class QKernel(WarpHost):
     # -- one batch --------------------------------------------------------------
     def run_batch(self, r0: int, r1: int) -> BatchResult:
         s, k, c, dev = self.spec, self.k, self._const, self.wp_device
+        self._phase()
         b, fbuf, nf = self._start(r0, r1)
         B, S = b["B"], s.nstrips
         common = [c["nominal"], c["xshift"], c["hist_idx"], c["resp_idx"], nf, b["rows"][0], b["hub"][0],
@@ -185,9 +186,11 @@ class QKernel(WarpHost):
                           device=dev, block_dim=self.sweep_block_dim)
             else:
                 self._replay(emit, t, t1)
+            self._phase("rows")
             self._reduce_rows(b, t, t1 - t)
             self._corr(b, t1)
             self._press(b, t1)
+            self._phase("row reductions")
         return self._collect(b, r0, r1, fbuf, nf)
 
     def _tiles(self, b, r0: int, t: int, t1: int, common):
@@ -215,7 +218,9 @@ class QKernel(WarpHost):
         if s.hist:
             self._reduce_hist(b)
         self._reduce_depths(b, ("resp", "corr", "pres"))
+        self._phase("depth reductions")
         host, counts, calls = self._download(b)
+        self._phase("download")
         table = {}   # key -> Moments / counts with a leading granule axis
         add = self._adder(host, B, G, table)
         if p.profile:
@@ -236,7 +241,9 @@ class QKernel(WarpHost):
             add("pressure", "pres", 1)
         if s.hist:
             table["hist_counts"] = counts
-        return self._result(b, r0, r1, table, fbuf, nf, calls)
+        out = self._result(b, r0, r1, table, fbuf, nf, calls)
+        self._phase("assembly")
+        return out
 
 
 def _emitter_features(plan: QPlan) -> list[str]:

@@ -205,7 +205,7 @@ class TKernel(WarpHost):
     def _row_extras(self, b, first: int, n: int):
         """The response peaks (m, X, V of each half, their separation) of the chunk's rows."""
         if self.spec.response:
-            wp.launch(tr.peaks, dim=(b["G"], n), device=self.wp_device,
+            wp.launch(tr.peaks, dim=(n, b["G"]), device=self.wp_device,
                       inputs=[b["pk"], first, b["B"], *b["pm"], *b["px"], *b["pv"], *b["ps"]])
 
     def _collect(self, b, r0: int, r1: int, fbuf, nf: int) -> BatchResult:
@@ -213,7 +213,7 @@ class TKernel(WarpHost):
         B, G, W, L = b["B"], b["G"], p.width, p.corr_max_lag
         if s.hist:
             self._reduce_hist(b)
-            wp.launch(tr.fractions, dim=(G, len(self.hist_rows), p.hist_bins + 2), device=self.wp_device,
+            wp.launch(tr.fractions, dim=(len(self.hist_rows), p.hist_bins + 2, G), device=self.wp_device,
                       inputs=[b["sxz"], B, float(W), b["hx"][0], b["hx"][1]])
         self._reduce_depths(b, ("resp", "resps", "pres", "corr"))
         host, counts, calls = self._download(b)

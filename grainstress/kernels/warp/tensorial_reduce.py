@@ -29,8 +29,9 @@ def peak_value(P: F3, t: int, a: int, b: int):
 def peaks(P: F3, t_off: int, nb: int, pm: F3, pm2: F3, px: F3, px2: F3, pv: F3, pv2: F3,
           ps: F3, ps2: F3):
     """Granule moments of (m_h, X_h, V_h) per half and of X_+ - X_- (``TensorObservers._peaks``),
-    two-pass over the realisations of each granule; P: (rows, 6, batch) from ``peak_row``."""
-    gi, t = wp.tid()
+    two-pass over the realisations of each granule; P: (rows, 6, batch) from ``peak_row``.  Launch dim
+    (rows, granules): the granule index varies fastest, so a warp's loads are 256 B apart (see :mod:`.reduce`)."""
+    t, gi = wp.tid()
     b0 = gi * GRANULE
     b1 = wp.min(nb, b0 + GRANULE)
     n = wp.float64(b1 - b0)
@@ -61,8 +62,9 @@ def peaks(P: F3, t_off: int, nb: int, pm: F3, pm2: F3, px: F3, px2: F3, pv: F3, 
 
 @wp.kernel
 def fractions(C: wp.array3d(dtype=wp.int32), nb: int, width: wp.float64, mean: F3, m2: F3):
-    """Granule moments over realisations of the per-realisation bin fractions count/W (``hist_sxz``)."""
-    gi, i, k = wp.tid()
+    """Granule moments over realisations of the per-realisation bin fractions count/W (``hist_sxz``).
+    Launch dim (depths, bins + 2, granules), the granule index fastest (see :mod:`.reduce`)."""
+    i, k, gi = wp.tid()
     b0 = gi * GRANULE
     b1 = wp.min(nb, b0 + GRANULE)
     tot = wp.float64(0.0)
