@@ -9,6 +9,12 @@ width (the size of the unrolled row), the precision, the model.  Differences bet
 place the time: RNG = t(philox) - t(fixed), launch and batch overhead = plain - marginal.
 
 Writes probe.json and probe.md in DIR.
+
+``--reductions``: instead, the per-row granule reductions and the download alone, at the effect table's
+shape (262144 realisations, 1024 rows, 16 rows per chunk: the profile's chunks), on synthetic sums,
+against the layout before (row index fastest, kernels copied here as they were), and the download of
+the profile's two (granules, rows, 1) float64 outputs by ``numpy().copy()`` against the pinned path
+(``WarpHost._to_host``).  Writes reductions.json in DIR.
 """
 from __future__ import annotations
 
@@ -71,6 +77,110 @@ def _time(model, silos, cols, rows, prec, scheme, rng, q, block, repeat, device)
     return best
 
 
+def _old_reductions():
+    """The per-granule kernels of kernels/warp/reduce.py before the layout change: launch dim (granules, rows)."""
+    import warp as wp
+
+    from grainstress.kernels.warp.reduce import F1, F3, F4, GRANULE, _total
+
+    def shifted_old(X, a1, a2, shift, t_off, sites, nb, mean, m2, col):
+        gi, t = wp.tid()
+        b0 = gi * GRANULE
+        b1 = wp.min(nb, b0 + GRANULE)
+        s1 = wp.float64(0.0)
+        s2 = wp.float64(0.0)
+        for b in range(b0, b1):
+            for s in range(X.shape[3]):
+                s1 = s1 + X[t, a1, b, s]
+                s2 = s2 + X[t, a2, b, s]
+        n = wp.float64((b1 - b0) * sites)
+        mean[gi, t + t_off, col] = shift[t + t_off] + s1 / n
+        m2[gi, t + t_off, col] = wp.max(s2 - s1 * s1 / n, wp.float64(0.0))
+
+    def twopass4_old(X, a, square, t_off, nb, mean, m2, col):
+        gi, t = wp.tid()
+        b0 = gi * GRANULE
+        b1 = wp.min(nb, b0 + GRANULE)
+        tot = wp.float64(0.0)
+        for b in range(b0, b1):
+            tot = tot + _total(X, t, a, b, square)
+        mu = tot / wp.float64(b1 - b0)
+        ss = wp.float64(0.0)
+        for b in range(b0, b1):
+            d = _total(X, t, a, b, square) - mu
+            ss = ss + d * d
+        mean[gi, t + t_off, col] = mu
+        m2[gi, t + t_off, col] = ss
+
+    # this file has `from __future__ import annotations` (string annotations Warp would look up in the
+    # module's globals): the argument types are set as objects instead
+    shifted_old.__annotations__ = dict(X=F4, a1=int, a2=int, shift=F1, t_off=int, sites=int, nb=int, mean=F3, m2=F3,
+                                       col=int)
+    twopass4_old.__annotations__ = dict(X=F4, a=int, square=int, t_off=int, nb=int, mean=F3, m2=F3, col=int)
+    name = "benchmarks_probe_old_reduce"
+    wp.set_module_options({"fuse_fp": False, "enable_backward": False}, module=name)
+    return (wp.kernel(shifted_old, module=name, enable_backward=False),
+            wp.kernel(twopass4_old, module=name, enable_backward=False))
+
+
+def reductions(out: Path, device: str, silos: int, height: int = 1024, rc: int = 16, repeat: int = 3):
+    """Time the per-batch reduction launches (height // rc chunks of rc rows) and the download, old and new."""
+    import time
+
+    import numpy as np
+    import warp as wp
+
+    from grainstress.kernels.warp import reduce
+    from grainstress.kernels.warp.host import WarpHost
+    from grainstress.observables.granules import n_granules
+
+    shifted_old, twopass4_old = _old_reductions()
+    dev = wp.get_device(device)
+    G, chunks = n_granules(silos), height // rc
+    X = wp.array(np.random.default_rng(1).random((rc, 2, silos, 1)), dtype=wp.float64, device=dev)
+    shift = wp.zeros(height, dtype=wp.float64, device=dev)
+    outs = [wp.zeros((G, height, 2), dtype=wp.float64, device=dev) for _ in range(4)]
+    cases = {
+        "profile: shifted, old layout": lambda c: wp.launch(shifted_old, dim=(G, rc), device=dev,
+            inputs=[X, 0, 1, shift, c * rc, 32, silos, outs[0], outs[1], 0]),
+        "profile: shifted, new layout": lambda c: wp.launch(reduce.shifted, dim=(rc, G), device=dev,
+            inputs=[X, 0, 1, shift, c * rc, 32, silos, outs[0], outs[1], 0]),
+        "centroid: 2 x twopass4, old layout": lambda c: [wp.launch(twopass4_old, dim=(G, rc), device=dev,
+            inputs=[X, 0, sq, c * rc, silos, outs[2 * sq], outs[2 * sq + 1], 0]) for sq in (0, 1)],
+        "centroid: twopass4x2, new layout": lambda c: wp.launch(reduce.twopass4x2, dim=(rc, G), device=dev,
+            inputs=[X, 0, 0, 0, 1, c * rc, silos, outs[0], outs[1], 0, outs[2], outs[3], 0]),
+    }
+    res = {}
+    for name, run in cases.items():
+        run(0)
+        best = float("inf")
+        for _ in range(repeat):
+            wp.synchronize_device(dev)
+            t0 = time.perf_counter()
+            for c in range(chunks):
+                run(c)
+            wp.synchronize_device(dev)
+            best = min(best, time.perf_counter() - t0)
+        res[name] = best * 1e3
+    prof = [wp.zeros((G, height, 1), dtype=wp.float64, device=dev) for _ in range(2)]
+    types_ns = type("H", (), {"wp_device": dev})()   # what WarpHost._to_host reads of its kernel
+    b = {}
+    for name, fetch in {"download: numpy().copy()": lambda: [a.numpy().copy() for a in prof],
+                        "download: pinned (WarpHost._to_host)":
+                            lambda: WarpHost._to_host(types_ns, b, {i: a for i, a in enumerate(prof)})}.items():
+        fetch()
+        best = float("inf")
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            fetch()
+            best = min(best, time.perf_counter() - t0)
+        res[name] = best * 1e3
+    for name, ms in res.items():
+        print(f"{name:40s} {ms:9.2f} ms per batch ({silos} x {height} rows, {chunks} chunks)", flush=True)
+    (out / "reductions.json").write_text(json.dumps({"device": dev.name, "silos": silos, "rows": height,
+                                                     "rows_per_chunk": rc, "ms": res}, indent=1))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m benchmarks.probe")
     ap.add_argument("--out", required=True)
@@ -79,6 +189,7 @@ def main(argv=None):
     ap.add_argument("--cases", default=None, help="comma-separated case names (default: all)")
     ap.add_argument("--device", default="cuda", help="cuda, or cpu with --shrink to check the script")
     ap.add_argument("--shrink", type=int, default=1, help="divide every case's silos by this")
+    ap.add_argument("--reductions", action="store_true", help="time the granule reductions and the download only")
     a = ap.parse_args(argv)
     h1, h2 = (int(x) for x in a.rows.split(","))
     pick = None if a.cases is None else set(a.cases.split(","))
@@ -88,6 +199,8 @@ def main(argv=None):
     wp.init()
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
+    if a.reductions:
+        return reductions(out, a.device, max(32, 262144 // a.shrink), repeat=a.repeat)
     dev = wp.get_device(a.device).name
     rows = []
     for name, model, silos, cols, prec, scheme, rng, q, block in CASES:
