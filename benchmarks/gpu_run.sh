@@ -87,13 +87,22 @@ tensorial reg f64 W32,tensorial sweep f64 W32,tensorial reg f32 W64,tensorial sw
     tests/kernels/test_warp_tensorial_equivalence.py tests/kernels/test_taichi_tensorial_equivalence.py \
     -k "not cpu_layout" 2>&1 | tail -15 | tee "$OUT/tests_tensorial.txt"
   ;;
-final4)  # fourth session, last call: the q-model medium/wide shapes with TILE's 32-column float32 strips and
-  # the peers, the tensorial narrow shapes under the raised register bound, the runner after its file fix
-  bench 200 kernels_mw --shapes medium,wide --models q --backends numpy,warp,peers --schemes philox4x32-7
-  bench 120 tensorial --shapes narrow32,narrow --models tensorial --backends warp --schemes sweep
-  timeout 90 python3 -m benchmarks runner --gpu --backend warp --columns 32 --rows 256 --realisations 1048576 \
+final4)  # fourth session, last call (8 files): the per-row reductions/download and the effect table after their
+  # fix, the q-model medium/wide shapes with TILE's 32-column float32 strips and the peers, the tensorial
+  # narrow shapes under the raised register bound, the runner after its file fix
+  timeout 40 python3 -m benchmarks.probe --reductions --device cuda --out "$OUT" 2>&1 | tail -8
+  timeout 90 python3 -m benchmarks effects --backend warp --device cuda --silos 262144 --columns 32 --rows 1024 \
+    --repeat 2 --out /tmp/effects 2>&1 | tail -16 && cp /tmp/effects/effects.md "$OUT/effects.md"
+  tests 60 tests/kernels/test_warp_equivalence.py tests/kernels/test_warp_reduce_layout.py \
+    -k "open_N3 or tile_f64 or host_copies or granule_index" | tee "$OUT/cuda_tests.txt"
+  timeout 100 python3 -m benchmarks kernels --size gpu --repeat 3 --devices cuda --max-slow-sites 5e7 \
+    --shapes medium,wide --models q --backends numpy,warp,peers --schemes philox4x32-7 --out /tmp/kmw 2>&1 \
+    | grep "G/s"; cp /tmp/kmw/kernels.md "$OUT/kernels_mw.md"
+  timeout 60 python3 -m benchmarks kernels --size gpu --repeat 3 --devices cuda --models tensorial \
+    --shapes narrow32,narrow --backends warp --schemes sweep --out /tmp/kt 2>&1 | grep "G/s"; cp /tmp/kt/kernels.md "$OUT/tensorial.md"
+  timeout 40 python3 -m benchmarks runner --gpu --backend warp --columns 32 --rows 256 --realisations 1048576 \
     --batch 262144 --workers 1 --precision float32 --out /tmp/runner 2>&1 | tail -8
-  cp /tmp/runner/runner.md "$OUT/runner.md"    # 8 files in all (the tool's limit)
+  cp /tmp/runner/runner.md "$OUT/runner.md"
   ;;
 probe2)  # the probe's main cases only, nothing else (a short call: lent machines were taken back mid-call)
   timeout 300 python3 -m benchmarks.probe --out "$OUT" --cases "reg f32,reg f32 block 128,reg f32 philox-7,\
