@@ -3,26 +3,86 @@
 Every dimension is an HDF5 dimension scale holding its coordinate values;
 every variable of :func:`grainstress.results.to_dataset` is a dataset with
 those scales attached.  The resolved scene is the string dataset
-``scene_toml``; provenance is in the root attributes.  No pickled objects:
-only numbers and strings.
+``scene_toml``; provenance is in the root attributes; the merge tree that
+``--resume`` continues from is the group ``merge_tree``.  No pickled
+objects: only numbers and strings.
 
-Each write goes to ``PATH.partial`` and is then renamed over ``PATH``
-(atomic on POSIX), so a run killed at any moment leaves either the previous
-complete file or the new one, never a torn one.
+Crash safety.  Every write goes to ``PATH.partial``, which is then renamed
+over ``PATH`` (atomic on POSIX), so a run killed at any moment leaves either
+the previous complete file or the new one, never a torn one; a reader that
+holds ``PATH`` open keeps the old file and neither blocks the writer nor sees
+a half-written update.  (No fsync: this protects against a killed process,
+not against losing power.)
+
+Cost per batch.  :class:`ResultsWriter` keeps the atomic rename but writes
+the constant parts (coordinates and dimension scales, variable attributes,
+scene, provenance, samples and fields) only in a *full* write: the first one
+of a run, the final one, and any whose layout differs from the previous one
+(a sample or field arrives, the merge tree needs more rows than the file
+has).  Every other batch copies the previous file to ``PATH.partial`` (an
+in-kernel copy), overwrites in place the datasets that change (the moments,
+counts and derived variables, and the merge-tree rows from the first node
+that changed), updates the numeric attributes and renames.  Measured inside
+runs on a 2-core machine (64 x 256 silo, batches of 256):
+
+* benchmark scene (one histogram depth; 9 variables, 20 kB): a full rewrite
+  per batch took 7.7-8.9 ms; an update takes 2.4-4.0 ms: 0.8 ms building the
+  xarray Dataset (``Results.dataset``), 0.2 ms comparing layouts, 0.14 ms
+  copying, 1.0 ms for the 14 in-place writes, 0.3 ms renaming, the rest
+  opening and closing the file;
+* with profile, two histogram depths, response, samples and correlation (41
+  variables, 124-336 kB): 26.5 ms against 6.7 ms.  The full rewrite's cost
+  was mostly HDF5 object creation, about 60 us a dataset plus 50 us an
+  attribute and 40 us a dimension scale: some 200 datasets, 170 of them the
+  former one-group-per-node merge tree, whose size also grew with the number
+  of tree nodes.
+
+Updating ``PATH`` itself in place (no copy, no rename) measured only 0.5 ms
+cheaper, and would leave a torn file whenever the writer is killed
+mid-update (needing two copies of the state and a commit marker to get back
+the previous batch) and fail whenever a reader holds the file (xarray keeps
+files open; HDF5 locks them): the copy keeps the guarantees above for that
+0.5 ms.
+
+Datasets updated in place are contiguous (no compression): rewriting a
+compressed chunk in place reallocates it, and the freed space would stay in
+the file, growing it with every batch.  The final write compresses large
+arrays again (``_compress``), as do full writes for write-once data.
+
+The merge tree is stored stacked: ``merge_tree/levels`` (rows,) and, for each
+observable, ``merge_tree/KEY/{n,mean,m2}`` or ``merge_tree/KEY/counts`` of
+shape (rows, *state shape); the first ``nodes`` rows (a group attribute) are
+the tree, oldest block first, and later rows are zero.  Files of the
+earlier one-group-per-node tree (``merge_tree/node_000``, ...) are still read.
 """
 from __future__ import annotations
 
 import json
+import logging
 import os
+import shutil
+from dataclasses import dataclass
 from pathlib import Path
 
 import h5py
 import numpy as np
 
 from ..observables.layout import LAYOUT_VERSION, MOMENT_DIMS
-from ..observables.moments import Moments
+from ..observables.moments import GRANULE, Moments
 
 FORMAT = "grainstress-results"
+TREE_ENCODING = "stacked"          # merge_tree.attrs["encoding"]; absent: one group per node (legacy)
+# variables that hold single realisations: they change only when a sample or field arrives, and
+# the sample/field indices are part of the layout, so an in-place update leaves them alone
+WRITE_ONCE = ("response_samples", "field_w", "field_g")
+# A full write gives the merge tree room for as many nodes as the run can have (the bit length of
+# its granule count) when those rows cost at most this many bytes, so that its node count, which
+# rises and falls like a binary counter, never forces another full write; a larger tree gets
+# exactly the rows it needs and grows (by a full write) when a batch needs more, at most
+# log2(granules) times in a run.
+TREE_ROOM_BYTES = 4 << 20
+
+log = logging.getLogger("grainstress")
 
 
 class ResultsFileError(RuntimeError):
@@ -30,60 +90,261 @@ class ResultsFileError(RuntimeError):
 
 
 def write(res, path: str | Path) -> None:
+    """Write ``res`` to ``path`` as one complete file (atomically, through ``PATH.partial``)."""
     path = Path(path)
-    ds = res.dataset
-    tmp = path.with_name(path.name + ".partial")
+    tmp = _partial(path)
     try:
         with h5py.File(tmp, "w") as f:
-            for name, coord in ds.coords.items():
-                d = f.create_dataset(name, data=np.asarray(coord.values))
-                d.make_scale(name)
-            for name, var in ds.data_vars.items():
-                d = f.create_dataset(name, data=np.asarray(var.values), compression=_compress(var))
-                for i, dim in enumerate(var.dims):
-                    d.dims[i].attach_scale(f[dim])
-                for k, v in var.attrs.items():
-                    d.attrs[k] = v
-            f.create_dataset("scene_toml", data=res.scene.to_toml(), dtype=h5py.string_dtype())
-            if res.tree is not None:
-                _write_tree(f.create_group("merge_tree"), res.tree)
-            for k, v in ds.attrs.items():
-                f.attrs[k] = json.dumps(v) if isinstance(v, (list, dict)) else v
-            f.attrs["format"] = FORMAT
-            f.attrs["layout_version"] = LAYOUT_VERSION
-            f.flush()
+            _write_all(f, res, _Vars(res.dataset), compress_all=True)
         os.replace(tmp, path)
-    except OSError as err:
+    except BaseException as err:
         _cleanup(tmp)
-        raise ResultsFileError(f"cannot write results to {path}: {err.strerror or err}") from None
+        if isinstance(err, OSError):
+            raise ResultsFileError(f"cannot write results to {path}: {err.strerror or err}") from None
+        raise
 
 
-def _write_tree(g, tree) -> None:
-    """The merge tree's completed blocks: exactly the state ``--resume`` continues from."""
+@dataclass
+class _Committed:
+    """What the file at ``path`` holds, as this writer last wrote it."""
+
+    layout: tuple           # see _layout: an in-place update needs the same layout
+    rows: int               # merge-tree rows in the file
+    nodes: list             # the (level, summary) tuples written, held so that identity compares safely
+    numbers: dict           # numeric root attributes written
+    stat: tuple             # (device, inode, size, mtime) of the file after the rename
+
+
+class ResultsWriter:
+    """The results file of one run, updated after every batch (see the module docstring).
+
+    ``write(res)`` returns ``"full"`` or ``"update"``; ``full_writes`` and
+    ``updates`` count them.  Any doubt about the file on disk (it was
+    replaced or touched since this writer's last write, or its layout
+    differs) gives a full write, never an update of someone else's file.
+    """
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self._tmp = _partial(self.path)
+        self._last: _Committed | None = None
+        self._scene = self._toml = None
+        self.full_writes = 0
+        self.updates = 0
+
+    def write(self, res) -> str:
+        ds = _Vars(res.dataset)
+        if res.scene is not self._scene:               # the TOML text enters the layout every batch
+            self._scene, self._toml = res.scene, res.scene.to_toml()
+        layout = _layout(res, ds, self._toml)
+        nodes = list(res.tree.nodes) if res.tree is not None else []
+        final = res.completed >= res.scene.ensemble.realisations
+        last, self._last = self._last, None      # forgotten until this write has committed
+        kind = "full"
+        try:
+            if not final and last is not None and last.layout == layout and len(nodes) <= last.rows \
+                    and last.stat is not None and _stat(self.path) == last.stat:
+                try:
+                    shutil.copyfile(self.path, self._tmp)
+                    with h5py.File(self._tmp, "r+") as f:
+                        _update(f, res, ds, nodes, last)
+                    kind = "update"
+                except (KeyError, ValueError, TypeError) as err:
+                    # the file is not laid out as this writer left it: write it whole instead
+                    log.debug("in-place update of %s failed (%s); writing it whole", self.path, err)
+            if kind == "full":
+                with h5py.File(self._tmp, "w") as f:
+                    _write_all(f, res, ds, compress_all=final, rows=_tree_capacity(res, nodes, final))
+            os.replace(self._tmp, self.path)
+        except BaseException as err:
+            _cleanup(self._tmp)
+            if isinstance(err, OSError):
+                raise ResultsFileError(f"cannot write results to {self.path}: {err.strerror or err}") from None
+            raise
+        rows = _tree_capacity(res, nodes, final) if kind == "full" else last.rows
+        self._last = _Committed(layout, rows, nodes, _numbers(ds.attrs), _stat(self.path))
+        if kind == "full":
+            self.full_writes += 1
+        else:
+            self.updates += 1
+        return kind
+
+
+class _Vars:
+    """The variables of a dataset as xarray ``Variable`` objects, taken once.
+
+    (Iterating ``Dataset.data_vars`` builds a ``DataArray`` per variable, about 60 us each:
+    a third of the update's time when done three times per batch.)
+    """
+
+    def __init__(self, ds):
+        variables = ds.variables
+        self.data = [(name, variables[name]) for name in ds.data_vars]
+        self.coords = [(name, variables[name]) for name in ds.coords]
+        self.attrs = ds.attrs
+
+
+def _partial(path: Path) -> Path:
+    return path.with_name(path.name + ".partial")
+
+
+def _stat(path: Path) -> tuple | None:
+    """Which file is at ``path`` and whether it changed: (device, inode, size, mtime); None if none is."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))
+
+
+def _numbers(attrs) -> dict:
+    return {k: v for k, v in attrs.items() if _is_number(v)}
+
+
+def _attr_value(v):
+    return json.dumps(v) if isinstance(v, (list, dict)) else v
+
+
+def _layout(res, ds, scene_toml: str) -> tuple:
+    """Everything about the file that an in-place update leaves as it is.
+
+    Coordinates are functions of the scene and the field indices, both in
+    here; numeric root attributes enter by type only (they are updated).
+    """
+    variables = tuple((name, v.dims, v.shape, v.dtype.str, tuple((k, repr(a)) for k, a in v.attrs.items()))
+                      for name, v in ds.data)
+    coords = tuple((name, c.shape, c.dtype.str) for name, c in ds.coords)
+    attrs = tuple((k, np.asarray(v).dtype.str if _is_number(v) else repr(_attr_value(v))) for k, v in ds.attrs.items())
+    return (variables, coords, attrs, scene_toml, tuple(sorted(res.samples)), tuple(sorted(res.fields)),
+            None if res.tree is None else _tree_fields(res.tree.nodes))
+
+
+# -- writing ---------------------------------------------------------------------------------
+
+def _tree_capacity(res, nodes: list, final: bool) -> int:
+    """Merge-tree rows of a full write: the nodes, plus room to spare while the run goes on."""
+    if final or not nodes:
+        return len(nodes)
+    most = (-(-res.scene.ensemble.realisations // GRANULE)).bit_length()
+    row_bytes = sum(int(np.prod(shape)) * np.dtype(dtype).itemsize for _, _, shape, dtype in _tree_fields(nodes))
+    return max(len(nodes), most) if most * row_bytes <= TREE_ROOM_BYTES else len(nodes)
+
+
+def _write_all(f, res, ds, compress_all: bool, rows: int | None = None) -> None:
+    for name, coord in ds.coords:
+        d = f.create_dataset(name, data=np.asarray(coord.values))
+        d.make_scale(name)
+    for name, var in ds.data:
+        # in-place updates need contiguous data (see the module docstring); write-once data and
+        # a file that will not be updated again (the final one) are compressed as before
+        compression = _compress(var) if compress_all or name in WRITE_ONCE else None
+        d = f.create_dataset(name, data=np.asarray(var.values), compression=compression)
+        for i, dim in enumerate(var.dims):
+            d.dims[i].attach_scale(f[dim])
+        for k, v in var.attrs.items():
+            d.attrs[k] = v
+    f.create_dataset("scene_toml", data=res.scene.to_toml(), dtype=h5py.string_dtype())
+    if res.tree is not None:
+        _write_tree(f.create_group("merge_tree"), res.tree, rows)
+    for k, v in ds.attrs.items():
+        f.attrs[k] = _attr_value(v)
+    f.attrs["format"] = FORMAT
+    f.attrs["layout_version"] = LAYOUT_VERSION
+
+
+def _update(f, res, ds, nodes: list, last: _Committed) -> None:
+    """Overwrite, in a copy of the last file, what changes from batch to batch."""
+    fid = f.id
+    for name, var in ds.data:
+        if name not in WRITE_ONCE:
+            _overwrite(fid, name, np.asarray(var.values))
+    if res.tree is not None:
+        _update_tree(f, fid, res.tree, nodes, last)
+    for k, v in _numbers(ds.attrs).items():
+        if k not in last.numbers or v != last.numbers[k] or v != v:
+            f.attrs.modify(k, v)      # same type and shape (the layout says so): rewritten in place
+
+
+def _overwrite(fid, name: str, values: np.ndarray, start: int | None = None) -> None:
+    """Write ``values`` over dataset ``name`` (all of it, or its rows from ``start`` on)."""
+    if values.size == 0:
+        return
+    values = np.ascontiguousarray(values)
+    d = h5py.h5d.open(fid, name.encode())
+    if start is None:
+        d.write(h5py.h5s.ALL, h5py.h5s.ALL, values)
+        return
+    space = d.get_space()
+    space.select_hyperslab((start,) + (0,) * (values.ndim - 1), values.shape)
+    d.write(h5py.h5s.create_simple(values.shape), space, values)
+
+
+def _tree_fields(nodes: list) -> tuple:
+    """(key, field, row shape, dtype) of every stacked merge-tree dataset; () without nodes."""
+    if not nodes:
+        return ()
+    out = []
+    for key, v in nodes[0][1].items():
+        if isinstance(v, Moments):
+            out += [(key, "n", v.mean.shape, np.dtype(np.int64).str), (key, "mean", v.mean.shape, v.mean.dtype.str),
+                    (key, "m2", v.m2.shape, v.m2.dtype.str)]
+        else:
+            out.append((key, "counts", np.shape(v), np.asarray(v).dtype.str))
+    return tuple(out)
+
+
+def _tree_rows(nodes: list, key: str, field: str, shape: tuple, dtype: str, lo: int, hi: int) -> np.ndarray:
+    """Rows [lo, hi) of one stacked merge-tree dataset; rows past the last node are zero."""
+    rows = np.zeros((hi - lo,) + tuple(shape), dtype=np.dtype(dtype))
+    for i in range(lo, min(hi, len(nodes))):
+        v = nodes[i][1][key]
+        rows[i - lo] = (np.broadcast_to(v.n, v.mean.shape) if field == "n" else getattr(v, field)) \
+            if isinstance(v, Moments) else v
+    return rows
+
+
+def _levels(nodes: list, lo: int, hi: int) -> np.ndarray:
+    levels = np.full(hi - lo, -1, np.int64)
+    for i in range(lo, min(hi, len(nodes))):
+        levels[i - lo] = nodes[i][0]
+    return levels
+
+
+def _write_tree(g, tree, rows: int | None = None) -> None:
+    """The merge tree's completed blocks, stacked: exactly the state ``--resume`` continues from.
+
+    ``rows`` (default: the number of nodes) is the datasets' leading length; rows past the nodes are zero.
+    """
+    nodes = list(tree.nodes)
+    rows = len(nodes) if rows is None else rows
+    g.attrs["encoding"] = TREE_ENCODING
     g.attrs["granules"] = tree.count
-    for i, (level, node) in enumerate(tree.nodes):
-        ng = g.create_group(f"node_{i:03d}")
-        ng.attrs["level"] = level
-        for key, v in node.items():
-            if isinstance(v, Moments):
-                ng[f"{key}/n"] = np.broadcast_to(v.n, v.mean.shape)
-                ng[f"{key}/mean"] = v.mean
-                ng[f"{key}/m2"] = v.m2
-            else:
-                ng[f"{key}/counts"] = v
+    g.attrs["nodes"] = len(nodes)
+    g.create_dataset("levels", data=_levels(nodes, 0, rows))
+    for key, field, shape, dtype in _tree_fields(nodes):
+        g.create_dataset(f"{key}/{field}", data=_tree_rows(nodes, key, field, shape, dtype, 0, rows))
 
 
-def _read_tree(g) -> list:
-    nodes = []
-    for name in sorted(g):
-        ng = g[name]
-        node = {}
-        for key in ng:
-            d = ng[key]
-            node[key] = (Moments(d["n"][()].astype(np.int64), d["mean"][()], d["m2"][()]) if "mean" in d
-                         else d["counts"][()].astype(np.int64))
-        nodes.append((int(ng.attrs["level"]), node))
-    return nodes
+def _update_tree(f, fid, tree, nodes: list, last: _Committed) -> None:
+    # MergeTree keeps the tuple of a block it has not merged, so the rows before the first tuple
+    # that is not the one written last time are unchanged; from there on everything is rewritten,
+    # and rows that held nodes merged away since are zeroed
+    old = last.nodes
+    k = 0
+    while k < min(len(old), len(nodes)) and old[k] is nodes[k]:
+        k += 1
+    hi = max(len(old), len(nodes))
+    if hi > k:
+        _overwrite(fid, "merge_tree/levels", _levels(nodes, k, hi), start=k)
+        for key, field, shape, dtype in _tree_fields(nodes):
+            _overwrite(fid, f"merge_tree/{key}/{field}", _tree_rows(nodes, key, field, shape, dtype, k, hi), start=k)
+    g = f["merge_tree"]
+    g.attrs.modify("granules", tree.count)
+    g.attrs.modify("nodes", len(nodes))
 
 
 def _compress(var):
@@ -95,6 +356,45 @@ def _cleanup(tmp: Path) -> None:
         tmp.unlink()
     except OSError:
         pass
+
+
+# -- reading ---------------------------------------------------------------------------------
+
+def _read_tree(g) -> list:
+    if g.attrs.get("encoding") != TREE_ENCODING:
+        return _read_tree_per_node(g)
+    n = int(g.attrs["nodes"])
+    levels = g["levels"][()]
+    if not 0 <= n <= levels.shape[0] or (levels[:n] < 0).any() or (np.diff(levels[:n]) >= 0).any():
+        raise ValueError(f"merge tree levels {levels[:n].tolist()} ({n} nodes) are not a binary counter")
+    nodes = [(int(levels[i]), {}) for i in range(n)]
+    for key in g:
+        kg = g[key]
+        if not isinstance(kg, h5py.Group):
+            continue
+        if "mean" in kg:
+            cnt, mean, m2 = kg["n"][:n].astype(np.int64), kg["mean"][:n], kg["m2"][:n]
+            for i in range(n):
+                nodes[i][1][key] = Moments(cnt[i], mean[i], m2[i])
+        else:
+            counts = kg["counts"][:n].astype(np.int64)
+            for i in range(n):
+                nodes[i][1][key] = counts[i]
+    return nodes
+
+
+def _read_tree_per_node(g) -> list:
+    """The tree as written before the stacked encoding: one group per node."""
+    nodes = []
+    for name in sorted(g):
+        ng = g[name]
+        node = {}
+        for key in ng:
+            d = ng[key]
+            node[key] = (Moments(d["n"][()].astype(np.int64), d["mean"][()], d["m2"][()]) if "mean" in d
+                         else d["counts"][()].astype(np.int64))
+        nodes.append((int(ng.attrs["level"]), node))
+    return nodes
 
 
 def read_raw(path: str | Path) -> dict:

@@ -3,9 +3,11 @@
 Realisations [0, R) are processed in batches of whole granules; each batch's
 granule summaries are merged in realisation order, so the result does not
 depend on the batch size.  After every batch the file at ``out`` is
-rewritten atomically with the merged state and the number of completed
-realisations, so an interrupted run loses at most the batch in flight and
-``resume=True`` continues it to the same bits as an uninterrupted run.
+replaced atomically by one holding the merged state and the number of
+completed realisations (:class:`grainstress.io.hdf5.ResultsWriter`: only
+what changed is rewritten, in a copy), so an interrupted run loses at most
+the batch in flight and ``resume=True`` continues it to the same bits as an
+uninterrupted run.
 """
 from __future__ import annotations
 
@@ -73,6 +75,7 @@ def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, ov
         log.info("nothing to resume at %s; starting a new run", out)
     if out is not None:
         _check_writable(out)
+    writer = hdf5.ResultsWriter(out) if out is not None else None
 
     prov = provenance(scene, backend, device, plan.effects())
     scheme = getattr(getattr(kernel, "spec", None), "scheme", None)
@@ -107,8 +110,8 @@ def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, ov
                               {**prov, "wall_time_s": wall, "realisations_completed": r1,
                                "batch_size": batch, "site_updates": r1 * plan.width * plan.height},
                               str(out) if out else None, tree)
-                if out is not None:
-                    hdf5.write(res, out)
+                if writer is not None:
+                    writer.write(res)
                 if on_batch is not None:
                     on_batch(res)
                 bar.advance(r1 - r0)
@@ -124,6 +127,8 @@ def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, ov
             if cluster is not None:
                 cluster.close()
     elapsed = time.perf_counter() - t0
+    if writer is not None:
+        log.debug("%s: %d full writes, %d in-place updates", out, writer.full_writes, writer.updates)
     res.provenance["run_summary"] = _summary(res, elapsed, done, backend, device)
     return res
 
@@ -158,7 +163,17 @@ def _resume_from(out: Path, scene: Scene):
     if done % GRANULE and done != scene.ensemble.realisations:
         raise hdf5.ResultsFileError(f"{out}: {done} completed realisations is not a whole number of "
                                     f"granules ({GRANULE}); the file is inconsistent")
-    tree = MergeTree(raw["tree_nodes"], -(-done // GRANULE))
+    granules = -(-done // GRANULE)
+    nodes = raw["tree_nodes"]
+    # the merge tree is a binary counter of the granules done: block sizes 2^level must add up to
+    # them, or the file's count and its state disagree and continuing would count granules twice
+    # (or never); a scene that observes nothing has neither state nor tree
+    if (nodes or raw["state"]) and sum(1 << level for level, _ in nodes) != granules:
+        raise hdf5.ResultsFileError(
+            f"{out}: its merge tree holds {sum(1 << level for level, _ in nodes)} granules but the file "
+            f"records {done} completed realisations ({granules} granules); the file is inconsistent and "
+            f"cannot be resumed (rerun with --overwrite)")
+    tree = MergeTree(nodes, granules)
     return tree, raw["samples"], raw["fields"], done, float(raw["attrs"].get("wall_time_s", 0.0))
 
 

@@ -1,5 +1,6 @@
 """A full disk or an unwritable path gives a clear error; the previous file survives."""
 import errno
+import shutil
 
 import h5py
 import pytest
@@ -8,23 +9,38 @@ import grainstress
 from grainstress.io import ResultsFileError
 
 
-def test_full_disk_gives_clear_error_and_keeps_previous_file(scene_factory, tmp_path, monkeypatch):
-    s = scene_factory(ensemble={"realisations": 64, "batch": 32})
+# (realisations, where the second batch's write fails): with 64 realisations the second batch is
+# the last, a full write ("w"); with 96 it is an in-place update of a copy, which can fail in the
+# copy or in opening the copy for writing ("r+")
+@pytest.mark.parametrize("realisations, fail", [(64, "w"), (96, "r+"), (96, "copy")])
+def test_full_disk_gives_clear_error_and_keeps_previous_file(scene_factory, tmp_path, monkeypatch,
+                                                            realisations, fail):
+    s = scene_factory(ensemble={"realisations": realisations, "batch": 32})
     out = tmp_path / "r.h5"
-    real_file = h5py.File
+    real_file, real_copy = h5py.File, shutil.copyfile
     calls = {"n": 0}
 
-    def flaky_file(name, mode="r", *a, **k):
-        if mode == "w":
+    def full_disk(what):
+        if what == fail:
             calls["n"] += 1
-            if calls["n"] == 2:                        # the second batch's write hits a full disk
+            if calls["n"] == (2 if fail == "w" else 1):   # the second batch's write hits a full disk
                 raise OSError(errno.ENOSPC, "No space left on device")
+
+    def flaky_file(name, mode="r", *a, **k):
+        full_disk(mode)
         return real_file(name, mode, *a, **k)
 
+    def flaky_copy(*a, **k):
+        full_disk("copy")
+        return real_copy(*a, **k)
+
     monkeypatch.setattr(h5py, "File", flaky_file)
+    monkeypatch.setattr(shutil, "copyfile", flaky_copy)
     with pytest.raises(ResultsFileError, match="No space left on device"):
         grainstress.run(s, out)
     monkeypatch.setattr(h5py, "File", real_file)
+    monkeypatch.setattr(shutil, "copyfile", real_copy)
+    assert calls["n"] >= 1                             # the failure was injected where intended
     assert grainstress.open(out).completed == 32       # the first batch is intact
     assert not (tmp_path / "r.h5.partial").exists()
 
