@@ -52,6 +52,121 @@ def test_Cvectfig_second_correlation_peak_at_2_cR_t(figs):
     assert abs(xm - float(d["two_cR_t"])) < 0.05 * float(d["two_cR_t"])
 
 
+# -- Gwdfig, Gsdfig, Cvectfig: the simulations (grainstress/report/disorder_figures.py).  Error bars:
+# ``*_sem`` of numbers derived from the averaged response are the spread of 16 independent batches;
+# per-site ``sim_sem``/``sim_C_sem_*`` are standard errors over all realisations.  A 4-sigma cut fails
+# by chance with p ~ 6e-5 per number; the max-pull cuts over ~100-600 sites are set so that a chance
+# failure has p < 1e-3 (4.5 sigma: 7e-6 per site; 5 sigma: 6e-7 per site).
+
+def test_Gwdfig_simulated_peaks_sit_inside_the_cone_by_the_lattice_second_order_amount(figs):
+    d = figs[0]["Gwdfig"].data
+    c0, c, e = float(d["c0"]), float(d["sim_cR"]), float(d["sim_cR_sem"])
+    assert abs(float(d["bare_cR"]) - c0) < 1e-9                      # the lattice centroid moves at c0 exactly
+    assert c < c0 - 3 * e, (c, e)                                     # c_R < c0 (expected shift ~5 sigma at CI)
+    assert abs(c - float(d["pt_cR"])) < 4 * e, (c, float(d["pt_cR"]), e)
+    assert abs(float(d["sim_V"]) - float(d["pt_V"])) < 4 * float(d["sim_V_sem"])
+
+
+def test_Gwdfig_simulated_response_is_the_lattice_second_order_response_site_by_site(figs):
+    d = figs[0]["Gwdfig"].data
+    x, t, sem = d["sim_x"], float(d["t"]), d["sim_sem"]
+    on = (np.abs(x) <= t) & ((np.round(x) + t) % 2 == 0) & (sem > 0)
+    assert on.sum() > 50
+    pull = (d["sim_R"] - d["pt_R"])[on] / sem[on]
+    assert np.abs(pull).max() < 4.5, np.abs(pull).max()
+    bare = (d["sim_R"] - d["bare_R"])[on] / sem[on]
+    assert np.abs(bare).max() > np.abs(pull).max()                  # the disorder shows, beyond the bare lattice
+
+
+def test_Gwdfig_coeff1_overstates_the_lattice_renormalisation(figs):
+    # the documented lattice/continuum discrepancy (NOTES reading 22): eq. coeff1 at the mapped disorder
+    # predicts c_R = 0.734, the lattice 0.7741; eq. Gvw (+ the lattice's gamma0) a peak variance 25% wider
+    d = figs[0]["Gwdfig"].data
+    c, e, c0 = float(d["sim_cR"]), float(d["sim_cR_sem"]), float(d["c0"])
+    assert c - float(d["paper_cR"]) > 50 * e
+    assert (c0 - float(d["paper_cR"])) > 20 * (c0 - float(d["pt_cR"]))
+    assert float(d["paper_V"]) - float(d["sim_V"]) > 10 * float(d["sim_V_sem"])
+
+
+def test_Gwdfig_simulation_has_no_negative_dip_beside_the_peak(figs):
+    # the paper's curve is negative beyond xi_- = 1.6 (theory test above); the lattice response is not,
+    # there or anywhere in the cone, beyond its error bars (NOTES reading 22)
+    d = figs[0]["Gwdfig"].data
+    xi, Rs, sem = d["sim_xi_minus"], d["sim_R_scaled"], d["sim_R_scaled_sem"]
+    dip = (xi > float(d["xi_dip_lo"])) & (xi < float(d["xi_dip_lo"]) + 1.0) & (sem > 0)
+    assert dip.sum() >= 2
+    assert (Rs[dip] / sem[dip]).min() > -3.0
+    assert float(d["min_pull"]) > -4.5
+
+
+def test_Gsdfig_simulated_peaks_move_inwards_but_stay_on_the_cone(figs):
+    d = figs[0]["Gsdfig"].data
+    c0 = float(d["c0"])
+    for name in ("crit", "bound"):
+        c, e = d[f"{name}_c"], d[f"{name}_c_sem"]
+        assert np.all(c < c0 - 4 * e), (name, c, e)                 # separation shrinks vs the bare cone
+        assert np.all(np.abs(c - d[f"{name}_pt_c"]) < 4 * e), (name, c, d[f"{name}_pt_c"], e)
+        assert np.all(c > 0.95 * c0)                                 # ... but c_R = 0 is far: two peaks
+    # more disorder, narrower cone (deepest depth, both error bars)
+    e2 = np.hypot(d["crit_c_sem"][-1], d["bound_c_sem"][-1])
+    assert d["bound_c"][-1] < d["crit_c"][-1] - 4 * e2
+    assert np.all(d["pvs_c"] < 0.4 * c0)                           # eq. Pvs: X_+ far inside (theory)
+
+
+def test_Gsdfig_simulated_peaks_move_as_t_and_spread_as_sqrt_t(figs):
+    d = figs[0]["Gsdfig"].data
+    for name in ("crit", "bound"):
+        a, ea = float(d[f"{name}_x_exp"]), float(d[f"{name}_x_exp_sem"])
+        assert abs(a - 1.0) < 4 * ea, (name, a, ea)                  # X_+ ∝ t: a cone, not t^(2/3)
+        assert a - 2 / 3 > 20 * ea
+        b, eb = float(d[f"{name}_w_exp"]), float(d[f"{name}_w_exp_sem"])
+        assert abs(b - float(d[f"{name}_pt_w_exp"])) < 4 * eb, (name, b, eb)
+        assert b < 2 / 3 - 4 * eb                                    # diffusive width, not t^(2/3)
+    assert abs(float(d["pvs_x_exp"]) - 2 / 3) < 0.05                 # eq. Pvs with the same estimator
+
+
+def test_Cvectfig_simulated_second_correlation_peak_at_2ct(figs):
+    # tolerance: 2 columns, the spacing of the sub-lattice the rays live on (as
+    # tests/validation/test_tensorial_correlation_peak.py); the exact lattice peak to a third of that
+    d = figs[0]["Cvectfig"].data
+    lag = d["sim_lag"]
+    for dep in d["sim_depths"]:
+        peak, two_ct = float(d[f"sim_peak_{dep}"]), float(d[f"two_ct_{dep}"])
+        assert abs(peak - two_ct) <= 2.0, (dep, peak, two_ct)
+        assert abs(peak - float(d[f"exact_peak_{dep}"])) < 0.7, (dep, peak, float(d[f"exact_peak_{dep}"]))
+        C, sem = d[f"sim_C_{dep}"], d[f"sim_C_sem_{dep}"]
+        i = int(np.argmin(np.abs(lag - peak)))
+        assert C[i] > 10 * sem[i]                                    # a real peak, not noise
+        between = (lag > 10) & (lag < peak - 10)
+        assert C[i] > 5 * np.abs(C[between]).max()                   # nothing in between
+
+
+def test_Cvectfig_simulated_correlation_is_the_exact_lattice_covariance(figs):
+    d = figs[0]["Cvectfig"].data
+    for dep in d["sim_depths"]:
+        C, sem, ex = d[f"sim_C_{dep}"], d[f"sim_C_sem_{dep}"], d[f"exact_C_{dep}"]
+        pull = (C - ex) / sem
+        assert np.abs(pull).max() < 5.0, (dep, np.abs(pull).max())
+        B = d[f"sim_B_{dep}"]
+        assert abs(B[-1] - d[f"cohv_B_{dep}"][-1]) > 4 * sem[0]      # eq. Cohv misses the noise term's offset
+
+
+def test_lattice_theory_noise_of_adjacent_rows_does_not_act():
+    # Itô on the lattice: with blocks of 1 or 2 rows the second-order term vanishes identically, and
+    # the continuum mapping gives sigma = 0 there (grainstress/report/lattice_theory.py)
+    from grainstress.report import lattice_theory as lt
+    for L in (1, 2):
+        x, R0, R2 = lt.random_symmetric_response(0.6, 0.3, L, 20, 64)
+        assert np.abs(R2).max() < 1e-15
+        assert lt.paper_disorder(0.3, L)[0] == 0.0
+    x, R0, R2 = lt.random_symmetric_response(0.6, 0.3, 4, 40, 128)
+    assert abs(R0.sum() - 1) < 1e-12 and abs(R2.sum()) < 1e-12        # weight conserved at each order
+    assert np.abs(R2).max() > 1e-4
+    # bare: the peaks move at c0 and spread as (1 - c0^2) t exactly (the halves overlap by ~1e-13 at t = 40)
+    c0, V0 = lt.half_moments(x, R0, 40)
+    assert abs(c0 - np.sqrt(0.6)) < 1e-9 and abs(V0 - 0.4 * 40) < 1e-6       # (FFT rounding in the tails)
+
+
 def test_pep_dip_inverse_V0_squared_and_depth_independence(figs):
     d = figs[0]["pep"].data
     slope = np.polyfit(np.log(d["V0"][:3]), np.log(d["w0_vs_V0"][:3]), 1)[0]

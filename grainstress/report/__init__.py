@@ -5,6 +5,11 @@ Figures are registered in :data:`FIGURES`; each maker takes the size
 (``"ci"`` or ``"full"``) and the output folder and returns a
 :class:`~grainstress.report.figure.Figure` holding the PNG path, a caption
 and the plotted data (so tests check content, not pixels).
+
+Makers by section: :mod:`.scalar_figures` (2), :mod:`.pile_figures` (2.5),
+:mod:`.disorder_figures` (3: ``Gwdfig``, ``Gsdfig``, ``Cvectfig``) and
+:mod:`.tensorial_figures` (5: ``green``, ``histo3leg``).  :mod:`.lattice_theory`
+holds the lattice counterparts of section 3's formulas that those figures draw.
 """
 from .build import FIGURES, build_report
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
-from . import pile_figures, scalar_figures, tensorial_figures, theory_figures
+from . import disorder_figures, pile_figures, scalar_figures, tensorial_figures
 from .figure import Figure
 
 # The paper's figures, in the paper's order.  A figure whose model is not
@@ -14,9 +14,9 @@ FIGURES: dict[str, Callable[[str, Path], Figure]] = {
     "CFCfig": scalar_figures.CFCfig,
     "CSCfig": scalar_figures.CSCfig,
     "pep": pile_figures.pep,
-    "Gwdfig": theory_figures.Gwdfig,
-    "Gsdfig": theory_figures.Gsdfig,
-    "Cvectfig": theory_figures.Cvectfig,
+    "Gwdfig": disorder_figures.Gwdfig,
+    "Gsdfig": disorder_figures.Gsdfig,
+    "Cvectfig": disorder_figures.Cvectfig,
     "green": tensorial_figures.green,
     "histo3leg": tensorial_figures.histo3leg,
 }

@@ -26,5 +26,7 @@ tests/tensorial/test_random_symmetric_response.py); the sandpile profile and dip
 ``epe``, figure ``pep``: tests/piles/test_pile_eps_epe.py); the tail exponent with restarts
 t_D = 10a (section ``numerics``: tests/characteristics/test_tail_exponent_td10.py); the closed forms
 themselves against independent evaluations (tests/theory/); the figures' content
-(tests/test_report.py).
+(tests/test_report.py), including the simulated ``Gwdfig``/``Gsdfig`` (the random symmetric model's
+averaged response against eqs. ``Gvw``/``Pvs`` and against its own second-order lattice response) and
+``Cvectfig`` (the three-leg correlation against the exact lattice covariance, second peak at 2c·t).
 """
