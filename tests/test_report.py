@@ -151,22 +151,6 @@ def test_Cvectfig_simulated_correlation_is_the_exact_lattice_covariance(figs):
         assert abs(B[-1] - d[f"cohv_B_{dep}"][-1]) > 4 * sem[0]      # eq. Cohv misses the noise term's offset
 
 
-def test_lattice_theory_noise_of_adjacent_rows_does_not_act():
-    # Itô on the lattice: with blocks of 1 or 2 rows the second-order term vanishes identically, and
-    # the continuum mapping gives sigma = 0 there (grainstress/report/lattice_theory.py)
-    from grainstress.report import lattice_theory as lt
-    for L in (1, 2):
-        x, R0, R2 = lt.random_symmetric_response(0.6, 0.3, L, 20, 64)
-        assert np.abs(R2).max() < 1e-15
-        assert lt.paper_disorder(0.3, L)[0] == 0.0
-    x, R0, R2 = lt.random_symmetric_response(0.6, 0.3, 4, 40, 128)
-    assert abs(R0.sum() - 1) < 1e-12 and abs(R2.sum()) < 1e-12        # weight conserved at each order
-    assert np.abs(R2).max() > 1e-4
-    # bare: the peaks move at c0 and spread as (1 - c0^2) t exactly (the halves overlap by ~1e-13 at t = 40)
-    c0, V0 = lt.half_moments(x, R0, 40)
-    assert abs(c0 - np.sqrt(0.6)) < 1e-9 and abs(V0 - 0.4 * 40) < 1e-6       # (FFT rounding in the tails)
-
-
 def test_pep_dip_inverse_V0_squared_and_depth_independence(figs):
     d = figs[0]["pep"].data
     slope = np.polyfit(np.log(d["V0"][:3]), np.log(d["w0_vs_V0"][:3]), 1)[0]

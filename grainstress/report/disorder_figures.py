@@ -9,9 +9,9 @@ Simulations (units: x in columns, depth t in rows, tan ψ = 1 so speeds are colu
 
 * random symmetric model, η = c0²(1 + v), c0² = 0.6, v uniform, constant over blocks of
   ``corr_rows`` = 4 rows and independent per column.  Noise redrawn every row (or every 2 rows)
-  leaves the averaged response exactly bare (Itô; :mod:`.lattice_theory`), so the lattice needs
+  leaves the averaged response exactly bare (Itô; :mod:`grainstress.theory.lattice_disorder`), so the lattice needs
   blocks of rows.  The block noise stands for the paper's (σ, ℓ_t) by
-  :func:`.lattice_theory.paper_disorder` (NOTES reading 21: ℓ_t = 3(L - 1)/4 = 2.25 rows); 4 rows
+  :func:`grainstress.theory.lattice_disorder.paper_disorder` (NOTES reading 21: ℓ_t = 3(L - 1)/4 = 2.25 rows); 4 rows
   is the shortest block at which the paper's σ_c maps to an admissible lattice noise
   (Lax–Friedrichs bound c0²(1 + √3 σ) ≤ tan²ψ, σ ≤ 0.385).  ``Gwdfig`` runs σ/σ_c = 0.32,
   ``Gsdfig`` σ/σ_c = 1 and the bound.  Error bars of quantities of the averaged response
@@ -20,7 +20,7 @@ Simulations (units: x in columns, depth t in rows, tan ψ = 1 so speeds are colu
   (the scene of tests/validation/test_tensorial_correlation_peak.py).
 
 Each simulation is drawn with: the disorder-free lattice (it has its own diffusion γ0,
-:func:`.lattice_theory.bare_gamma`), the lattice's own second-order (response) or exact
+:func:`grainstress.theory.lattice_disorder.bare_gamma`), the lattice's own second-order (response) or exact
 (correlation) theory, and the paper's formula at the mapped constants.
 """
 from __future__ import annotations
@@ -34,7 +34,7 @@ from .. import Scene, run
 from ..observables.layout import response_x
 from ..theory import B_tensorial_2d, R_x, renormalised, sigma_c
 from ..theory.tensorial import gamma_critical, lambda_critical, R_critical_x
-from . import lattice_theory as lt
+from ..theory import lattice_disorder as lt
 from .figure import Figure, axes, save
 
 C0SQ = 0.6
@@ -80,7 +80,7 @@ def _response_batches(sigma: float, depths: list[int], width: int, realisations:
 
 
 def _moments(x, batches, t):
-    """(c, V) of the averaged response (:func:`.lattice_theory.half_moments`) and their batch errors."""
+    """(c, V) of the averaged response (:func:`grainstress.theory.lattice_disorder.half_moments`) and their batch errors."""
     per = np.array([lt.half_moments(x, b, t) for b in batches])
     c, V = lt.half_moments(x, batches.mean(axis=0), t)
     err = per.std(axis=0, ddof=1) / np.sqrt(len(per))
@@ -98,7 +98,7 @@ def Gwdfig(size: str, out: Path) -> Figure:
     Theory data (the paper's figure, ℓ_t = 1, t = 200): ``x``, ``R_scaled`` = 2√(4π|γ̂|t)·R,
     ``xi_minus``, shape (2001,).  Simulation (depth H, t = H - 1 rows; arrays over the W columns
     x = ``sim_x``): ``sim_R``, ``sim_sem`` (site weights), ``bare_R`` (no disorder), ``pt_R``
-    (second order, :func:`.lattice_theory.random_symmetric_response`), ``paper_R`` (eq. ``Gvw`` at
+    (second order, :func:`grainstress.theory.lattice_disorder.random_symmetric_response`), ``paper_R`` (eq. ``Gvw`` at
     the mapped c_R, α and γ + γ0, on the sites); scalars ``*_cR`` (half-centroid speed, columns per
     row) and ``*_V`` (half variance, column²) for sim (with ``_sem``), bare, pt, paper;
     ``sim_xi_minus``/``sim_R_scaled`` (sim right peak in its own units) and ``xi_dip_lo``,
@@ -359,7 +359,7 @@ def Cvectfig(size: str, out: Path) -> Figure:
     (600 points), ``two_cR_t``.  Simulation (three-leg, tan ψ = 1, p uniform on [0, 0.2] per grain,
     random overload A0 = 1 per column, no grain weight): for each depth d in ``sim_depths``,
     ``sim_C_{d}``, ``sim_C_sem_{d}`` (C at lags ``sim_lag``, grain weight²), ``sim_B_{d}``,
-    ``exact_C_{d}`` (:func:`.lattice_theory.three_leg_correlation`), ``cohv_B_{d}`` (eq. ``Cohv`` at
+    ``exact_C_{d}`` (:func:`grainstress.theory.lattice_disorder.three_leg_correlation`), ``cohv_B_{d}`` (eq. ``Cohv`` at
     c = √(1 - p̄) tan ψ and the lattice γ0 = p̄/4), ``sim_peak_{d}``, ``exact_peak_{d}`` (second peak of C,
     :func:`_second_peak`), ``two_ct_{d}``; ``c_lattice``, ``gamma_lattice``.
     """

@@ -1,7 +1,8 @@
 """Section 5 figures from tensorial simulations: ``green`` and ``histo3leg``.
 
 ``green``: the random symmetric model (eq. ``RW``, c0 = 0.6, uniform noise
-σ = 0.3 correlated over ℓ_t = 16 rows — with noise redrawn on every row the
+σ = 0.3 constant over blocks of 16 rows (``corr_rows``; the paper's ℓ_t = 3(16 - 1)/4 = 11.25,
+NOTES reading 21) — with noise redrawn on every row the
 lattice average is exactly the bare response, the Itô argument of eq. ``Q2``
 again, so a finite ℓ_t is needed for the average to feel the disorder).
 ``histo3leg``: the three-leg model with p uniform on [0, p_M], p_M = 1 and
@@ -51,7 +52,8 @@ def green(size: str, out: Path) -> Figure:
     a.set_xlim(-1.5 * c0t, 1.5 * c0t)
     a.legend(fontsize=7, title="dashed: bare cone ±c0 t", title_fontsize=7)
     path = save(plt, fig, out / "green.png")
-    return Figure("green", path, f"Response of the random symmetric model (c0 = 0.6, σ = 0.3, ℓ_t = 16 rows), "
+    return Figure("green", path, f"Response of the random symmetric model (c0 = 0.6, σ = 0.3 constant over "
+                  f"blocks of 16 rows, i.e. ℓ_t = 11.25 in the paper's units), "
                   f"averaged over {R} realisations (points) and for one realisation (grey). Both take negative "
                   "values; the averaged peaks sit inside the bare cone ±c0·t (c_R < c0).",
                   {"x": x, "average": avg, "sem": sem, "single": one, "c0t": np.array(c0t),

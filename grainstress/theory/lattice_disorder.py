@@ -19,8 +19,8 @@ or the three-leg rule.  This module gives, for that lattice:
   (:func:`second_order_moments` for the second-order response, corrected for its secular shift).
 
 Units: x in columns (a = 1), depth t in rows (τ = 1), speeds physical (the lattice cone is
-tan ψ = a/τ); arrays are indexed by column.  These belong with :mod:`grainstress.theory` but
-are kept next to the figures that use them.
+tan ψ = a/τ); arrays are indexed by column.  Used by the report's disorder figures
+(:mod:`grainstress.report.disorder_figures`); tested in tests/theory/test_theory_lattice_disorder.py.
 """
 from __future__ import annotations
 
