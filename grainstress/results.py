@@ -55,6 +55,18 @@ class Results:
 
 
 def to_dataset(res: Results) -> xr.Dataset:
+    """The results as an xarray Dataset (the variables of :func:`variables`)."""
+    data, c, attrs = variables(res)
+    ds = xr.Dataset(data, coords=c)
+    ds.attrs.update(attrs)
+    return ds
+
+
+def variables(res: Results) -> tuple[dict, dict, dict]:
+    """``(data, coords, attrs)`` of the results as plain NumPy: data name -> (dims, values, attrs),
+    coordinate name -> 1-D values, file attributes.  The HDF5 writer uses these directly: building
+    an xarray Dataset costs ~0.8 ms per batch, and the first one in a process imports dask.array
+    (0.3-0.5 s), which the runner's per-batch file update need not pay."""
     plan = res.plan
     c = coords(plan)
     data: dict[str, tuple] = {}
@@ -107,10 +119,9 @@ def to_dataset(res: Results) -> xr.Dataset:
             data["field_g"] = (("field_realisation", "depth", "x"), f[:, 1], {"units": "1"})
         c["field_realisation"] = np.asarray(idx)
         used_dims.update(("field_realisation", "depth", "x"))
-    ds = xr.Dataset(data, coords={k: v for k, v in c.items() if k in used_dims})
-    ds.attrs.update({k: v for k, v in res.provenance.items()})
-    ds.attrs["realisations_completed"] = res.completed
-    return ds
+    attrs = dict(res.provenance)
+    attrs["realisations_completed"] = res.completed
+    return data, {k: v for k, v in c.items() if k in used_dims}, attrs
 
 
 def _tensorial_derived(state: dict, plan) -> dict[str, tuple]:

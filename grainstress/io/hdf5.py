@@ -95,7 +95,7 @@ def write(res, path: str | Path) -> None:
     tmp = _partial(path)
     try:
         with h5py.File(tmp, "w") as f:
-            _write_all(f, res, _Vars(res.dataset), compress_all=True)
+            _write_all(f, res, _Plain(res), compress_all=True)
         os.replace(tmp, path)
     except BaseException as err:
         _cleanup(tmp)
@@ -133,7 +133,7 @@ class ResultsWriter:
         self.updates = 0
 
     def write(self, res) -> str:
-        ds = _Vars(res.dataset)
+        ds = _Plain(res)
         if res.scene is not self._scene:               # the TOML text enters the layout every batch
             self._scene, self._toml = res.scene, res.scene.to_toml()
         layout = _layout(res, ds, self._toml)
@@ -170,18 +170,27 @@ class ResultsWriter:
         return kind
 
 
-class _Vars:
-    """The variables of a dataset as xarray ``Variable`` objects, taken once.
+class _V:
+    """One variable as the writer needs it: dims, a NumPy array, attributes."""
 
-    (Iterating ``Dataset.data_vars`` builds a ``DataArray`` per variable, about 60 us each:
-    a third of the update's time when done three times per batch.)
-    """
+    def __init__(self, dims, values, attrs):
+        self.dims, self.values, self.attrs = tuple(dims), np.asarray(values), attrs
+        self.shape, self.dtype, self.size = self.values.shape, self.values.dtype, self.values.size
 
-    def __init__(self, ds):
-        variables = ds.variables
-        self.data = [(name, variables[name]) for name in ds.data_vars]
-        self.coords = [(name, variables[name]) for name in ds.coords]
-        self.attrs = ds.attrs
+
+class _Plain:
+    """The variables of a :class:`~grainstress.results.Results`, straight from
+    :func:`grainstress.results.variables` (no xarray Dataset: measured on 2 cores, the first batch's
+    write 436 -> 51 ms, since the first Dataset of a process imports dask.array, and an update
+    3.2 -> 1.9 ms on the benchmark scene)."""
+
+    def __init__(self, res):
+        from ..results import variables
+
+        data, coords, attrs = variables(res)
+        self.data = [(k, _V(*v)) for k, v in data.items()]
+        self.coords = [(k, _V((k,), v, {})) for k, v in coords.items()]
+        self.attrs = attrs
 
 
 def _partial(path: Path) -> Path:
