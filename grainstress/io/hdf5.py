@@ -67,7 +67,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from ..observables.layout import LAYOUT_VERSION, MOMENT_DIMS
+from ..observables.layout import LAYOUT_VERSION, MOMENT_DIMS, READ_LAYOUTS
 from ..observables.moments import GRANULE, Moments
 
 FORMAT = "grainstress-results"
@@ -419,9 +419,10 @@ def read_raw(path: str | Path) -> dict:
         if f.attrs.get("format") != FORMAT:
             raise ResultsFileError(f"{path} is not a grainstress results file")
         version = int(f.attrs.get("layout_version", -1))
-        if version != LAYOUT_VERSION:
+        if version not in READ_LAYOUTS:
             raise ResultsFileError(f"{path} has output layout version {version}; this grainstress "
-                                   f"reads layout {LAYOUT_VERSION} (written by another code version)")
+                                   f"reads layouts {', '.join(map(str, READ_LAYOUTS))} (written by another "
+                                   f"code version)")
         try:
             attrs = {k: _attr(v) for k, v in f.attrs.items()}
             scene_toml = f["scene_toml"][()].decode()

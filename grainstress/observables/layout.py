@@ -12,7 +12,9 @@ import numpy as np
 from ..formulae import lattice
 from ..models.qmodel import QPlan
 
-LAYOUT_VERSION = 2   # 2: the merge tree (resume state) is stored in /merge_tree
+LAYOUT_VERSION = 3   # 2: the merge tree (resume state) is stored in /merge_tree, a group per node;
+                     # 3: stacked, merge_tree/levels and merge_tree/KEY/{n,mean,m2|counts} with a row axis
+READ_LAYOUTS = (2, 3)   # layouts this version reads (and resumes): both tree formats
 
 # key -> dims of one granule's summary (the per-granule leading axis dropped)
 MOMENT_DIMS = {

@@ -248,6 +248,7 @@ def test_a_file_with_the_per_node_merge_tree_still_resumes(scene_factory, tmp_pa
         del f["merge_tree"]
         g = f.create_group("merge_tree")
         g.attrs["granules"] = granules
+        f.attrs["layout_version"] = 2          # as the earlier code stamped it
         for i, (level, node) in enumerate(nodes):
             ng = g.create_group(f"node_{i:03d}")
             ng.attrs["level"] = level
@@ -262,6 +263,7 @@ def test_a_file_with_the_per_node_merge_tree_still_resumes(scene_factory, tmp_pa
         np.testing.assert_array_equal(resumed[name].values, full[name].values, err_msg=name)
     with h5py.File(part, "r") as f:            # the resumed run wrote the current layout
         assert f["merge_tree"].attrs["encoding"] == hdf5.TREE_ENCODING
+        assert f.attrs["layout_version"] == 3
 
 
 def test_a_file_replaced_between_batches_is_written_whole(scene_factory, tmp_path):
