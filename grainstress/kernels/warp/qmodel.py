@@ -83,7 +83,7 @@ class QKernel(WarpHost):
     def __init__(self, plan: QPlan, device: str = "cpu"):
         self._open(plan, device)
         scheme = self._scheme(plan)
-        strip_cols = self.tile_strip(plan.precision) if scheme == TILE else self._strip(plan)
+        strip_cols = (self.tile_strip if scheme == TILE else self.rows_strip)(plan.precision)
         self.spec = make_spec(plan, scheme, strip_cols, self.reg_one_body)
         self.k = kernels.build(self.spec)
         self.prm = make_params(plan)
@@ -93,14 +93,15 @@ class QKernel(WarpHost):
         self._n_tiles = -(-plan.width // strip.TILE)
 
     # -- set-up ---------------------------------------------------------------
-    def _strip(self, plan: QPlan) -> int:
-        """Columns per strip of ROWS: ``rows_strip_calls`` Philox blocks."""
-        return self.rows_strip_calls * (4 if plan.precision == "float32" else 2)
+    @classmethod
+    def rows_strip(cls, precision: str) -> int:
+        """Columns per strip of ROWS: ``rows_strip_calls`` Philox blocks (of 4 float32 or 2 float64 draws)."""
+        return cls.rows_strip_calls * (4 if precision == "float32" else 2)
 
     @classmethod
     def tile_strip(cls, precision: str) -> int:
-        """Columns per strip of TILE: ``rows_strip_calls`` Philox blocks, at most ``tile_strip_max_columns``."""
-        return min(cls.rows_strip_calls * (4 if precision == "float32" else 2), cls.tile_strip_max_columns)
+        """Columns per strip of TILE: the ROWS strip, at most ``tile_strip_max_columns``."""
+        return min(cls.rows_strip(precision), cls.tile_strip_max_columns)
 
     def _tile(self, plan: QPlan):
         return tile.geometry(plan.precision, plan.width, plan.legs, plan.response, self.tile_strip(plan.precision))

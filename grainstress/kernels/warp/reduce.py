@@ -19,8 +19,9 @@ same bits as before.
   over ``sites`` sites per realisation: mean = c + S1/n, M2 = S2 - S1²/n
   (exact algebra; the rounding of M2 is ~ n·eps·(1 + (mean - c)²/var), and c
   is the nominal mean <w>_d, exact for periodic sides);
-* :data:`twopass4`: moments over realisations of v_b = Σ_strips X[t, a, b, s]
-  (optionally v_b², for <[x]²>), two-pass like ``Moments.of``;
+* :data:`twopass4x2`: two sets of moments over realisations of v_b = X[t, a, b, 0]
+  (optionally v_b², for <[x]²>) of a row buffer folded to one strip, two-pass like
+  ``Moments.of``, in one launch (the centroid and its square; the two outflow sides);
 * :data:`twopass3`: moments over realisations of X[i, k, b] (response rows, a(x));
 * :data:`fold`: per-strip sums -> per-realisation sums, FOLD strips per thread and
   pass (``ROWS`` scheme: a wide row has thousands of strips; summing them in
@@ -57,40 +58,12 @@ def shifted(X: F4, a1: int, a2: int, shift: F1, t_off: int, sites: int, nb: int,
     m2[gi, t + t_off, col] = wp.max(s2 - s1 * s1 / n, wp.float64(0.0))
 
 
-@wp.func
-def _total(X: F4, t: int, a: int, b: int, square: int):
-    v = wp.float64(0.0)
-    for s in range(X.shape[3]):
-        v = v + X[t, a, b, s]
-    if square != 0:
-        v = v * v
-    return v
-
-
-@wp.kernel
-def twopass4(X: F4, a: int, square: int, t_off: int, nb: int, mean: F3, m2: F3, col: int):
-    """Launch dim (rows, granules): mean/m2[gi, t + t_off, col] over the granule's v_b of slot a."""
-    t, gi = wp.tid()
-    b0 = gi * GRANULE
-    b1 = wp.min(nb, b0 + GRANULE)
-    tot = wp.float64(0.0)
-    for b in range(b0, b1):
-        tot = tot + _total(X, t, a, b, square)
-    mu = tot / wp.float64(b1 - b0)
-    ss = wp.float64(0.0)
-    for b in range(b0, b1):
-        d = _total(X, t, a, b, square) - mu
-        ss = ss + d * d
-    mean[gi, t + t_off, col] = mu
-    m2[gi, t + t_off, col] = ss
-
-
 VG = wp.types.vector(length=GRANULE, dtype=wp.float64)
 
 
 @wp.func
 def _folded(X: F4, t: int, a: int, b: int, square: int):
-    """X[t, a, b, 0] (squared if ``square``): :func:`_total` of an X whose strips are folded to one."""
+    """X[t, a, b, 0] (squared if ``square``): realisation b's value of an X whose strips are folded to one."""
     v = X[t, a, b, 0]
     return wp.where(square != 0, v * v, v)
 
@@ -98,14 +71,14 @@ def _folded(X: F4, t: int, a: int, b: int, square: int):
 @wp.kernel
 def twopass4x2(X: F4, a0: int, sq0: int, a1: int, sq1: int, t_off: int, nb: int,
                mean0: F3, m20: F3, col0: int, mean1: F3, m21: F3, col1: int):
-    """Two :data:`twopass4` reductions of a folded X (one strip: X.shape[3] == 1, as ``WarpHost._fold``
+    """Two two-pass reductions of a folded X (one strip: X.shape[3] == 1, as ``WarpHost._fold``
     leaves it) in one launch (launch dim (rows, granules)): slot a0 (squared if sq0)
     into mean0/m20[gi, t + t_off, col0] and slot a1 (sq1) into mean1/m21[..., col1].
 
     The granule's v_b are read once into registers (two vectors of GRANULE float64, every index a
-    compile-time constant) instead of four times from memory; both passes then sum them in the order
-    of :data:`twopass4`, so the results are its bits.  Used for the centroid (a0 = a1, squared or not)
-    and the outflow (left and right slots).
+    compile-time constant) instead of four times from memory; both passes then sum them realisation
+    by realisation, the order of the single reduction (``twopass4``) it replaced, so the results are
+    those bits.  Used for the centroid (a0 = a1, squared or not) and the outflow (left and right slots).
     """
     t, gi = wp.tid()
     b0 = gi * GRANULE

@@ -1,6 +1,6 @@
 """Per-granule reductions specific to the tensorial observables (fixed order, one thread per granule).
 
-As :mod:`.reduce` (whose ``shifted``, ``twopass3``, ``twopass4`` and ``fold`` serve the
+As :mod:`.reduce` (whose ``shifted``, ``twopass3``, ``twopass4x2`` and ``fold`` serve the
 other observables): two-pass moments over the realisations of each granule, no float
 atomics, so the same bits on every run.
 """
