@@ -68,6 +68,10 @@ def _phases(kernel, silos):
         kernel.phase_times = None
 
 
+def _fmt_phases(phases: dict) -> str:
+    return ", ".join(f"{k} {v:.1f}" for k, v in phases.items())
+
+
 def run_effects(args):
     from grainstress.kernels.registry import cuda_present, resolve
 
@@ -82,7 +86,7 @@ def run_effects(args):
         r = {"effect": name, "backend": backend, "device": dev, "scheme": scheme, "seconds": sec,
              "site_updates_per_s": silos * cols * rows / sec, "cost": sec / base, "phases": phases}
         out_rows.append(r)
-        split = "  [" + ", ".join(f"{k} {v:.1f}" for k, v in phases.items()) + " ms]" if phases else ""
+        split = f"  [{_fmt_phases(phases)} ms]" if phases else ""
         print(f"{name:34s} {backend}/{dev} {scheme:6s} {r['site_updates_per_s'] / 1e9:8.3f} G/s  x{r['cost']:.2f}"
               + split, flush=True)
     out = Path(args.out)
@@ -95,6 +99,6 @@ def run_effects(args):
              "| --- | --- | --- | --- | --- | --- |"]
     lines += [f"| {r['effect']} | {r['backend']} ({r['device']}) | {r['scheme']} | "
               f"{r['site_updates_per_s'] / 1e9:.3f} | {r['cost']:.2f} | "
-              f"{', '.join(f'{k} {v:.1f}' for k, v in r['phases'].items())} |" for r in out_rows]
+              f"{_fmt_phases(r['phases'])} |" for r in out_rows]
     (out / "effects.md").write_text("\n".join(lines) + "\n")
     print((out / "effects.md").read_text())

@@ -1,10 +1,13 @@
 """Peers, each written the way a physicist would write it (N = 2 uniform q, staggered lattice,
-histogram of w/<w> at the bottom).  They share nothing with grainstress."""
+histogram of w/<w> at the bottom).  They share nothing with grainstress (only the benchmarks'
+timing loop)."""
 from __future__ import annotations
 
 import time
 
 import numpy as np
+
+from .timing import best_of
 
 
 def numpy_plain(silos, columns, rows, precision):
@@ -42,12 +45,7 @@ def jax_scan(silos, columns, rows, precision, repeat=3):
 
     key = jax.random.PRNGKey(0)
     simulate(key).block_until_ready()
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        simulate(key).block_until_ready()
-        best = min(best, time.perf_counter() - t0)
-    return best
+    return best_of(lambda: simulate(key).block_until_ready(), repeat)
 
 
 def cupy_loop(silos, columns, rows, precision, repeat=3):
@@ -66,9 +64,4 @@ def cupy_loop(silos, columns, rows, precision, repeat=3):
         return h
 
     once()
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        once()
-        best = min(best, time.perf_counter() - t0)
-    return best
+    return best_of(once, repeat)

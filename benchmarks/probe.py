@@ -24,6 +24,7 @@ import os
 from pathlib import Path
 
 from .shapes import bench_scene, tensorial_scene, time_kernel
+from .timing import best_of
 
 # name, model, silos, columns, precision, scheme, rng, q family, threads per block
 CASES = [
@@ -78,10 +79,19 @@ def _time(model, silos, cols, rows, prec, scheme, rng, q, block, repeat, device)
 
 
 def _old_reductions():
-    """The per-granule kernels of kernels/warp/reduce.py before the layout change: launch dim (granules, rows)."""
+    """The per-granule kernels of kernels/warp/reduce.py before the layout change (launch dim (granules, rows)),
+    kept here, frozen, as the baseline the new ones are timed against (twopass4 has no other copy now)."""
     import warp as wp
 
-    from grainstress.kernels.warp.reduce import F1, F3, F4, GRANULE, _total
+    from grainstress.kernels.warp.reduce import F1, F3, F4, GRANULE
+
+    def _total(X, t, a, b, square):
+        v = wp.float64(0.0)
+        for s in range(X.shape[3]):
+            v = v + X[t, a, b, s]
+        if square != 0:
+            v = v * v
+        return v
 
     def shifted_old(X, a1, a2, shift, t_off, sites, nb, mean, m2, col):
         gi, t = wp.tid()
@@ -117,16 +127,16 @@ def _old_reductions():
     shifted_old.__annotations__ = dict(X=F4, a1=int, a2=int, shift=F1, t_off=int, sites=int, nb=int, mean=F3, m2=F3,
                                        col=int)
     twopass4_old.__annotations__ = dict(X=F4, a=int, square=int, t_off=int, nb=int, mean=F3, m2=F3, col=int)
+    _total.__annotations__ = dict(X=F4, t=int, a=int, b=int, square=int)
     name = "benchmarks_probe_old_reduce"
     wp.set_module_options({"fuse_fp": False, "enable_backward": False}, module=name)
+    _total = wp.func(_total, module=name)
     return (wp.kernel(shifted_old, module=name, enable_backward=False),
             wp.kernel(twopass4_old, module=name, enable_backward=False))
 
 
 def reductions(out: Path, device: str, silos: int, height: int = 1024, rc: int = 16, repeat: int = 3):
     """Time the per-batch reduction launches (height // rc chunks of rc rows) and the download, old and new."""
-    import time
-
     import numpy as np
     import warp as wp
 
@@ -150,18 +160,16 @@ def reductions(out: Path, device: str, silos: int, height: int = 1024, rc: int =
         "centroid: twopass4x2, new layout": lambda c: wp.launch(reduce.twopass4x2, dim=(rc, G), device=dev,
             inputs=[X, 0, 0, 0, 1, c * rc, silos, outs[0], outs[1], 0, outs[2], outs[3], 0]),
     }
+    def batch(run):
+        for c in range(chunks):
+            run(c)
+        wp.synchronize_device(dev)
+
     res = {}
     for name, run in cases.items():
         run(0)
-        best = float("inf")
-        for _ in range(repeat):
-            wp.synchronize_device(dev)
-            t0 = time.perf_counter()
-            for c in range(chunks):
-                run(c)
-            wp.synchronize_device(dev)
-            best = min(best, time.perf_counter() - t0)
-        res[name] = best * 1e3
+        wp.synchronize_device(dev)
+        res[name] = best_of(lambda: batch(run), repeat) * 1e3
     prof = [wp.zeros((G, height, 1), dtype=wp.float64, device=dev) for _ in range(2)]
     types_ns = type("H", (), {"wp_device": dev})()   # what WarpHost._to_host reads of its kernel
     b = {}
@@ -169,12 +177,7 @@ def reductions(out: Path, device: str, silos: int, height: int = 1024, rc: int =
                         "download: pinned (WarpHost._to_host)":
                             lambda: WarpHost._to_host(types_ns, b, {i: a for i, a in enumerate(prof)})}.items():
         fetch()
-        best = float("inf")
-        for _ in range(repeat):
-            t0 = time.perf_counter()
-            fetch()
-            best = min(best, time.perf_counter() - t0)
-        res[name] = best * 1e3
+        res[name] = best_of(fetch, repeat) * 1e3
     for name, ms in res.items():
         print(f"{name:40s} {ms:9.2f} ms per batch ({silos} x {height} rows, {chunks} chunks)", flush=True)
     (out / "reductions.json").write_text(json.dumps({"device": dev.name, "silos": silos, "rows": height,

@@ -41,15 +41,10 @@ def tensorial_scene(silos, columns, rows, precision, backend, device):
 def time_kernel(scene, silos: int, repeat: int):
     """(best wall time of ``kernel.run_batch(0, silos)`` over ``repeat`` runs, the kernel), after a warm-up
     batch of at most 64 realisations that compiles the kernels (cached on the plan)."""
-    import time
-
     from grainstress.kernels.registry import make_kernel
+
+    from .timing import best_of
 
     kernel = make_kernel(scene)
     kernel.run_batch(0, min(silos, 64))
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        kernel.run_batch(0, silos)
-        best = min(best, time.perf_counter() - t0)
-    return best, kernel
+    return best_of(lambda: kernel.run_batch(0, silos), repeat), kernel
