@@ -26,10 +26,11 @@ that changed), updates the numeric attributes and renames.  Measured inside
 runs on a 2-core machine (64 x 256 silo, batches of 256):
 
 * benchmark scene (one histogram depth; 9 variables, 20 kB): a full rewrite
-  per batch took 7.7-8.9 ms; an update takes 2.4-4.0 ms: 0.8 ms building the
-  xarray Dataset (``Results.dataset``), 0.2 ms comparing layouts, 0.14 ms
-  copying, 1.0 ms for the 14 in-place writes, 0.3 ms renaming, the rest
-  opening and closing the file;
+  per batch took 7.7-8.9 ms; an update took 2.4-4.0 ms while it still built an
+  xarray Dataset (0.8 ms of it; the first Dataset of a process also imports
+  dask.array, 0.3-0.5 s), and takes ~1.9 ms from :func:`grainstress.results.variables`
+  (:class:`_Plain`): 0.2 ms comparing layouts, 0.14 ms copying, 1.0 ms for the
+  14 in-place writes, 0.3 ms renaming, the rest opening and closing the file;
 * with profile, two histogram depths, response, samples and correlation (41
   variables, 124-336 kB): 26.5 ms against 6.7 ms.  The full rewrite's cost
   was mostly HDF5 object creation, about 60 us a dataset plus 50 us an
@@ -92,10 +93,20 @@ class ResultsFileError(RuntimeError):
 def write(res, path: str | Path) -> None:
     """Write ``res`` to ``path`` as one complete file (atomically, through ``PATH.partial``)."""
     path = Path(path)
-    tmp = _partial(path)
-    try:
+
+    def fill(tmp):
         with h5py.File(tmp, "w") as f:
             _write_all(f, res, _Plain(res), compress_all=True)
+
+    _commit(path, fill)
+
+
+def _commit(path: Path, fill) -> None:
+    """``fill(PATH.partial)``, then rename it over ``path`` (atomic on POSIX); on any error the partial
+    file is removed, and an OSError (full disk, unwritable folder) becomes a ResultsFileError."""
+    tmp = _partial(path)
+    try:
+        fill(tmp)
         os.replace(tmp, path)
     except BaseException as err:
         _cleanup(tmp)
@@ -126,7 +137,6 @@ class ResultsWriter:
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
-        self._tmp = _partial(self.path)
         self._last: _Committed | None = None
         self._scene = self._toml = None
         self.full_writes = 0
@@ -141,27 +151,25 @@ class ResultsWriter:
         final = res.completed >= res.scene.ensemble.realisations
         last, self._last = self._last, None      # forgotten until this write has committed
         kind = "full"
-        try:
+        rows = _tree_capacity(res, nodes, final)
+
+        def fill(tmp):
+            nonlocal kind, rows
             if not final and last is not None and last.layout == layout and len(nodes) <= last.rows \
                     and last.stat is not None and _stat(self.path) == last.stat:
                 try:
-                    shutil.copyfile(self.path, self._tmp)
-                    with h5py.File(self._tmp, "r+") as f:
+                    shutil.copyfile(self.path, tmp)
+                    with h5py.File(tmp, "r+") as f:
                         _update(f, res, ds, nodes, last)
-                    kind = "update"
+                    kind, rows = "update", last.rows
                 except (KeyError, ValueError, TypeError) as err:
                     # the file is not laid out as this writer left it: write it whole instead
                     log.debug("in-place update of %s failed (%s); writing it whole", self.path, err)
             if kind == "full":
-                with h5py.File(self._tmp, "w") as f:
-                    _write_all(f, res, ds, compress_all=final, rows=_tree_capacity(res, nodes, final))
-            os.replace(self._tmp, self.path)
-        except BaseException as err:
-            _cleanup(self._tmp)
-            if isinstance(err, OSError):
-                raise ResultsFileError(f"cannot write results to {self.path}: {err.strerror or err}") from None
-            raise
-        rows = _tree_capacity(res, nodes, final) if kind == "full" else last.rows
+                with h5py.File(tmp, "w") as f:
+                    _write_all(f, res, ds, compress_all=final, rows=rows)
+
+        _commit(self.path, fill)
         self._last = _Committed(layout, rows, nodes, _numbers(ds.attrs), _stat(self.path))
         if kind == "full":
             self.full_writes += 1
