@@ -189,7 +189,7 @@ def pareto(rows):
 
 
 def run_accuracy(args):
-    from grainstress.kernels.registry import cuda_present
+    from grainstress.backends.select import cuda_present
 
     size = args.size or ("gpu" if cuda_present() else "cpu")
     cfg = SIZES[size]

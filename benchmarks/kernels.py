@@ -23,7 +23,7 @@ MAX_SLOW_SITES = 2e8  # cap on site-updates for numpy-speed runs (~10 s each)
 def _devices(backend):
     if backend == "numpy":
         return ["cpu"]
-    from grainstress.kernels.registry import cuda_present
+    from grainstress.backends.select import cuda_present
     devs = ["cpu"]
     if cuda_present():
         devs.append("cuda")
@@ -42,7 +42,7 @@ def _time_grainstress(backend, device, precision, shape, repeat, max_sites=None,
     return _time_in_process(*args)
 
 
-# Warp schemes timed side by side on CUDA (kernels/warp/qmodel.py chooses one per width; these
+# Warp schemes timed side by side on CUDA (models/q/warp/kernel.py chooses one per width; these
 # rows are the measurement behind that choice): "warp" is what auto picks, "warp[scheme]" is forced
 WARP_SCHEMES = ("sweep", "reg", "rows", "tile")
 
@@ -50,9 +50,9 @@ WARP_SCHEMES = ("sweep", "reg", "rows", "tile")
 def _backend_variants(backend, device, precision, cols, schemes=None):
     if backend != "warp" or device != "cuda":
         return [backend]
-    from grainstress.kernels.warp.qmodel import QKernel
-    from grainstress.kernels.warp.register import fits
-    from grainstress.kernels.warp.tile import geometry
+    from grainstress.models.q.warp.kernel import QKernel
+    from grainstress.models.q.warp.register import fits
+    from grainstress.models.q.warp.tile import geometry
 
     strip = QKernel.tile_strip(precision)
     can = {"sweep": cols <= QKernel.sweep_max_width, "reg": fits(precision, cols, False), "rows": True,
@@ -120,7 +120,7 @@ def _time_peer(name, precision, shape, repeat, on_gpu):
 
 
 def run_kernels(args):
-    from grainstress.kernels.registry import BACKENDS, cuda_present
+    from grainstress.backends.select import BACKENDS, cuda_present
 
     size = args.size or ("gpu" if cuda_present() else "cpu")
     wanted = args.backends.split(",")

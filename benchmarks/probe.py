@@ -60,8 +60,8 @@ CASES = [
 
 
 def _time(model, silos, cols, rows, prec, scheme, rng, q, block, repeat, device):
-    from grainstress.kernels.warp.host import WarpHost
-    from grainstress.kernels.warp.qmodel import QKernel
+    from grainstress.backends.warp.host import WarpHost
+    from grainstress.models.q.warp.kernel import QKernel
 
     QKernel.reg_one_body = scheme == "reg1"      # "reg1": REG with one row body for both parities
     # "tile": TILE with float32 strips of 64 columns (the default before the fourth session), "tile32": of 32
@@ -79,11 +79,11 @@ def _time(model, silos, cols, rows, prec, scheme, rng, q, block, repeat, device)
 
 
 def _old_reductions():
-    """The per-granule kernels of kernels/warp/reduce.py before the layout change (launch dim (granules, rows)),
+    """The per-granule kernels of backends/warp/reduce.py before the layout change (launch dim (granules, rows)),
     kept here, frozen, as the baseline the new ones are timed against (twopass4 has no other copy now)."""
     import warp as wp
 
-    from grainstress.kernels.warp.reduce import F1, F3, F4, GRANULE
+    from grainstress.backends.warp.reduce import F1, F3, F4, GRANULE
 
     def _total(X, t, a, b, square):
         v = wp.float64(0.0)
@@ -140,8 +140,8 @@ def reductions(out: Path, device: str, silos: int, height: int = 1024, rc: int =
     import numpy as np
     import warp as wp
 
-    from grainstress.kernels.warp import reduce
-    from grainstress.kernels.warp.host import WarpHost
+    from grainstress.backends.warp import reduce
+    from grainstress.backends.warp.host import WarpHost
     from grainstress.observables.granules import n_granules
 
     shifted_old, twopass4_old = _old_reductions()

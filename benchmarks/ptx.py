@@ -12,7 +12,7 @@ local memory and code size show up here already: that is how the REG observer ch
     python -m benchmarks.ptx --scheme reg --width 32 --one-body
     python -m benchmarks.ptx --model tensorial --width 32
     python -m benchmarks.ptx --effect "profile at every depth"     # a row of benchmarks/effects.py
-    python -m benchmarks.ptx --reduce                              # the granule reductions (kernels/warp/reduce.py)
+    python -m benchmarks.ptx --reduce                              # the granule reductions (backends/warp/reduce.py)
 """
 from __future__ import annotations
 
@@ -41,15 +41,15 @@ def main(argv=None):
 
     wp.config.quiet = True
     wp.init()
-    from grainstress.kernels.registry import make_kernel
-    from grainstress.kernels.warp.qmodel import QKernel
+    from grainstress.backends.select import make_kernel
+    from grainstress.models.q.warp.kernel import QKernel
     from grainstress.testing.ptx import module_ptx
 
     from .shapes import bench_scene, tensorial_scene
 
     QKernel.reg_one_body = a.one_body
     if a.reduce:
-        from grainstress.kernels.warp import reduce
+        from grainstress.backends.warp import reduce
         module = reduce.__name__
     else:
         if a.effect:

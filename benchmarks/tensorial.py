@@ -4,7 +4,7 @@ The scene is :func:`benchmarks.shapes.tensorial_scene` (random symmetric model, 
 the bottom depth) on the ``narrow`` and ``wide`` shapes of the chosen size; timing as for the
 q-model rows (``kernel.run_batch`` after one warm-up batch, best of ``--repeat``; CPU backends run
 proportionally fewer silos).  Rows carry ``"model": "tensorial"``.  Where the Warp row fits in registers
-(the ``reg`` scheme auto picks, ``kernels/warp/tensorial_register.py``), a ``warp[sweep]`` row times the
+(the ``reg`` scheme auto picks, ``models/tensorial/warp/register.py``), a ``warp[sweep]`` row times the
 memory-resident sweep beside it; where auto runs the sweep but ``reg`` can be forced, a ``warp[reg]``
 row times the register scheme beyond its automatic bound (``benchmarks.kernels.warp_variant`` forces
 the scheme).
@@ -18,7 +18,7 @@ def _variants(backend, precision, cols):
     """The backend, and beside "warp" the other of sweep/reg where the register scheme can run."""
     if backend != "warp":
         return [backend]
-    from grainstress.kernels.warp.tensorial_register import FORCED_MAX_REGISTERS, fits
+    from grainstress.models.tensorial.warp.register import FORCED_MAX_REGISTERS, fits
 
     if fits(precision, cols, False):
         return [backend, "warp[sweep]"]
@@ -27,7 +27,7 @@ def _variants(backend, precision, cols):
 
 def tensorial_rows(shapes: dict, wanted, repeat: int, max_sites: float, devices, row, fmt) -> list[dict]:
     """Time every tensorial backend x device x precision on the tensorial shapes among ``shapes``."""
-    from grainstress.kernels.registry import TENSORIAL_BACKENDS
+    from grainstress.backends.select import TENSORIAL_BACKENDS
 
     from .kernels import _time_grainstress   # here: kernels imports this module lazily too
 

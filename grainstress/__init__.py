@@ -11,9 +11,9 @@ with kernels on NumPy (reference), NVIDIA Warp and Taichi.
 >>> res.dataset.profile_mean.values.tolist()
 [1.0, 2.0, 3.0, 4.0]
 """
-from ._version import __version__
-from .scene import Scene, SceneError
-from .runners.ensemble import open_results as open
-from .runners.ensemble import run
+from grainstress._version import __version__
+from grainstress.scene import Scene, SceneError
+from grainstress.runners.ensemble import open_results as open
+from grainstress.runners.ensemble import run
 
 __all__ = ["Scene", "SceneError", "run", "open", "__version__"]

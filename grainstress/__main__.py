@@ -1,5 +1,5 @@
 """``python -m grainstress`` works like the ``grainstress`` command."""
-from .cli import main
+from grainstress.cli import main
 
 if __name__ == "__main__":
     main()

@@ -8,8 +8,8 @@ from typing import List, Optional
 
 import typer
 
-from .io.hdf5 import ResultsFileError
-from .scene import SceneError, builtin_scenes, load_scene
+from grainstress.io.hdf5 import ResultsFileError
+from grainstress.scene import SceneError, builtin_scenes, load_scene
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Stress propagation and force fluctuations in granular packings.")
@@ -52,8 +52,8 @@ def run(scene: Optional[str] = typer.Argument(None, help="scene TOML file or bui
         tls_cert: Optional[Path] = typer.Option(None, "--tls-cert", help="client certificate (PEM)"),
         tls_key: Optional[Path] = typer.Option(None, "--tls-key", help="client private key (PEM)")):
     """Run a scene and write OUT.h5 and, when a histogram is observed, OUT.png of P(w/<w>)."""
-    from .plot import plot_histograms
-    from .runners.ensemble import run as run_scene
+    from grainstress.plot import plot_histograms
+    from grainstress.runners.ensemble import run as run_scene
 
     try:
         sc = load_scene(scene)
@@ -84,7 +84,7 @@ def run(scene: Optional[str] = typer.Argument(None, help="scene TOML file or bui
 @app.command()
 def validate(scene: str = typer.Argument(..., help="scene TOML file or built-in name")):
     """Print the resolved scene and the effects compiled into its kernels, or its errors."""
-    from .models.qmodel import plan_from_scene
+    from grainstress.models.q.plan import plan_from_scene
 
     try:
         sc = load_scene(scene)
@@ -107,8 +107,8 @@ def scenes():
 def plot(results: Path = typer.Argument(..., help="results file written by 'grainstress run'"),
          out: Optional[Path] = typer.Option(None, "-o", "--out", help="PNG path (default: beside the file)")):
     """Plot P(w/<w>) of a results file."""
-    from .plot import plot_histograms
-    from .runners.ensemble import open_results
+    from grainstress.plot import plot_histograms
+    from grainstress.runners.ensemble import open_results
 
     try:
         res = open_results(results)
@@ -124,8 +124,8 @@ def plot(results: Path = typer.Argument(..., help="results file written by 'grai
 def compare(results: Path = typer.Argument(..., help="results file written by 'grainstress run'"),
             out: Optional[Path] = typer.Option(None, "-o", "--out", help="figure path (default: NAME.compare.png)")):
     """Overlay simulation and theory wherever the scene matches a known result; residuals in σ."""
-    from .compare import comparisons, plot_comparisons
-    from .runners.ensemble import open_results
+    from grainstress.compare import comparisons, plot_comparisons
+    from grainstress.runners.ensemble import open_results
 
     try:
         res = open_results(results)
@@ -146,7 +146,7 @@ def report(out_dir: Path = typer.Argument(Path("report"), help="folder for the P
            full: bool = typer.Option(False, "--full", help="full size (for the GPU machine)"),
            only: List[str] = typer.Option([], "--only", help="just these figures")):
     """Regenerate the paper's figures from built-in scenes, each beside its theory curve."""
-    from .report import build_report
+    from grainstress.report import build_report
 
     figs = build_report(out_dir, "full" if full else "ci", only or None)
     for f in figs:

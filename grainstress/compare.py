@@ -51,10 +51,10 @@ class Comparison:
 
 
 def comparisons(res) -> list[Comparison]:
-    from .formulae.lattice import leg_offset
-    from .observables.layout import response_x
-    from .theory import pstar_pdf
-    from .theory.lattice_walks import centroid_variance, qq_moments
+    from grainstress.formulae.lattice import leg_offset
+    from grainstress.observables.layout import response_x
+    from grainstress.theory import pstar_pdf
+    from grainstress.theory.lattice_walks import centroid_variance, qq_moments
 
     ds, scene, plan = res.dataset, res.scene, res.plan
     out: list[Comparison] = []

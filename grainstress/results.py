@@ -19,9 +19,9 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from .models.qmodel import QPlan
-from .observables.layout import COUNT_DIMS, DESCRIPTIONS, MOMENT_DIMS, UNITS, coords
-from .scene import Scene
+from grainstress.models.q.plan import QPlan
+from grainstress.observables.layout import COUNT_DIMS, DESCRIPTIONS, MOMENT_DIMS, UNITS, coords
+from grainstress.scene import Scene
 
 
 @dataclass
@@ -102,7 +102,7 @@ def variables(res: Results) -> tuple[dict, dict, dict]:
         for name, (dims, values, attrs) in _tensorial_derived(res.state, plan).items():
             data[name] = (dims, values, attrs)
             used_dims.update(dims)
-    if hasattr(plan, "derived_variables"):  # a model's own derived variables (models/characteristics.py)
+    if hasattr(plan, "derived_variables"):  # a model's own derived variables (models/characteristics/plan.py)
         for name, (dims, values, attrs) in plan.derived_variables(res.state).items():
             data[name] = (dims, values, attrs)
             used_dims.update(dims)
@@ -125,7 +125,7 @@ def variables(res: Results) -> tuple[dict, dict, dict]:
 
 
 def _tensorial_derived(state: dict, plan) -> dict[str, tuple]:
-    """Variables derived from the tensorial observables (``grainstress.kernels.numpy.tobserve``).
+    """Variables derived from the tensorial observables (``grainstress.models.tensorial.numpy_observe``).
 
     * ``hist_negative_fraction``: fraction of sites with σzz < 0 (under-flow count / total);
     * ``hist_sxz_density``(``_sem``): P(v), v = σxz/<σzz>_d, from the per-realisation bin fractions;

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 import grainstress
-from grainstress.kernels.registry import BACKENDS
+from grainstress.backends.select import BACKENDS
 from grainstress.observables.layout import response_x
 
 EPS = {"float32": 2.0 ** -23, "float64": 2.0 ** -52}

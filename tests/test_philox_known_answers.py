@@ -3,9 +3,9 @@ and the word -> float maps are exact and documented."""
 import numpy as np
 import pytest
 
-from grainstress.kernels.numpy.prims import philox4x32_10, u01_f32, u01_f64
-from grainstress.kernels.numpy.rng import row_uniforms
-from grainstress.kernels.numpy.prims import PHILOX
+from grainstress.backends.numpy.prims import philox4x32_10, u01_f32, u01_f64
+from grainstress.backends.numpy.rng import row_uniforms
+from grainstress.backends.numpy.prims import PHILOX
 from grainstress.testing.kat import PHILOX4X32_7_KAT, PHILOX4X32_10_KAT  # noqa: E402
 
 KAT = PHILOX4X32_10_KAT  # Random123's kat_vectors (grainstress.testing.kat)

@@ -10,8 +10,8 @@ N + 1 terms, so |error of a row total| <= (N + 2)·eps32·Σ|w|.
 import numpy as np
 import pytest
 
-from grainstress.kernels.numpy.qmodel import QKernel
-from grainstress.models.qmodel import plan_from_scene
+from grainstress.models.q.numpy import QKernel
+from grainstress.models.q.plan import plan_from_scene
 
 FAMILIES = [
     {"family": "uniform"}, {"family": "power", "gamma": 0.5}, {"family": "bounded", "q_max": 0.7},

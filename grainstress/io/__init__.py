@@ -1,4 +1,4 @@
 """Results files (HDF5) and provenance."""
-from .hdf5 import ResultsFileError, read_raw, write
+from grainstress.io.hdf5 import ResultsFileError, read_raw, write
 
 __all__ = ["ResultsFileError", "read_raw", "write"]

@@ -68,8 +68,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from ..observables.layout import LAYOUT_VERSION, MOMENT_DIMS, READ_LAYOUTS
-from ..observables.moments import GRANULE, Moments
+from grainstress.observables.layout import LAYOUT_VERSION, MOMENT_DIMS, READ_LAYOUTS
+from grainstress.observables.moments import GRANULE, Moments
 
 FORMAT = "grainstress-results"
 TREE_ENCODING = "stacked"          # merge_tree.attrs["encoding"]; absent: one group per node (legacy)
@@ -193,7 +193,7 @@ class _Plain:
     3.2 -> 1.9 ms on the benchmark scene)."""
 
     def __init__(self, res):
-        from ..results import variables
+        from grainstress.results import variables
 
         data, coords, attrs = variables(res)
         self.data = [(k, _V(*v)) for k, v in data.items()]

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .moments import GRANULE, Moments
+from grainstress.observables.moments import GRANULE, Moments
 
 
 def _split(x: np.ndarray, granule: int):

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..formulae import lattice
-from ..models.qmodel import QPlan
+from grainstress.formulae import lattice
+from grainstress.models.q.plan import QPlan
 
 LAYOUT_VERSION = 3   # 2: the merge tree (resume state) is stored in /merge_tree, a group per node;
                      # 3: stacked, merge_tree/levels and merge_tree/KEY/{n,mean,m2|counts} with a row axis
@@ -54,7 +54,7 @@ DESCRIPTIONS = {
     "pressure": "w(x) over realisations at the pressure depths (pressure profile, e.g. under a pile)",
 }
 
-# -- the tensorial models (grainstress/models/tensorial.py): w is σzz = F_t in the keys above ----
+# -- the tensorial models (grainstress/models/tensorial/plan.py): w is σzz = F_t in the keys above ----
 MOMENT_DIMS.update({
     "profile_shear": ("depth",),
     "hist_sxz": ("hist_depth", "sxz_bin_ext"),
@@ -90,7 +90,7 @@ DESCRIPTIONS.update({
     "outflow_shear": "F_x leaving through the open sides below each depth (side 0 left, 1 right)",
 })
 
-# -- the characteristics network (grainstress/models/characteristics.py): depth = generation + 1 ----
+# -- the characteristics network (grainstress/models/characteristics/plan.py): depth = generation + 1 ----
 MOMENT_DIMS.update({"gen_depth": ("depth",), "arch_fraction": ("depth",)})
 UNITS.update({"gen_depth": "lattice spacing a", "arch_fraction": "1 (fraction of points)"})
 DESCRIPTIONS.update({

@@ -11,6 +11,6 @@ Makers by section: :mod:`.scalar_figures` (2), :mod:`.pile_figures` (2.5),
 :mod:`.tensorial_figures` (5: ``green``, ``histo3leg``).  :mod:`grainstress.theory.lattice_disorder`
 holds the lattice counterparts of section 3's formulas that those figures draw.
 """
-from .build import FIGURES, build_report
+from grainstress.report.build import FIGURES, build_report
 
 __all__ = ["FIGURES", "build_report"]

@@ -4,8 +4,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
-from . import disorder_figures, pile_figures, scalar_figures, tensorial_figures
-from .figure import Figure
+from grainstress.report import disorder_figures, pile_figures, scalar_figures, tensorial_figures
+from grainstress.report.figure import Figure
 
 # The paper's figures, in the paper's order.  A figure whose model is not
 # simulated yet would be listed in PENDING with the reason.

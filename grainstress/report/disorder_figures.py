@@ -30,12 +30,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import Scene, run
-from ..observables.layout import response_x
-from ..theory import B_tensorial_2d, R_x, renormalised, sigma_c
-from ..theory.tensorial import gamma_critical, lambda_critical, R_critical_x
-from ..theory import lattice_disorder as lt
-from .figure import Figure, axes, save
+from grainstress import Scene, run
+from grainstress.observables.layout import response_x
+from grainstress.theory import B_tensorial_2d, R_x, renormalised, sigma_c
+from grainstress.theory.tensorial import gamma_critical, lambda_critical, R_critical_x
+from grainstress.theory import lattice_disorder as lt
+from grainstress.report.figure import Figure, axes, save
 
 C0SQ = 0.6
 C0 = float(np.sqrt(C0SQ))

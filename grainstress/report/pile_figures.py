@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import Scene, run
-from ..theory import pile_profile_eps, solve_epe
-from ..theory.pile import epe_center_weight
-from .figure import Figure, axes, save
+from grainstress import Scene, run
+from grainstress.theory import pile_profile_eps, solve_epe
+from grainstress.theory.pile import epe_center_weight
+from grainstress.report.figure import Figure, axes, save
 
 
 def pep(size: str, out: Path) -> Figure:

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import Scene, run
-from ..observables.layout import response_x
-from ..theory import B_constant_overload, B_random_overload, lattice_G0
-from .figure import Figure, axes, save
+from grainstress import Scene, run
+from grainstress.observables.layout import response_x
+from grainstress.theory import B_constant_overload, B_random_overload, lattice_G0
+from grainstress.report.figure import Figure, axes, save
 
 SIGMA2_UNIFORM = 1.0 / 3.0
 A_HALF = 0.5        # the paper's lattice spacing a, in columns (N = 2)

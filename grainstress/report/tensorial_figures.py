@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import Scene, run
-from ..observables.layout import response_x
-from .figure import Figure, axes, save
+from grainstress import Scene, run
+from grainstress.observables.layout import response_x
+from grainstress.report.figure import Figure, axes, save
 
 
 def green(size: str, out: Path) -> Figure:

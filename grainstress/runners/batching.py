@@ -1,8 +1,8 @@
 """How many realisations go into one batch."""
 from __future__ import annotations
 
-from ..models.qmodel import QPlan
-from ..observables.moments import GRANULE
+from grainstress.models.q.plan import QPlan
+from grainstress.observables.moments import GRANULE
 
 # Working-set budget of one batch.  The NumPy reference holds about
 # (N + 6) rows of (batch, width) per channel at once; compiled backends

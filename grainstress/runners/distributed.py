@@ -26,8 +26,8 @@ _KERNELS: dict[str, object] = {}
 
 def batch_task(scene_toml: str, r0: int, r1: int):
     """Run realisations [r0, r1) of the scene on this worker (kernel cached per scene)."""
-    from ..kernels.registry import make_kernel
-    from ..scene import Scene
+    from grainstress.backends.select import make_kernel
+    from grainstress.scene import Scene
 
     kernel = _KERNELS.get(scene_toml)
     if kernel is None:

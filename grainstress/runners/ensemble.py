@@ -17,16 +17,16 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
-from ..io import hdf5
-from ..io.provenance import provenance, scene_hash
-from ..kernels.registry import make_kernel, resolve
-from ..models.qmodel import plan_from_scene
-from ..observables.granules import n_granules
-from ..observables.moments import GRANULE, MergeTree
-from .guard import check_batch
-from ..results import Results
-from ..scene import Scene
-from .batching import auto_batch
+from grainstress.io import hdf5
+from grainstress.io.provenance import provenance, scene_hash
+from grainstress.backends.select import make_kernel, resolve
+from grainstress.models.q.plan import plan_from_scene
+from grainstress.observables.granules import n_granules
+from grainstress.observables.moments import GRANULE, MergeTree
+from grainstress.runners.guard import check_batch
+from grainstress.results import Results
+from grainstress.scene import Scene
+from grainstress.runners.batching import auto_batch
 
 log = logging.getLogger("grainstress")
 
@@ -88,10 +88,10 @@ def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, ov
     ranges = [(r0, min(R, r0 + batch)) for r0 in range(done, R, batch)]
     own_client = distributed and client is None
     if own_client:
-        from .distributed import make_client
+        from grainstress.runners.distributed import make_client
         client = make_client(workers=workers, scheduler=scheduler, gpus=gpus, security=security)
     if distributed:
-        from .distributed import ordered_batches
+        from grainstress.runners.distributed import ordered_batches
         source = ordered_batches(client, scene.to_toml(), ranges)
         prov["workers"] = len(client.scheduler_info().get("workers", {}))
     else:

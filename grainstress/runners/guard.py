@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..observables.moments import Moments
+from grainstress.observables.moments import Moments
 
 EPS = {"float32": float(np.finfo(np.float32).eps), "float64": float(np.finfo(np.float64).eps)}
 

@@ -57,10 +57,10 @@ def _path(loc: tuple) -> str:
 
 _UNION_FIELDS = {"model", "q", "base", "overload"}
 _TAGS = {"uniform", "power", "bounded", "binary", "fixed", "arching", "q", "none", "random", "point"}
-# tensorial models (scene/tensorial.py): their kinds, coefficient fields and coefficient kinds
+# tensorial models (models/tensorial/scene.py): their kinds, coefficient fields and coefficient kinds
 _UNION_FIELDS |= {"p", "eta", "eta_prime", "mu", "mu_prime"}
 _TAGS |= {"three_leg", "de_gennes", "random_symmetric", "mu_model", "double_scalar", "constant", "side"}
-_TAGS |= {"characteristics"}  # scene/characteristics.py
+_TAGS |= {"characteristics"}  # models/characteristics/scene.py
 
 
 def format_validation_error(err: ValidationError) -> list[str]:

@@ -4,8 +4,8 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-from .errors import SceneError
-from .scene import Scene
+from grainstress.scene.errors import SceneError
+from grainstress.scene.scene import Scene
 
 DEFAULT = "default"
 

@@ -24,11 +24,11 @@ else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 import tomli_w
 
-from .base import Section
-from .errors import SceneError, format_validation_error
-from .sections import Ensemble, Load, Model, Observe, Pile, QModel, Run, Silo
-from .tensorial import tensorial_checks
-from .characteristics import characteristics_checks
+from grainstress.scene.base import Section
+from grainstress.scene.errors import SceneError, format_validation_error
+from grainstress.scene.sections import Ensemble, Load, Model, Observe, Pile, QModel, Run, Silo
+from grainstress.models.tensorial.scene import tensorial_checks
+from grainstress.models.characteristics.scene import characteristics_checks
 
 
 class Scene(Section):
@@ -179,7 +179,7 @@ def _geometry_checks(s: Scene):
     reach one column per row (a = 1 column), so a pile edge c >= 1 keeps every
     emission inside (stability already bounds the stress cone by the lattice
     cone); and the characteristics network, in physical units (x and t in a),
-    whose undisordered cone is c0: a pile edge c >= c0 (models/characteristics.py).
+    whose undisordered cone is c0: a pile edge c >= c0 (models/characteristics/plan.py).
     """
     walls = s.silo.boundary in ("reflecting", "absorbing")
     lattice_tensorial = s.model.kind in ("three_leg", "de_gennes", "random_symmetric", "mu_model", "double_scalar")

@@ -11,10 +11,10 @@ from typing import Annotated, Literal, Optional, Union
 
 from pydantic import Field, field_validator
 
-from .base import Section
-from .qdist import QDistribution, Uniform
-from .tensorial import DeGennes, DoubleScalar, MuModel, RandomSymmetric, ThreeLeg
-from .characteristics import Characteristics
+from grainstress.scene.base import Section
+from grainstress.models.q.scene import QDistribution, Uniform
+from grainstress.models.tensorial.scene import DeGennes, DoubleScalar, MuModel, RandomSymmetric, ThreeLeg
+from grainstress.models.characteristics.scene import Characteristics
 
 
 class Silo(Section):

@@ -19,19 +19,19 @@ noise correlation lengths ``ell_x = a`` (``g~_x = 1``) and ``ell_t``, noise
 rms ``sigma``; depth ``t`` plays the role of time.  Readings of ambiguous
 passages are listed in ``NOTES.md`` next to this file.
 """
-from .correlation import (B_constant_overload, B_random_overload,
+from grainstress.theory.correlation import (B_constant_overload, B_random_overload,
                           B_tensorial_2d, B_tensorial_3d, C1Solution,
                           C_tensorial_3d, a0_random_overload,
                           b0_constant_overload, solve_C1)
-from .histograms import P_sxz, P_szz, his3, his4
-from .meanfield import (mean_field_fixed_point, mean_field_log_mgf,
+from grainstress.theory.histograms import P_sxz, P_szz, his3, his4
+from grainstress.theory.meanfield import (mean_field_fixed_point, mean_field_log_mgf,
                         mean_field_population, q_quadrature)
-from .pile import (EpeSolution, center_weight_large_t, epe_center_weight,
+from grainstress.theory.pile import (EpeSolution, center_weight_large_t, epe_center_weight,
                    pile_profile_eps, solve_epe)
-from .scalar import (D_R, G0, alpha_binary_q, alpha_small_w, beta_tail,
+from grainstress.theory.scalar import (D_R, G0, alpha_binary_q, alpha_small_w, beta_tail,
                      lattice_D0, lattice_G0, lattice_G0_edgeworth,
                      pstar_exptail, pstar_logpdf, pstar_pdf)
-from .tensorial import (R_critical_k, R_critical_x, R_k, R_shear_k,
+from grainstress.theory.tensorial import (R_critical_k, R_critical_x, R_k, R_shear_k,
                         R_shear_x, R_x, Renormalised, alpha_dispersion,
                         beta_damping, cR2, eta_prime_0_for_symmetric,
                         eta_prime_R, gamma_critical, gamma_damping,

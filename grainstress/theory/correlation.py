@@ -18,8 +18,8 @@ from collections import namedtuple
 import numpy as np
 from scipy.special import dawsn, erf, j0
 
-from ._quad import gauss_legendre
-from .scalar import D_R as _D_R
+from grainstress.theory._quad import gauss_legendre
+from grainstress.theory.scalar import D_R as _D_R
 
 __all__ = ["a0_random_overload", "b0_constant_overload", "B_random_overload",
            "B_constant_overload", "solve_C1", "C1Solution",

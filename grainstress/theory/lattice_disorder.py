@@ -2,7 +2,7 @@
 
 The paper's formulas (eqs. ``coeff1``, ``coeff2``, ``Gvw``, ``Pvs``, ``C2vect``, ``Cohv``) are
 continuum results.  The simulated models are the conservative emission rule of
-:mod:`grainstress.formulae.tensorial` with d_t = d_x = 1 (random symmetric model: Lax–Friedrichs)
+:mod:`grainstress.models.tensorial.formulae.emission` with d_t = d_x = 1 (random symmetric model: Lax–Friedrichs)
 or the three-leg rule.  This module gives, for that lattice:
 
 * :func:`bare_gamma` — the diffusion the disorder-free lattice already has (e^{-γ0 k² t});
@@ -32,7 +32,7 @@ LAMBDA = np.pi          # the paper's cutoff π/a with a = 1 column (NOTES, read
 def bare_gamma(c0sq: float, tan_psi: float = 1.0, spread_t: float = 1.0, spread_x: float = 1.0) -> float:
     """γ0 of the disorder-free lattice, in column²/row: its response is cos(c0 k t) e^{-γ0 k² t} + O(k³).
 
-    From the small-k eigenvalues of the amplification matrix (``models/stability.py``) with μ = μ' = 0:
+    From the small-k eigenvalues of the amplification matrix (``models/tensorial/stability.py``) with μ = μ' = 0:
     ln λ = ∓i r c0 k - [(d_t + d_x)/4 - r² c0²/2] k², r = 1/tan ψ.  Lax–Friedrichs (d = 1, tan ψ = 1):
     (1 - c0²)/2, i.e. each peak has variance (1 - c0²)·t exactly; three-leg (d_t = 1 - p,
     d_x = 1, c0² = (1 - p) tan²ψ): p/4.
@@ -73,7 +73,7 @@ def lattice_sigma(sigma_over_sigma_c: float, c0sq: float, corr_rows: int) -> flo
 def _powers(c0sq: float, r: float, k: np.ndarray, smax: int) -> np.ndarray:
     """M0(k)^s for s = 0..smax, shape (smax + 1, len(k), 2, 2): the Lax–Friedrichs row of η = c0², η' = 1.
 
-    M0 = cos k·I - i r sin k·[[0, 1], [c0², 0]] acting on (F_t, F_x) (``models/stability.py``, d = 1).
+    M0 = cos k·I - i r sin k·[[0, 1], [c0², 0]] acting on (F_t, F_x) (``models/tensorial/stability.py``, d = 1).
     """
     M = np.zeros((k.size, 2, 2), complex)
     M[:, 0, 0] = M[:, 1, 1] = np.cos(k)

@@ -22,7 +22,7 @@ import numpy as np
 from scipy.signal import fftconvolve
 from scipy.special import logsumexp
 
-from ._quad import gauss_legendre
+from grainstress.theory._quad import gauss_legendre
 
 __all__ = ["q_quadrature", "mean_field_fixed_point", "mean_field_population",
            "mean_field_log_mgf"]

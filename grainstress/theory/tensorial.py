@@ -21,7 +21,7 @@ from collections import namedtuple
 import numpy as np
 from scipy.special import wofz
 
-from ._quad import gauss_legendre
+from grainstress.theory._quad import gauss_legendre
 
 __all__ = [
     "cR2", "beta_damping", "sigma_c", "alpha_dispersion", "gamma_damping",

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from grainstress.kernels.numpy.characteristics import CKernel
-from grainstress.models.qmodel import plan_from_scene
+from grainstress.models.characteristics.numpy import CKernel
+from grainstress.models.q.plan import plan_from_scene
 
 from ..conftest import make_scene
 

@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 import grainstress
-from grainstress.kernels.numpy.characteristics import _F
-from grainstress.kernels.numpy.rng import row_uniforms
-from grainstress.models.characteristics import STREAM_SPEED
+from grainstress.models.characteristics.numpy import _F
+from grainstress.backends.numpy.rng import row_uniforms
+from grainstress.models.characteristics.plan import STREAM_SPEED
 
 from .helpers import cscene, generations, positions
 

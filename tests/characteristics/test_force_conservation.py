@@ -49,7 +49,7 @@ def test_both_components_conserved_on_every_generation(delta, c0, restart, preci
 
 def test_each_parent_emits_what_it_holds():
     """T_R + T_L = F_t and X_R + X_L = F_x to one rounding, and X_R = c·T_R: the legs are along (±c, 1)."""
-    from grainstress.kernels.numpy.characteristics import _F
+    from grainstress.models.characteristics.numpy import _F
     F = _F["float64"]
     rng = np.random.default_rng(5)
     ft, fx = rng.normal(3.0, 2.0, 10_000), rng.normal(0.0, 2.0, 10_000)

@@ -1,6 +1,6 @@
 """The sandpile (eq. ``eps``) and the pressure profile on the characteristics network.
 
-Reading (grainstress/models/characteristics.py): a point of generation n at
+Reading (grainstress/models/characteristics/plan.py): a point of generation n at
 its actual place (x, t) = (i + n/2 + ξ, nτ0 + η) holds a grain, and receives
 w_g on F_t at its birth, only if |x - x_c| <= c·(t + cap·τ0) (x relative to
 the axis, wrapped into [-W/2, W/2)), c = 1/tan φ; the pressure w(x) is F_t
@@ -38,8 +38,8 @@ import numpy as np
 import pytest
 
 import grainstress
-from grainstress.kernels.numpy.characteristics import pile_inside
-from grainstress.models.qmodel import plan_from_scene
+from grainstress.models.characteristics.numpy import pile_inside
+from grainstress.models.q.plan import plan_from_scene
 
 from .helpers import abs_sums, cscene, generations, sums
 

@@ -14,8 +14,8 @@ orders: 1e-15 relative to the site's Σ|parts|.
 import numpy as np
 import pytest
 
-from grainstress.kernels.numpy.characteristics import CKernel, Net
-from grainstress.models.qmodel import plan_from_scene
+from grainstress.models.characteristics.numpy import CKernel, Net
+from grainstress.models.q.plan import plan_from_scene
 
 from .helpers import cscene
 

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import grainstress
-from grainstress.kernels.registry import resolve
+from grainstress.backends.select import resolve
 
 from .helpers import cscene
 

@@ -45,7 +45,7 @@ import numpy as np
 import pytest
 
 import grainstress
-from grainstress.kernels.registry import cuda_present
+from grainstress.backends.select import cuda_present
 from grainstress.observables.tail import fit_tail_counts
 
 W, H, N_D = 1000, 2000, 20

@@ -109,7 +109,7 @@ def enter_taichi_cuda_case(child_var: str, monkeypatch, kernel, design: str):
 
     if not os.environ.get(child_var):
         pytest.skip("runs in the child process")
-    from grainstress.kernels.taichi import runtime
+    from grainstress.backends.taichi import runtime
 
     assert runtime.ensure("cuda") == "cuda"
     monkeypatch.setattr(kernel, "design_for", lambda self, nb: design)

@@ -1,7 +1,7 @@
 """The Taichi backend on CUDA reproduces the NumPy reference (both kernel designs).
 
 Skipped without a CUDA device.  Taichi runs one architecture per process
-(:mod:`grainstress.kernels.taichi.runtime`), and the CPU tests of the same
+(:mod:`grainstress.backends.taichi.runtime`), and the CPU tests of the same
 session initialise it on the CPU, so the cases run in a child pytest process
 (:func:`test_taichi_cuda_cases_in_a_child_process`); in the parent they are
 skipped.
@@ -18,8 +18,8 @@ import pytest
 ti = pytest.importorskip("taichi")
 
 import grainstress  # noqa: E402
-from grainstress.kernels.registry import cuda_present  # noqa: E402
-from grainstress.kernels.taichi.qmodel import QKernel  # noqa: E402
+from grainstress.backends.select import cuda_present  # noqa: E402
+from grainstress.models.q.taichi.kernel import QKernel  # noqa: E402
 
 from equivalence_helpers import enter_taichi_cuda_case, run_cuda_child  # noqa: E402  (same directory)
 from test_taichi_equivalence import c32, check, scene  # noqa: E402

@@ -36,10 +36,10 @@ import pytest
 ti = pytest.importorskip("taichi")
 
 import grainstress  # noqa: E402
-from grainstress.kernels import registry  # noqa: E402
-from grainstress.kernels.taichi import program as tprog  # noqa: E402
-from grainstress.kernels.taichi.qmodel import QKernel  # noqa: E402
-from grainstress.models.qmodel import plan_from_scene  # noqa: E402
+from grainstress.backends import select as registry  # noqa: E402
+from grainstress.models.q.taichi import program as tprog  # noqa: E402
+from grainstress.models.q.taichi.kernel import QKernel  # noqa: E402
+from grainstress.models.q.plan import plan_from_scene  # noqa: E402
 
 
 from equivalence_helpers import FEATURE_BATCH, FEATURE_R, check_pressure_floors  # noqa: E402

@@ -6,10 +6,10 @@ import pytest
 
 ti = pytest.importorskip("taichi")
 
-from grainstress.kernels.numpy.rng import row_uniforms  # noqa: E402
-from grainstress.kernels.taichi import runtime  # noqa: E402
-from grainstress.kernels.taichi.draws import make_draws  # noqa: E402
-from grainstress.kernels.taichi.prims import physics  # noqa: E402
+from grainstress.backends.numpy.rng import row_uniforms  # noqa: E402
+from grainstress.backends.taichi import runtime  # noqa: E402
+from grainstress.backends.taichi.draws import make_draws  # noqa: E402
+from grainstress.backends.taichi.prims import physics  # noqa: E402
 from grainstress.testing.kat import PHILOX4X32_7_KAT, PHILOX4X32_10_KAT  # noqa: E402
 
 KAT = PHILOX4X32_10_KAT  # Random123's kat_vectors (grainstress.testing.kat)

@@ -71,11 +71,11 @@ import pytest
 ti = pytest.importorskip("taichi")
 
 import grainstress  # noqa: E402
-from grainstress.kernels.registry import cuda_present  # noqa: E402
-from grainstress.kernels.taichi import runtime  # noqa: E402
-from grainstress.kernels.taichi.tensorial import TKernel  # noqa: E402
-from grainstress.kernels.taichi.tensorial_sweep import tprogram  # noqa: E402
-from grainstress.models.qmodel import plan_from_scene  # noqa: E402
+from grainstress.backends.select import cuda_present  # noqa: E402
+from grainstress.backends.taichi import runtime  # noqa: E402
+from grainstress.models.tensorial.taichi.kernel import TKernel  # noqa: E402
+from grainstress.models.tensorial.taichi.sweep import tprogram  # noqa: E402
+from grainstress.models.q.plan import plan_from_scene  # noqa: E402
 from grainstress.testing.equivalence import assert_equivalent  # noqa: E402
 
 from equivalence_helpers import check_within, enter_taichi_cuda_case, moment_floors, run_cuda_child  # noqa: E402
@@ -304,7 +304,7 @@ def test_f32_angle_and_gaussian_within_libm_rounding():
 def test_chunks_of_rows_give_the_same_bits(monkeypatch):
     """A partials budget of 4 rows: the sweep restarts every 4 rows, inside a noise block of ℓ_t = 3 rows
     (the state and the coefficient rows persist across launches)."""
-    from grainstress.kernels.taichi import tensorial as tmod
+    from grainstress.models.tensorial.taichi import kernel as tmod
     plan = plan_from_scene(on_taichi(scene(RW_CORR, width=15, height=11, realisations=40, batch=32)))
     whole = TKernel(plan, "cpu").run_batch(0, 40)
     sp = TKernel(plan, "cpu").spec

@@ -50,10 +50,10 @@ warp = pytest.importorskip("warp")
 DEVICE = os.environ.get("GRAINSTRESS_WARP_TEST_DEVICE", "cpu")
 
 import grainstress  # noqa: E402
-from grainstress.kernels.registry import make_kernel  # noqa: E402
-from grainstress.kernels.warp import qmodel as wq  # noqa: E402
-from grainstress.kernels.warp import tile  # noqa: E402
-from grainstress.models.qmodel import plan_from_scene  # noqa: E402
+from grainstress.backends.select import make_kernel  # noqa: E402
+from grainstress.models.q.warp import kernel as wq  # noqa: E402
+from grainstress.models.q.warp import tile  # noqa: E402
+from grainstress.models.q.plan import plan_from_scene  # noqa: E402
 from grainstress.testing.equivalence import assert_equivalent  # noqa: E402
 
 from equivalence_helpers import histogram_counts_match, moment_floors  # noqa: E402  (same directory)
@@ -251,7 +251,7 @@ def test_warp_philox7_matches_numpy_and_draws_other_numbers(monkeypatch, scheme)
 
 
 
-# -- TILE: T rows per launch from a window in registers (kernels/warp/tile.py) ----------------------
+# -- TILE: T rows per launch from a window in registers (models/q/warp/tile.py) ----------------------
 
 def tile_vs_rows(sc, monkeypatch, strip_calls, chunk=None):
     """The TILE run, checked against NumPy by the caller, and the ROWS run of the same strips."""

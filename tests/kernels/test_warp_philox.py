@@ -5,8 +5,8 @@ import pytest
 
 wp = pytest.importorskip("warp")
 
-from grainstress.kernels.numpy.prims import u01_f32, u01_f64  # noqa: E402
-from grainstress.kernels.warp.prims import F  # noqa: E402
+from grainstress.backends.numpy.prims import u01_f32, u01_f64  # noqa: E402
+from grainstress.backends.warp.prims import F  # noqa: E402
 from grainstress.testing.kat import PHILOX4X32_7_KAT, PHILOX4X32_10_KAT  # noqa: E402
 
 KAT = PHILOX4X32_10_KAT  # Random123's kat_vectors (grainstress.testing.kat)

@@ -1,4 +1,4 @@
-"""The per-granule reductions of the Warp kernels read memory the way a GPU wants (kernels/warp/reduce.py).
+"""The per-granule reductions of the Warp kernels read memory the way a GPU wants (backends/warp/reduce.py).
 
 The per-row sums of a chunk are stored [row][slot][realisation]; a reduction thread sums the 32
 realisations of one granule of one row.  On the H100 the profile, the response centroid and the
@@ -26,8 +26,9 @@ import pytest
 wp = pytest.importorskip("warp")
 
 import grainstress  # noqa: E402
-from grainstress.kernels.registry import make_kernel  # noqa: E402
-from grainstress.kernels.warp import reduce, tensorial_reduce  # noqa: E402
+from grainstress.backends.select import make_kernel  # noqa: E402
+from grainstress.backends.warp import reduce  # noqa: E402
+from grainstress.models.tensorial.warp import reduce as tensorial_reduce
 from grainstress.observables.granules import n_granules  # noqa: E402
 from grainstress.observables.moments import GRANULE  # noqa: E402
 from grainstress.testing.ptx import module_ptx  # noqa: E402

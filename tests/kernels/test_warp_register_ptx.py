@@ -1,7 +1,7 @@
 """The register schemes compile to what they were designed to be (PTX for sm_90, built without a GPU).
 
 REG keeps a narrow silo's row in registers with every column index a compile-time constant, and runs
-the site observers after the emission (kernels/warp/register.py).  Checked on the PTX of the
+the site observers after the emission (models/q/warp/register.py).  Checked on the PTX of the
 histogram-only benchmark scene (q-model, N = 2, 16 float32 columns, one Philox4x32-10 call per 4
 parents), exactly, not statistically:
 
@@ -18,8 +18,8 @@ import pytest
 wp = pytest.importorskip("warp")
 
 import grainstress  # noqa: E402
-from grainstress.kernels.registry import make_kernel  # noqa: E402
-from grainstress.kernels.warp import qmodel as wq  # noqa: E402
+from grainstress.backends.select import make_kernel  # noqa: E402
+from grainstress.models.q.warp import kernel as wq  # noqa: E402
 from grainstress.testing.ptx import module_ptx  # noqa: E402
 
 W = 16

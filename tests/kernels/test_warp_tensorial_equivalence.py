@@ -27,7 +27,7 @@ Tolerances (|warp - numpy| <= atol + rtol·|numpy|, element-wise):
   function (constants, side texture, the uniform law, the three-leg p, the
   overloads): the state is the same IEEE arithmetic in the same order (FMA
   contraction off, a child summed body + T(+1) + T(0) + T(-1) as
-  :func:`grainstress.formulae.tensorial.child`), so only the order of the float64
+  :func:`grainstress.models.tensorial.formulae.emission.child`), so only the order of the float64
   statistics sums differs (pairwise in NumPy, sequential and shifted here):
   ``rtol = 1e-12`` (>= n·eps for the n <= 32·40 terms of a granule sum).  A
   result that is a cancellation of terms of size S gets ``atol = rtol·S`` for
@@ -59,9 +59,9 @@ warp = pytest.importorskip("warp")
 DEVICE = os.environ.get("GRAINSTRESS_WARP_TEST_DEVICE", "cpu")
 
 import grainstress  # noqa: E402
-from grainstress.kernels.registry import make_kernel  # noqa: E402
-from grainstress.kernels.warp import tensorial as wt  # noqa: E402
-from grainstress.models.qmodel import plan_from_scene  # noqa: E402
+from grainstress.backends.select import make_kernel  # noqa: E402
+from grainstress.models.tensorial.warp import kernel as wt  # noqa: E402
+from grainstress.models.q.plan import plan_from_scene  # noqa: E402
 from grainstress.testing.equivalence import assert_equivalent  # noqa: E402
 
 from equivalence_helpers import histogram_counts_match, moment_floors  # noqa: E402  (same directory)

@@ -30,7 +30,7 @@ def test_pile_and_wall_bad_input(extra, message):
 
 
 def test_gpu_backends_take_pile_scenes_and_refuse_only_what_they_lack(monkeypatch):
-    from grainstress.kernels import registry
+    from grainstress.backends import select as registry
     s = grainstress.Scene.from_dict({**BASE, "pile": {"slope_deg": 45}, "run": {"backend": "warp", "device": "cpu"}})
     plain = grainstress.Scene.from_dict({**BASE, "run": {"backend": "auto"}})
     assert registry.resolve(s) == ("warp", "cpu")

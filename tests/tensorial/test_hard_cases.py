@@ -1,6 +1,6 @@
 """Hard cases stay finite and conservative; the stability bound is enforced exactly where it lies.
 
-Bound (grainstress.models.stability, von Neumann on the 2×2 amplification
+Bound (grainstress.models.tensorial.stability, von Neumann on the 2×2 amplification
 matrix M(k)): for d_t = d_x = d, (τ/a)·c ≤ √d with c the largest
 characteristic speed; for μ = μ' = 0, (τ/a)²ηη' ≤ (d_t + d_x)/2.  Checked at
 the mean coefficients and at the corners of the box of extreme noise values.
@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 import grainstress
-from grainstress.kernels.numpy.tensorial import TKernel
-from grainstress.models.qmodel import plan_from_scene
+from grainstress.models.tensorial.numpy import TKernel
+from grainstress.models.q.plan import plan_from_scene
 from grainstress.scene import SceneError
 
 from .helpers import tscene

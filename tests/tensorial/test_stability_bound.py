@@ -1,4 +1,4 @@
-"""The closed-form stability bounds agree with brute-force von Neumann analysis (grainstress.models.stability).
+"""The closed-form stability bounds agree with brute-force von Neumann analysis (grainstress.models.tensorial.stability).
 
 For random constant coefficients, "stable" by the closed forms ((τ/a)c ≤ √d
 for d_t = d_x; (τ/a)²ηη' ≤ (d_t+d_x)/2 for μ = μ' = 0) or by the general
@@ -9,7 +9,7 @@ below 1e-3 are skipped (the brute force resolves small k only to k ~ 1e-4).
 import numpy as np
 import pytest
 
-from grainstress.models.stability import Point, speeds, violation
+from grainstress.models.tensorial.stability import Point, speeds, violation
 
 K = np.concatenate([np.geomspace(1e-4, 0.05, 200), np.linspace(0.05, np.pi, 4001)])
 

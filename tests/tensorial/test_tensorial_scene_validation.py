@@ -73,7 +73,7 @@ def test_tensorial_scene_round_trips_through_toml_and_hashes():
 
 
 def test_backend_without_a_tensorial_kernel_is_refused(monkeypatch):
-    from grainstress.kernels import registry
+    from grainstress.backends import select as registry
     s = grainstress.Scene.from_dict({**GOOD, "model": {"kind": "three_leg", "p": 0.5},
                                      "run": {"backend": "taichi", "device": "cpu"}})
     monkeypatch.setattr(registry, "TENSORIAL_BACKENDS", {"numpy": registry.TENSORIAL_BACKENDS["numpy"]})

@@ -1,0 +1,48 @@
+"""What every NumPy reference kernel shares: precision, Philox row draws, the loaded top row
+and the unit point source of the response channel."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from grainstress.models.q.plan import STREAM_OVERLOAD
+from grainstress.backends.numpy.rng import row_uniforms
+
+
+class ReferenceKernel:
+    """Base of the NumPy kernels; ``rng_calls`` counts Philox row calls (none for a deterministic scene)."""
+
+    backend = "numpy"
+    device = "cpu"
+
+    def __init__(self, plan):
+        self.plan = plan
+        self.real = np.float32 if plan.precision == "float32" else np.float64
+        self.rng_calls = 0
+
+    def _uniforms(self, rs, row, draw, stream, width=None):
+        self.rng_calls += 1
+        p = self.plan
+        return row_uniforms(p.seed, rs, row, p.width if width is None else width, draw, stream, p.precision, p.rng)
+
+    def loaded_top(self, rs: np.ndarray, body) -> np.ndarray:
+        """Vertical force of the top row: ``body`` (width,) + the overload.  Shape (B, W), C order
+        (so that reductions over it sum in the same order whatever the batch)."""
+        p, real = self.plan, self.real
+        w = np.ascontiguousarray(np.broadcast_to(body, (len(rs), p.width)), dtype=real)
+        ov = p.overload
+        if ov[0] == "uniform":
+            w += real(ov[1])
+        elif ov[0] == "random":
+            u = self._uniforms(rs, 0, 0, STREAM_OVERLOAD)
+            w += real(ov[2]) + real(ov[1] * math.sqrt(3.0)) * (real(2.0) * u - real(1.0))
+        elif ov[0] == "point":
+            w[:, ov[1]] += real(ov[2])
+        return w
+
+    def unit_source(self, B: int) -> np.ndarray:
+        """δ(i - source): the response channel's top row, (B, W)."""
+        g = np.zeros((B, self.plan.width), dtype=self.real)
+        g[:, self.plan.response_source] = self.real(1.0)
+        return g

@@ -1,0 +1,50 @@
+"""Taichi bindings of the formulae's free names, and the formulae bound to them.
+
+Each bound copy is wrapped in ``ti.func``, so a formula is inlined into the
+kernels exactly as written in :mod:`grainstress.formulae` (Taichi parses the
+source and resolves the free names through the copy's globals).
+``real`` is ``ti.f32`` or ``ti.f64``; the observables are bound in float64,
+as in the NumPy reference (:mod:`grainstress.backends.numpy.observe`).
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+import taichi as ti
+
+from grainstress.formulae import lattice, observe, philox, qsplit, uniform
+from grainstress.formulae.bind import bind_modules
+
+
+@ti.func
+def _floor_int(x):
+    return ti.cast(ti.floor(x), ti.i32)
+
+
+def real_type(precision: str):
+    return ti.f32 if precision == "float32" else ti.f64
+
+
+def namespace(precision: str = "float64") -> dict:
+    return {
+        "u32": ti.u32,
+        "u64": ti.u64,
+        "real": real_type(precision),
+        "log": ti.log,
+        "exp": ti.exp,
+        "select": ti.select,
+        "minimum": ti.min,
+        "floor_int": _floor_int,
+    }
+
+
+@lru_cache(maxsize=None)
+def physics(precision: str):
+    """philox, uniform, qsplit and lattice formulae as ``ti.func`` in ``precision``."""
+    return bind_modules([philox, uniform, qsplit, lattice], namespace(precision), wrap=ti.func)
+
+
+@lru_cache(maxsize=None)
+def observers():
+    """observe and lattice formulae as ``ti.func`` in float64."""
+    return bind_modules([observe, lattice], namespace("float64"), wrap=ti.func)

@@ -1,1 +1,0 @@
-"""The NumPy reference backend: the yardstick every other kernel is tested against."""

@@ -1,0 +1,223 @@
+"""The characteristics network (section ``numerics``) on NVIDIA Warp: ``CKernel(plan, device="cpu" | "cuda")``.
+
+Same contract as :class:`grainstress.models.characteristics.numpy.CKernel`
+(the reference): ``run_batch(r0, r1)`` returns a ``BatchResult`` whose
+granule summaries have the keys, shapes and meaning of the reference's
+``CharObservers``.
+
+Parallelism (kernels in :mod:`.characteristics_kernels`):
+
+* the generation step is data-parallel over (point, realisation): child i
+  reads its two parents, so it is a pure gather, with no race;
+* the speeds are drawn by one thread per (block of K points, realisation),
+  one Philox call per block (the word allocation of
+  :mod:`grainstress.formulae.uniform`, stream ``STREAM_SPEED``);
+* the restart's deposit is a scatter (each old point adds to two sites).  It
+  is parallelised in gather form over (site, realisation): site j scans, in
+  increasing order, the window of old points that can reach it (from the
+  per-realisation range of d = floor ξ) and adds the part each deposits on
+  it.  Float atomics would make the sums depend on thread order; the gather
+  makes them the same bits on every run, device and batch size, and the same
+  order as the NumPy reference;
+* statistics are per realisation (one thread loops over the points in order)
+  and merged into granule moments on the host in realisation order;
+* the sandpile (``CPlan.pile_c``) is compiled into ``top`` and ``step`` only
+  for a pile scene: each child tests its own place, in float64, as the
+  reference's ``pile_inside``; the pressure profile is binned as the response.
+
+Statistics of the site moments (profile, hist_u): the kernel stores each
+realisation's sum S_r and centred M2_r over its W points; the host merges
+them into the granule's moments, mean = ΣS_r/(nW), M2 = ΣM2_r + W·Σ(S_r/W -
+mean)² (Chan et al.).  The reference reduces the granule's n·W values in
+one two-pass sum, so the two agree to the rounding of those sums (~1e-15
+relative), not bit for bit.  Counts, the binned response and the arching
+fraction are the same bits.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import warp as wp
+
+from grainstress.models.characteristics.plan import CPlan
+from grainstress.observables.granules import granule_counts, granule_moments, n_granules
+from grainstress.observables.moments import GRANULE, Moments
+from grainstress.backends.numpy.observe import RowObservers
+from grainstress.models.q.numpy import BatchResult
+from grainstress.models.characteristics.warp import kernels as ck
+
+_DEVICES = ("cpu", "cuda")
+
+
+class CKernel:
+    """Warp kernel of the characteristics network, specialised on a :class:`CPlan`."""
+
+    backend = "warp"
+    rows_per_chunk = 256        # generations whose per-realisation statistics are kept before merging
+
+    def __init__(self, plan: CPlan, device: str = "cpu"):
+        if device not in _DEVICES:
+            raise ValueError(f"run.device: the warp backend runs on 'cpu' or 'cuda', got {device!r}")
+        wp.init()
+        if device == "cuda" and not wp.is_cuda_available():
+            raise RuntimeError("run.device = 'cuda' but Warp finds no CUDA device")
+        self.plan = plan
+        self.device = device
+        self.dev = wp.get_device(device)
+        self.backend_version = wp.config.version
+        self.real = np.float32 if plan.precision == "float32" else np.float64
+        self.k = ck.build(plan.precision, plan.random, plan.response, plan.overload[0], bool(plan.pile_c))
+        self.rng_calls = 0
+        self.batch_budget_bytes = (int(min(4 << 30, 0.4 * getattr(self.dev, "free_memory", 8 << 30)))
+                                   if device == "cuda" else 128 << 20)
+
+    # -- buffers ----------------------------------------------------------------
+    def _zeros(self, shape, dtype):
+        return wp.zeros(shape, dtype=dtype, device=self.dev)
+
+    def _state(self, B: int):
+        p, W = self.plan, self.plan.width
+        real = ck.REAL[p.precision]
+        g = (W, B) if p.response else (1, 1)
+        return [self._zeros((W, B), real), self._zeros((W, B), real), self._zeros((W, B), real),
+                self._zeros((W, B), real), self._zeros(g, real), self._zeros(g, real)]
+
+    # -- one batch ------------------------------------------------------------
+    def run_batch(self, r0: int, r1: int) -> BatchResult:
+        p, k, W = self.plan, self.k, self.plan.width
+        B = r1 - r0
+        real = ck.REAL[p.precision]
+        rreal = self.real
+        calls0 = self.rng_calls
+        cur, nxt = self._state(B), self._state(B)
+        c = self._zeros((W, B) if p.random else (1, 1), real)
+        arch = self._zeros((W, B), wp.int32)
+        d = self._zeros((W, B), wp.int32)
+        frac = self._zeros((W, B), real)
+        lohi = self._zeros((B, 2), wp.int32)
+        RC = max(1, min(self.rows_per_chunk, p.height))
+        rows = self._zeros((len(ck.ROW_SLOTS), RC, B), wp.float64)
+        hist_rows = list(p.hist_depths)
+        nh = len(hist_rows)
+        counts = self._zeros((max(nh, 1), p.hist_bins + 2 if nh else 1, B), wp.int32)
+        hub = self._zeros((max(nh, 1), 2, B), wp.float64)
+        resp_rows = list(p.response_depths) if p.response else []
+        nr = len(resp_rows)
+        rbuf = self._zeros((max(nr, 1), W if nr else 1, B), wp.float64)
+        rxbuf = self._zeros((max(nr, 1), W if nr else 1, B), wp.float64)
+        npd = len(p.pressure_depths)
+        pbuf = self._zeros((max(npd, 1), W if npd else 1, B), wp.float64)
+        geo = [float(p.tau0), float(p.pile_c), float(p.pile_cap), float(p.pile_center)]   # pile (float64)
+        seed = wp.uint32(p.seed)
+        ov = p.overload
+        ov_add = {"none": 0.0, "uniform": ov[-1], "random": ov[-1] if ov[0] == "random" else 0.0,
+                  "point": ov[-1]}[ov[0]]
+        ov_amp = ov[1] * math.sqrt(3.0) if ov[0] == "random" else 0.0
+        ov_col = ov[1] if ov[0] == "point" else -1
+        wp.launch(k.top, dim=(W, B), inputs=[*cur, seed, r0, rreal(p.grain_weight), rreal(ov_add), rreal(ov_amp),
+                                             ov_col, p.response_source, W, *geo], device=self.dev)
+        if ov[0] == "random":
+            self.rng_calls += 1
+        obs = RowObservers(p, r0, r1)          # the accumulator and granule cutter of the reference
+        pending = []                            # generations whose row statistics sit in ``rows``
+        nblk = -(-W // k.K)
+        c0, delta, tau0 = rreal(p.c0), rreal(p.delta), rreal(p.tau0)
+        for n in range(p.height):
+            self._observe(n, cur, arch, rows, len(pending), counts, hub, rbuf, rxbuf, pbuf)
+            pending.append(n)
+            if len(pending) == RC or n == p.height - 1:
+                self._flush(obs, pending, rows, B)
+                pending = []
+            if n == p.height - 1:
+                break
+            if p.random:
+                wp.launch(k.speeds, dim=(nblk, B), inputs=[c, seed, r0, n, c0, delta, W], device=self.dev)
+                self.rng_calls += 1
+            m = n + 1                                                  # the children's generation
+            wp.launch(k.step, dim=(W, B), inputs=[*cur, c, *nxt, arch, c0, tau0, rreal(p.grain_weight), W,
+                                                  m, (m // 2) % W, 0.5 * (m % 2), *geo], device=self.dev)
+            cur, nxt = nxt, cur
+            if p.restarts_at(n + 1):
+                wp.launch(k.cells, dim=(W, B), inputs=[cur[0], d, frac], device=self.dev)
+                wp.launch(k.window, dim=(B,), inputs=[d, lohi, W], device=self.dev)
+                wp.launch(k.deposit, dim=(W, B), inputs=[d, frac, lohi, *cur[2:], *nxt, W], device=self.dev)
+                cur, nxt = nxt, cur
+        self._finish(obs, counts, hub, rbuf, rxbuf, pbuf, B)
+        res = BatchResult(r0, r1, _sorted_granules(obs), obs.samples, obs.fields)
+        res.rng_calls = self.rng_calls - calls0
+        return res
+
+    # -- statistics ---------------------------------------------------------------
+    def _observe(self, n, cur, arch, rows, slot, counts, hub, rbuf, rxbuf, pbuf):
+        p, W = self.plan, self.plan.width
+        d = n + 1
+        hd = p.hist_depths.index(d) if d in p.hist_depths else -1
+        rd = p.response_depths.index(d) if (p.response and d in p.response_depths) else -1
+        pd = p.pressure_depths.index(d) if d in p.pressure_depths else -1
+        if not (p.profile or p.response or hd >= 0 or pd >= 0):
+            return                                                     # nothing observed at this depth
+        mean_d = float(p.nominal_means[n]) if hd >= 0 else 1.0
+        umax = float(p.hist_umax) if p.hist_bins else 1.0
+        bpu = p.hist_bins / p.hist_umax if p.hist_bins else 1.0
+        wp.launch(self.k.observe, dim=(rows.shape[2],),
+                  inputs=[*cur, arch, W, n, float(p.tau0), slot, rows, int(p.profile), hd, mean_d, umax, bpu,
+                          p.hist_bins, counts, hub, rd, (n // 2) % W, 0.5 * (n % 2), p.response_source, rbuf, rxbuf,
+                          pd, pbuf],
+                  device=self.dev)
+
+    def _flush(self, obs: RowObservers, pending: list, rows, B: int):
+        """Merge the per-realisation row statistics of ``pending`` generations into granule moments."""
+        p, W = self.plan, self.plan.width
+        R = rows.numpy()                                               # (slots, RC, B)
+        for j, n in enumerate(pending):
+            if p.profile:
+                obs._add("profile", site_moments(R[0, j], R[1, j], W))
+                obs._add("profile_shear", site_moments(R[2, j], R[3, j], W))
+                obs._add("gen_depth", site_moments(R[4, j], R[5, j], W))
+                obs._add("arch_fraction", granule_moments(R[6, j]))
+            if p.response:
+                cx = R[7, j]
+                obs._add("centroid", granule_moments(cx))
+                obs._add("centroid2", granule_moments(cx * cx))
+
+    def _finish(self, obs: RowObservers, counts, hub, rbuf, rxbuf, pbuf, B: int):
+        """Histogram, binned-response and pressure statistics, in the reference's order of depths."""
+        p, W = self.plan, self.plan.width
+        if p.hist_depths:
+            C = counts.numpy()                                         # (nh, bins + 2, B)
+            Hm = hub.numpy()
+            for hd in (p.hist_depths.index(dd) for dd in sorted(set(p.hist_depths))):   # generation order
+                obs._add("hist_counts", granule_counts(C[hd].T.astype(np.int64)))
+                obs._add("hist_u", site_moments(Hm[hd, 0], Hm[hd, 1], W))
+        if p.response and p.response_depths:
+            Rt, Rx = rbuf.numpy(), rxbuf.numpy()                       # (nr, W, B)
+            for rd in (p.response_depths.index(dd) for dd in sorted(set(p.response_depths))):
+                bt = Rt[rd].T
+                obs._add("response", granule_moments(bt))
+                obs._add("response_shear", granule_moments(Rx[rd].T))
+                for r, s in obs.samples.items():
+                    s[rd] = bt[r - obs.r0]
+        if p.pressure_depths:
+            P = pbuf.numpy()                                           # (npd, W, B), depths increasing
+            for pd in range(len(p.pressure_depths)):
+                obs._add("pressure", granule_moments(P[pd].T))
+
+
+def site_moments(sums: np.ndarray, m2: np.ndarray, width: int) -> Moments:
+    """Granule moments over (realisations × points) from each realisation's sum and centred M2 (Chan merge)."""
+    parts_n, parts_mean, parts_m2 = [], [], []
+    for g0 in range(0, sums.shape[0], GRANULE):
+        s, q = sums[g0:g0 + GRANULE], m2[g0:g0 + GRANULE]
+        n = s.shape[0] * width
+        mean = s.sum() / n
+        dev = s / width - mean
+        parts_n.append(n)
+        parts_mean.append(mean)
+        parts_m2.append(q.sum() + width * (dev * dev).sum())
+    return Moments(np.asarray(parts_n, np.int64), np.asarray(parts_mean), np.asarray(parts_m2))
+
+
+def _sorted_granules(obs: RowObservers) -> list[dict]:
+    assert obs.nG == n_granules(obs.r1 - obs.r0)
+    return obs.granules()

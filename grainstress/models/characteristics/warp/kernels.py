@@ -1,0 +1,324 @@
+"""Warp kernels of the characteristics network, specialised on (precision, random, response, overload, pile).
+
+Layout: every per-point array is (width, batch), indexed [i, b], and every
+per-point kernel is launched over dim (width, batch) (or (blocks, batch)),
+so that consecutive threads touch consecutive realisations (coalesced on
+CUDA).  Per-realisation kernels run over dim (batch,) and loop over the
+points in increasing i.
+
+* ``top``     (W, B): generation 0 (in a pile, w_g only on the points inside it: :func:`grain`);
+* ``speeds``  (blocks, B): one Philox call per block of K points, K speeds
+  (only compiled when Δ > 0);
+* ``step``    (W, B): child i from parents i and i+1: its place and the two
+  force vectors that reach it (gather form: each child reads its two parents,
+  nothing is scattered, so there is no race and no atomic); in a pile the
+  child's body is w_g only if its own place lies inside the pile (float64
+  geometry, the NumPy reference's ``pile_inside``);
+* ``cells`` (W, B) and ``window`` (B,): d = floor ξ and f of every point,
+  then the range [d_min, d_max] of each realisation (a sequential loop:
+  deterministic, no atomics);
+* ``deposit`` (W, B): the restart's cloud-in-cell deposit in *gather* form.
+  A deposit is a scatter (point i adds to sites i + d and i + d + 1); done
+  with float atomics its sums would depend on thread order, so instead site j
+  scans the points i' = j - 1 - d_max ... j - d_min of its realisation in
+  increasing order and adds the part each deposits on it.  The window holds
+  every contributor, each point's parts go to exactly one site each (the
+  membership test uses the same d as the scan), and the order is that of the
+  NumPy reference, so the sums are the same bits;
+* ``observe`` (B,): per-realisation statistics of one generation: sums and
+  centred second moments of F_t, F_x and depth, arching fraction, centroid,
+  histogram counts, binned response and pressure (points in increasing i,
+  as the NumPy reference's ``bincount``).
+
+Floating-point contraction (FMA) is off, as in the q-model's Warp kernels,
+so the arithmetic is the reference's operation by operation; what differs is
+``tan`` (C library vs NumPy, a few ulp) and the order of the statistics sums.
+"""
+
+import hashlib
+import types
+import typing
+from functools import lru_cache
+
+import warp as wp
+
+from grainstress.models.characteristics import formulae as chf
+from grainstress.formulae import observe, philox, pile, uniform
+from grainstress.formulae.bind import bind_modules
+from grainstress.formulae.uniform import COLUMNS_PER_CALL
+from grainstress.models.characteristics.plan import STREAM_OVERLOAD, STREAM_SPEED
+
+from grainstress.backends.warp.prims import REAL, _floor_int, _select  # shared with the q-model kernels
+
+MODULE_OPTIONS = {"fuse_fp": False, "enable_backward": False, "max_unroll": 1}
+ROW_SLOTS = ("ft_s", "ft_m2", "fx_s", "fx_m2", "t_s", "t_m2", "arch", "cx")
+
+
+def _namespace(precision: str) -> dict:
+    return {"u32": wp.uint32, "u64": wp.uint64, "real": REAL[precision], "log": wp.log, "exp": wp.exp,
+            "tan": wp.tan, "floor": wp.floor, "select": _select, "minimum": wp.min, "maximum": wp.max,
+            "floor_int": _floor_int, "absolute": wp.abs,
+            **{n: wp.uint32(getattr(philox, n)) for n in ("PHILOX_M0", "PHILOX_M1", "PHILOX_W0", "PHILOX_W1")}}
+
+
+def _wrapper(tag: str):
+    # one Warp module per binding (the Warp q-model binds the same formulae under its own tags)
+    def wrap(f):
+        f.__module__ = f"{f.__module__}.warp_characteristics_{tag}"
+        return wp.func(f)
+    return wrap
+
+
+F = {p: bind_modules([philox, uniform, chf, observe, pile], _namespace(p), wrap=_wrapper(p), annotate=typing.Any)
+     for p in REAL}
+
+
+@lru_cache(maxsize=16)
+def build(precision: str, random: bool, response: bool, overload: str, pile: bool = False) -> types.SimpleNamespace:
+    """The kernels of one specialisation, compiled together as one Warp module.
+
+    ``pile``: the sandpile body is compiled in; its numbers (``pile_c``, cap, axis) are arguments.
+    """
+    real, Fp, O = REAL[precision], F[precision], F["float64"]
+    K = COLUMNS_PER_CALL[precision]
+    name = "grainstress_warp_characteristics_" + hashlib.sha1(
+        repr((precision, random, response, overload, pile)).encode()).hexdigest()[:16]
+    wp.set_module_options(MODULE_OPTIONS, module=name)
+    kernel = wp.kernel(enable_backward=False, module=name)
+    A = wp.array2d(dtype=real)
+    I2 = wp.array2d(dtype=wp.int32)
+    D3 = wp.array3d(dtype=wp.float64)
+    C3 = wp.array3d(dtype=wp.int32)
+    f64 = wp.float64
+
+    if precision == "float32":
+        @wp.func
+        def u_of(w0: wp.uint32, w1: wp.uint32, w2: wp.uint32, w3: wp.uint32, s: int):
+            w = w0
+            if s == 1:
+                w = w1
+            if s == 2:
+                w = w2
+            if s == 3:
+                w = w3
+            return Fp.u01_f32(w)
+    else:
+        @wp.func
+        def u_of(w0: wp.uint32, w1: wp.uint32, w2: wp.uint32, w3: wp.uint32, s: int):
+            u = Fp.u01_f64(w0, w1)
+            if s == 1:
+                u = Fp.u01_f64(w2, w3)
+            return u
+
+    @wp.func
+    def grain(i: int, xi: real, eta: real, wg: real, n: int, half: int, h: f64, W: int, tau0: f64,
+              pc: f64, cap: f64, centre: f64):
+        # w_g if point i of generation n at offsets (ξ, η) lies inside the pile, else 0 (reference pile_inside)
+        x = O.centred_x(f64((i + half) % W) + f64(xi), h, centre, W, 1)
+        t = O.generation_depth(n, f64(eta), tau0)
+        return Fp.pile_body(O.inside_pile(x, pc, t, cap), wg)
+
+    @kernel
+    def top(xi: A, eta: A, fx: A, ft: A, gx: A, gt: A, seed: wp.uint32, r0: int, wg: real, ov_add: real,
+            ov_amp: real, ov_col: int, source: int, W: int, tau0: f64, pc: f64, cap: f64, centre: f64):
+        i, b = wp.tid()
+        v = wg
+        if wp.static(pile):
+            v = grain(i, real(0.0), real(0.0), wg, 0, 0, f64(0.0), W, tau0, pc, cap, centre)
+        if wp.static(overload == "uniform"):
+            v = v + ov_add
+        if wp.static(overload == "random"):
+            w0, w1, w2, w3 = Fp.philox4x32_10(wp.uint32(i // K), wp.uint32(0), wp.uint32(0),
+                                              wp.uint32(STREAM_OVERLOAD), seed, wp.uint32(r0 + b))
+            u = u_of(w0, w1, w2, w3, i % K)
+            v = v + (ov_add + ov_amp * (real(2.0) * u - real(1.0)))
+        if wp.static(overload == "point"):
+            if i == ov_col:
+                v = v + ov_add
+        xi[i, b] = real(0.0)
+        eta[i, b] = real(0.0)
+        fx[i, b] = real(0.0)
+        ft[i, b] = v
+        if wp.static(response):
+            gx[i, b] = real(0.0)
+            gt[i, b] = wp.where(i == source, real(1.0), real(0.0))
+
+    @kernel
+    def speeds(c: A, seed: wp.uint32, r0: int, n: int, c0: real, delta: real, W: int):
+        blk, b = wp.tid()
+        w0, w1, w2, w3 = Fp.philox4x32_10(wp.uint32(blk), wp.uint32(n), wp.uint32(0), wp.uint32(STREAM_SPEED),
+                                          seed, wp.uint32(r0 + b))
+        for s in range(wp.static(K)):
+            i = blk * K + s
+            if i < W:
+                c[i, b] = Fp.speed(u_of(w0, w1, w2, w3, s), c0, delta)
+
+    @wp.func
+    def emit(fx_l: real, ft_l: real, c_l: real, fx_r: real, ft_r: real, c_r: real, body: real):
+        # right-going leg of the left parent + left-going leg of the right parent (formulae order)
+        tr = Fp.emit_t_right(ft_l, fx_l, c_l)
+        xr = Fp.emit_x_right(c_l, tr)
+        tr_r = Fp.emit_t_right(ft_r, fx_r, c_r)
+        tl = Fp.emit_rest(ft_r, tr_r)
+        xl = Fp.emit_rest(fx_r, Fp.emit_x_right(c_r, tr_r))
+        return Fp.gather(real(0.0), xr, xl), Fp.gather(body, tr, tl)
+
+    @kernel
+    def step(xi: A, eta: A, fx: A, ft: A, gx: A, gt: A, c: A,
+             xi2: A, eta2: A, fx2: A, ft2: A, gx2: A, gt2: A, arch: I2,
+             c0: real, tau0: real, wg: real, W: int,
+             gen: int, half: int, h: f64, tau0_64: f64, pc: f64, cap: f64, centre: f64):
+        # gen, half = ⌊gen/2⌋ mod W, h = (gen mod 2)/2: the children's generation (pile body only)
+        i, b = wp.tid()
+        r = (i + 1) % W
+        c_l = c0
+        c_r = c0
+        if wp.static(random):
+            c_l = c[i, b]
+            c_r = c[r, b]
+        xl, xr, el, er = xi[i, b], xi[r, b], eta[i, b], eta[r, b]
+        s = Fp.crossing(xl, xr, el, er, c_l, c_r)
+        a = Fp.arches(s, el, er)
+        xc = Fp.child_xi(xl, xr, el, er, c_l, s, a)
+        ec = Fp.child_eta(el, er, s, tau0, a)
+        xi2[i, b] = xc
+        eta2[i, b] = ec
+        arch[i, b] = wp.where(a, 1, 0)
+        body = wg
+        if wp.static(pile):
+            body = grain(i, xc, ec, wg, gen, half, h, W, tau0_64, pc, cap, centre)
+        nx, nt = emit(fx[i, b], ft[i, b], c_l, fx[r, b], ft[r, b], c_r, body)
+        fx2[i, b] = nx
+        ft2[i, b] = nt
+        if wp.static(response):
+            mx, mt = emit(gx[i, b], gt[i, b], c_l, gx[r, b], gt[r, b], c_r, real(0.0))
+            gx2[i, b] = mx
+            gt2[i, b] = mt
+
+    @kernel
+    def cells(xi: A, d: I2, f: A):
+        i, b = wp.tid()
+        di = Fp.cell_offset(xi[i, b])
+        d[i, b] = di
+        f[i, b] = Fp.cell_fraction(xi[i, b], di)
+
+    @kernel
+    def window(d: I2, lohi: I2, W: int):
+        b = wp.tid()
+        lo = d[0, b]
+        hi = d[0, b]
+        for i in range(1, W):
+            lo = wp.min(lo, d[i, b])
+            hi = wp.max(hi, d[i, b])
+        lohi[b, 0] = lo
+        lohi[b, 1] = hi
+
+    @wp.func
+    def part(v: real, f: real, right: bool):
+        rp = Fp.deposit_right(f, v)
+        return wp.where(right, rp, Fp.emit_rest(v, rp))
+
+    @kernel
+    def deposit(d: I2, f: A, lohi: I2, fx: A, ft: A, gx: A, gt: A,
+                xi2: A, eta2: A, fx2: A, ft2: A, gx2: A, gt2: A, W: int):
+        j, b = wp.tid()
+        lo = lohi[b, 0]
+        hi = lohi[b, 1]
+        ax = real(0.0)
+        at = real(0.0)
+        bx = real(0.0)
+        bt = real(0.0)
+        for o in range(wp.min(hi - lo + 2, W)):
+            i = Fp.wrap(j - 1 - hi + o, W)
+            di = d[i, b]
+            as_left = Fp.wrap(i + di, W) == j
+            as_right = Fp.wrap(i + di + 1, W) == j
+            if as_left or as_right:
+                fi = f[i, b]
+                ax = ax + part(fx[i, b], fi, as_right)
+                at = at + part(ft[i, b], fi, as_right)
+                if wp.static(response):
+                    bx = bx + part(gx[i, b], fi, as_right)
+                    bt = bt + part(gt[i, b], fi, as_right)
+        xi2[j, b] = real(0.0)
+        eta2[j, b] = real(0.0)
+        fx2[j, b] = ax
+        ft2[j, b] = at
+        if wp.static(response):
+            gx2[j, b] = bx
+            gt2[j, b] = bt
+
+    @wp.func
+    def bin_columns(buf: D3, k: int, b: int, xi: A, v: A, half: int, W: int):
+        # Σ of v over the points of each column (nearest undisordered position), points in increasing i
+        for j in range(W):
+            buf[k, j, b] = f64(0.0)
+        for i in range(W):
+            j = O.nearest_column(i, half, f64(xi[i, b]), W)
+            buf[k, j, b] = buf[k, j, b] + f64(v[i, b])
+
+    @kernel
+    def observe(xi: A, eta: A, fx: A, ft: A, gx: A, gt: A, arch: I2, W: int, n: int, tau0: f64,
+                slot: int, rows: D3, profile: int, hd: int, mean_d: f64, umax: f64, bpu: f64, bins: int,
+                counts: C3, hub: D3, rd: int, half: int, h: f64, source: int, rbuf: D3, rxbuf: D3,
+                pd: int, pbuf: D3):
+        b = wp.tid()
+        inv = f64(1.0) / f64(W)
+        if profile != 0:
+            s_t = f64(0.0)
+            s_x = f64(0.0)
+            s_d = f64(0.0)
+            na = int(0)
+            for i in range(W):
+                s_t = s_t + f64(ft[i, b])
+                s_x = s_x + f64(fx[i, b])
+                s_d = s_d + (f64(n) * tau0 + f64(eta[i, b]))
+                na = na + arch[i, b]
+            m_t = s_t * inv
+            m_x = s_x * inv
+            m_d = s_d * inv
+            q_t = f64(0.0)
+            q_x = f64(0.0)
+            q_d = f64(0.0)
+            for i in range(W):
+                e = f64(ft[i, b]) - m_t
+                q_t = q_t + e * e
+                e = f64(fx[i, b]) - m_x
+                q_x = q_x + e * e
+                e = (f64(n) * tau0 + f64(eta[i, b])) - m_d
+                q_d = q_d + e * e
+            rows[0, slot, b] = s_t
+            rows[1, slot, b] = q_t
+            rows[2, slot, b] = s_x
+            rows[3, slot, b] = q_x
+            rows[4, slot, b] = s_d
+            rows[5, slot, b] = q_d
+            rows[6, slot, b] = f64(na) / f64(W)
+        if hd >= 0:
+            s_u = f64(0.0)
+            for i in range(W):
+                u = f64(ft[i, b]) / mean_d
+                k = O.hist_bin_finite(u, umax, bpu, bins) + 1
+                counts[hd, k, b] = counts[hd, k, b] + 1
+                s_u = s_u + u
+            m_u = s_u * inv
+            q_u = f64(0.0)
+            for i in range(W):
+                e = f64(ft[i, b]) / mean_d - m_u
+                q_u = q_u + e * e
+            hub[hd, 0, b] = s_u
+            hub[hd, 1, b] = q_u
+        if wp.static(response):
+            cx = f64(0.0)
+            for i in range(W):
+                x = O.centred_x(f64((i + half) % W) + f64(xi[i, b]), h, source, W, 1)
+                cx = cx + f64(gt[i, b]) * x
+            rows[7, slot, b] = cx
+            if rd >= 0:
+                bin_columns(rbuf, rd, b, xi, gt, half, W)
+                bin_columns(rxbuf, rd, b, xi, gx, half, W)
+        if pd >= 0:
+            bin_columns(pbuf, pd, b, xi, ft, half, W)
+
+    return types.SimpleNamespace(module=name, top=top, speeds=speeds, step=step, cells=cells, window=window,
+                                 deposit=deposit, observe=observe, K=K)

@@ -1,0 +1,195 @@
+"""The scalar q-model (Chicago model) as a kernel plan: what state it carries,
+which random draws each grain makes, and which effects are compiled in.
+
+State per realisation: one row of weights w[width] (eq. ``liudiscret``), and,
+when a response is observed, one row of the weightless response channel
+g[width] (eq. ``Q1``), which shares the q's of the loaded channel.
+
+Random streams (the 4th Philox counter word):
+
+* ``STREAM_Q`` (0): the q draws of every grain, draw index d < ``draws``;
+* ``STREAM_OVERLOAD`` (1): the random top overload, row 0, draw 0.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from grainstress.scene import Scene, nominal_mean
+from grainstress.models.plan import ObservedPlan, base_effects, pile_effects, observed_fields
+
+STREAM_Q = 0
+STREAM_OVERLOAD = 1
+
+
+@dataclass(frozen=True)
+class QFamily:
+    """A resolved q family: its name, parameters and draw layout.
+
+    ``draws`` is the number of uniforms per grain; for ``arching`` draw 0
+    decides whether the grain arches, draw 1 picks the binary leg, and draws
+    2.. feed the base family.
+    """
+
+    name: str
+    legs: int
+    inv_gamma: float = 1.0
+    lam: float = 1.0          # bounded mixing weight λ
+    p_arch: float = 0.0
+    base: "QFamily | None" = None
+
+    @property
+    def draws(self) -> int:
+        if self.name == "fixed":
+            return 0
+        if self.name == "binary":
+            return 1
+        if self.name == "uniform" and self.legs == 2:
+            return 1
+        if self.name == "bounded" and self.legs == 2:
+            return 1
+        if self.name == "arching":
+            return 2 + self.base.draws
+        return self.legs
+
+    @property
+    def base_fraction(self) -> float:
+        """(1 - λ)/N: the floor of every q in the ``bounded`` family."""
+        return (1.0 - self.lam) / self.legs
+
+    def describe(self) -> str:
+        if self.name == "power":
+            return f"power(gamma={1.0 / self.inv_gamma:g})"
+        if self.name == "bounded":
+            return f"bounded(lambda={self.lam:g})"
+        if self.name == "arching":
+            return f"arching(p_arch={self.p_arch:g}, base={self.base.describe()})"
+        return self.name
+
+
+def resolve_family(q, legs: int) -> QFamily:
+    f = q.family
+    if f == "power":
+        return QFamily("power", legs, inv_gamma=1.0 / q.gamma)
+    if f == "bounded":
+        return QFamily("bounded", legs, lam=(q.q_max - 1.0 / legs) / (1.0 - 1.0 / legs))
+    if f == "arching":
+        return QFamily("arching", legs, p_arch=q.p_arch, base=resolve_family(q.base, legs))
+    return QFamily(f, legs)
+
+
+@dataclass(frozen=True)
+class QPlan(ObservedPlan):
+    """Everything a q-model kernel is specialised on, derived from a scene.
+
+    Hashable: kernels are cached on it.  Depths are 1-based (depth d is row
+    d-1); arrays produced under this plan have these shapes:
+
+    * w, g: (batch, width)
+    * profile: (height,);  histogram: (len(hist_depths), bins)
+    * response mean: (len(response_depths), width);  centroid: (height,)
+    * correlation: (len(corr_depths), max_lag + 1)
+    """
+
+    periodic: bool
+    family: QFamily
+    corr_depths: tuple[int, ...]
+    corr_max_lag: int
+    outflow: bool
+    fields: bool
+    # section 2.5 geometry and texture (every backend; see ``features`` and registry.Q_FEATURES)
+    boundary: str = "periodic"          # periodic | open | reflecting | absorbing
+    pile_c: float = 0.0                 # pile edge speed in columns per row (0: no pile)
+    pile_cap: int = 0
+    pile_center: float = 0.0            # x of the pile axis / bias axis, in columns
+    bias_v0: float = 0.0                # Edwards drift V0 (lattice units a per row)
+    bias_noise: float = 0.0
+    pressure_depths: tuple[int, ...] = ()
+
+    @property
+    def legs(self) -> int:
+        return self.family.legs
+
+    @property
+    def uses_rng(self) -> bool:
+        return self.family.draws > 0 or self.overload[0] == "random" or self.bias_noise > 0
+
+    def features(self) -> set[str]:
+        """Optional effects a backend must implement to run this plan (empty: the core model).
+
+        ``absorbing`` walls are not listed: they are open sides whose outflow is observed.
+        The backends that implement each effect: ``kernels.registry.Q_FEATURES``.
+        """
+        out = set()
+        if self.boundary == "reflecting":
+            out.add("reflecting walls")
+        if self.pile_c:
+            out.add("sandpile")
+        if self.bias_v0:
+            out.add("Edwards bias")
+        if self.pressure_depths:
+            out.add("pressure profile")
+        return out
+
+
+    def effects(self) -> list[str]:
+        """The effects compiled into the kernels, for ``validate`` and provenance."""
+        out = [f"q-model N={self.legs}, q={self.family.describe()}, draws/grain={self.family.draws}",
+               *base_effects(self)]
+        if self.response:
+            out.append(f"response channel (source column {self.response_source}, "
+                       f"depths {list(self.response_depths)}, samples {self.response_samples}, centroid)")
+        if self.profile:
+            out.append("profile (mean, variance of w at every depth)")
+        if self.hist_depths:
+            out.append(f"histogram of w/<w> at depths {list(self.hist_depths)} "
+                       f"({self.hist_bins} bins on [0, {self.hist_umax:g}))")
+        if self.corr_depths:
+            out.append(f"correlation C(x) at depths {list(self.corr_depths)}, lags 0..{self.corr_max_lag}")
+        if self.outflow:
+            out.append("outflow through open sides" if self.boundary == "open" else "load carried by the walls")
+        out += pile_effects(self, "w")
+        if self.bias_v0:
+            out.append(f"Edwards bias V0 = {self.bias_v0:g} sign(x), noise {self.bias_noise:g} (draw 0 of stream 0)")
+        if self.fields:
+            out.append("full fields (first realisations)")
+        return out
+
+
+def plan_from_scene(scene: Scene) -> QPlan:
+    if scene.model.kind == "characteristics":  # models/characteristics/plan.py
+        from grainstress.models.characteristics.plan import plan_from_scene as characteristics_plan
+        return characteristics_plan(scene)
+    if scene.model.kind != "q":  # the tensorial models have their own plan (models/tensorial/plan.py)
+        from grainstress.models.tensorial.plan import plan_from_scene as tensorial_plan
+        return tensorial_plan(scene)
+    obs = scene.observe
+    corr = obs.correlation
+    return QPlan(
+        **observed_fields(scene),
+        periodic=scene.silo.boundary == "periodic",
+        family=resolve_family(scene.model.q, scene.model.legs),
+        corr_depths=tuple(obs.depths) if corr else (),
+        corr_max_lag=corr.max_lag if corr else 0,
+        outflow=obs.outflow,
+        fields=obs.fields,
+        **_geometry(scene),
+    )
+
+
+def _geometry(scene: Scene) -> dict:
+    import math
+
+    m, pile = scene.model, scene.pile
+    a = (m.legs - 1) / 2.0                  # the lattice unit: largest leg displacement, in columns
+    centre = scene.silo.width // 2 if pile is None or pile.center is None else pile.center
+    out = {"boundary": scene.silo.boundary, "pile_center": float(centre),
+           "pressure_depths": tuple(scene.observe.depths) if scene.observe.pressure else ()}
+    if pile is not None:
+        out.update(pile_c=a / math.tan(math.radians(pile.slope_deg)), pile_cap=pile.cap)
+    if m.bias is not None:
+        out.update(bias_v0=m.bias.V0, bias_noise=m.bias.noise)
+    return out
+
+
+__all__ = ["QPlan", "QFamily", "plan_from_scene", "resolve_family", "nominal_mean",
+           "STREAM_Q", "STREAM_OVERLOAD"]

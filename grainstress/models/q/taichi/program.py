@@ -1,0 +1,86 @@
+"""Kernel factories, cached on the plan: everything a :class:`QKernel` launches.
+
+A program (a namespace) holds the compiled-on-first-call kernels of one plan, one
+device and one design.  The cache key is the plan with its seed cleared: the
+seed is a launch argument (Philox key word 0), not a specialisation, so
+scenes that differ only in their seed share compiled kernels.  Every other
+plan constant is baked in through ``ti.static``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import types
+from collections import OrderedDict
+
+from grainstress.models.q.plan import QPlan
+from grainstress.backends.taichi.index import make_index
+from grainstress.models.q.taichi.observe import make_observe
+from grainstress.models.q.taichi.physics import make_physics
+from grainstress.models.q.taichi.reduce import make_reduce
+from grainstress.models.q.taichi.rows import make_rows
+from grainstress.models.q.taichi.spec import Spec, spec_of
+from grainstress.models.q.taichi.sweep import make_sweep
+from grainstress.models.q.taichi.window import make_window, usable
+
+DESIGNS = ("sweep", "rows")
+CPU_GRAIN = 1        # realisations per CPU work item of the sweep (each is a whole silo)
+CUDA_BLOCK = 128     # threads per CUDA block of the sweep
+
+
+class ProgramCache:
+    """The ``size`` most recently used programs, keyed by (plan with its seed cleared, *rest).
+
+    Shared by the q-model (:func:`program`) and the tensorial models
+    (:func:`.tensorial_sweep.tprogram`), one cache each.
+    """
+
+    def __init__(self, build, size: int = 32):
+        self.build, self.size = build, size   # build(plan without seed, *rest) -> program
+        self._progs: "OrderedDict[tuple, types.SimpleNamespace]" = OrderedDict()
+
+    def get(self, plan, *rest) -> types.SimpleNamespace:
+        key = (dataclasses.replace(plan, seed=0), *rest)
+        prog = self._progs.get(key)
+        if prog is None:
+            prog = self.build(*key)
+            self._progs[key] = prog
+            while len(self._progs) > self.size:
+                self._progs.popitem(last=False)
+        else:
+            self._progs.move_to_end(key)
+        return prog
+
+
+def check_design(design: str, what: str = "Taichi kernel design") -> None:
+    if design not in DESIGNS:
+        raise ValueError(f"unknown {what} {design!r}; choose from {DESIGNS}")
+
+
+def b_last(device: str, design: str) -> bool:
+    """Realisation index last (coalesced per-thread rows) for the CUDA sweep only."""
+    return device == "cuda" and design == "sweep"
+
+
+def program(plan: QPlan, device: str, design: str) -> types.SimpleNamespace:
+    check_design(design)
+    return _CACHE.get(plan, device, design)
+
+
+def _build(plan: QPlan, device: str, design: str) -> types.SimpleNamespace:
+    sp: Spec = spec_of(plan)
+    ix = make_index(b_last(device, design), sp.CH, sp.N, sp.W)
+    phys = make_physics(plan, sp, ix)
+    obs = make_observe(plan, sp, ix)
+    red = make_reduce(plan, sp, ix)
+    prog = types.SimpleNamespace(spec=sp, ix=ix, design=design, device=device,
+                                 reduce_rows=red.reduce_rows, finish=red.finish)
+    if design == "sweep":
+        window = make_window(plan, sp, ix, phys) if usable(plan, sp) else None
+        prog.windowed = window is not None
+        prog.sweep = make_sweep(plan, sp, phys, obs, ix, CUDA_BLOCK if device == "cuda" else CPU_GRAIN, window)
+    else:
+        prog.top, prog.row = make_rows(plan, sp, phys, obs, ix, fine=device == "cuda")
+    return prog
+
+
+_CACHE = ProgramCache(_build)

@@ -1,0 +1,185 @@
+"""Per-granule reductions of the partial results, in a fixed order.
+
+A granule is GRANULE = 32 consecutive realisations of the batch (the last
+may be short).  One thread per (granule, depth or bin) merges the partials
+of its realisations in increasing realisation order, and within a
+realisation in increasing tile order, with Chan's pairwise update (the same
+formula as :meth:`grainstress.observables.moments.Moments.merge`).  No float
+atomics, so the result depends only on the granule's realisations: not on
+the batch size, the thread count or the kernel design.
+
+Accumulators (float64, per granule):
+
+* ``AD[g, t, ·]``: profile (mean, M2), centroid and centroid² (mean, M2 each),
+  outflow left and right (mean, M2 each), at channels ``Spec.A_*``;
+* ``AH[g, jh, ·]``: moments of u at the histogram depths;
+* ``AC[g, jc, x, ·]``: moments of a(x) for x = 0..L, and of mean δw at x = L + 1;
+* ``AR[g, jr, i, ·]``: moments of g over realisations at the response depths.
+
+Moments over realisations are merges of (1, value, 0), i.e. Welford updates.
+"""
+
+import types
+
+import taichi as ti
+
+from grainstress.models.q.plan import QPlan
+from grainstress.observables.moments import GRANULE
+from grainstress.backends.taichi.buffers import arg_types
+from grainstress.backends.taichi.prims import real_type
+from grainstress.models.q.taichi.spec import TILE, Spec
+
+
+@ti.func
+def chan(na, ma, m2a, nb, mb, m2b):
+    """Merge (na, ma, m2a) with (nb, mb, m2b); returns the merged (mean, M2)."""
+    mean = mb
+    m2 = m2b
+    if na > 0:
+        n = na + nb
+        delta = mb - ma
+        mean = ma + delta * (nb / n)
+        m2 = m2a + m2b + delta * delta * (na * nb / n)
+    return mean, m2
+
+
+@ti.func
+def granule_range(g, nb):
+    r_a = g * GRANULE
+    return r_a, ti.min(r_a + GRANULE, nb)
+
+
+def over_realisations(sample, weight=1.0, paired=False):
+    """``ti.func(P, r_a, r_b, a, c) -> (mean, M2)``: the moments over realisations r_a .. r_b - 1.
+
+    Realisation b contributes, in increasing b, ``(weight, sample(P, b, a, c), 0)`` (a Welford
+    update), or with ``paired`` the (weight, mean, M2) ``(weight, sample(P, b, a, c),
+    sample(P, b, a, c + 1))`` of its own ``weight`` values.
+    """
+    @ti.func
+    def moments(P: ti.template(), r_a, r_b, a, c):
+        n = ti.f64(0.0)
+        m = ti.f64(0.0)
+        m2 = ti.f64(0.0)
+        for b in range(r_a, r_b):
+            if ti.static(paired):
+                m, m2 = chan(n, m, m2, weight, sample(P, b, a, c), sample(P, b, a, c + 1))
+            else:
+                m, m2 = chan(n, m, m2, weight, sample(P, b, a, c), 0.0)
+            n += weight
+        return m, m2
+
+    return moments
+
+
+def make_reduce(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
+    W, H, NT = sp.W, sp.H, sp.NT
+    profile, response, outflow = plan.profile, plan.response, plan.outflow
+    C_PROF, C_CX, C_OUT = sp.C_PROF, sp.C_CX, sp.C_OUT
+    A_PROF, A_CEN, A_OUT = sp.A_PROF, sp.A_CEN, sp.A_OUT
+    NHD, NCD, NRD = len(sp.hist_slots), len(sp.corr_slots), len(sp.resp_slots) + len(sp.pres_slots)
+    L = plan.corr_max_lag
+    periodic = plan.periodic
+    A = arg_types(real_type(plan.precision), ix.state_ndim)
+
+    @ti.func
+    def tile_width(tl):
+        return ti.f64(ti.min(TILE, W - tl * TILE))
+
+    @ti.func
+    def tile_sum(P: ti.template(), b, a, c):
+        """Σ over the tiles, in increasing order, of P[b, a, tile, c]."""
+        s = ti.f64(0.0)
+        for tl in range(NT):
+            s += P[ix.ix4(b, a, tl, c)]
+        return s
+
+    @ti.func
+    def tile_moments(P: ti.template(), r_a, r_b, a, c):
+        """Moments over the sites of realisations r_a .. r_b - 1 from the tiles' (mean, M2) at P[b, a, tile, c|c+1]."""
+        n = ti.f64(0.0)
+        m = ti.f64(0.0)
+        m2 = ti.f64(0.0)
+        for b in range(r_a, r_b):
+            for tl in range(NT):
+                nt = tile_width(tl)
+                m, m2 = chan(n, m, m2, nt, P[ix.ix4(b, a, tl, c)], P[ix.ix4(b, a, tl, c + 1)])
+                n += nt
+        return m, m2
+
+    @ti.func
+    def first_tile(P: ti.template(), b, a, c):
+        return P[ix.ix4(b, a, 0, c)]
+
+    @ti.func
+    def corr_mean(P: ti.template(), b, jc, x):
+        """a(x) (x <= L) or mean δw (x = L + 1) of realisation b: its tile sums over the pair count."""
+        count = ti.cast(W, ti.f64)
+        if ti.static(not periodic):
+            if x <= L:
+                count = ti.f64(W - x)
+        return tile_sum(P, b, jc, x) / count
+
+    @ti.func
+    def at3(P: ti.template(), b, a, c):
+        return P[ix.ix3(b, a, c)]
+
+    welford = over_realisations(first_tile)     # moments over realisations of PR[b, tt, 0, c]
+    corr_moments = over_realisations(corr_mean)
+    resp_moments = over_realisations(at3)
+
+    @ti.kernel
+    def reduce_rows(PR: A.PR, AD: A.AD, nb: ti.i32, t0: ti.i32, nrows: ti.i32):
+        """Merge the partials of rows t0 .. t0 + nrows - 1 into AD."""
+        for g, tt in ti.ndrange((nb + GRANULE - 1) // GRANULE, nrows):
+            t = t0 + tt
+            r_a, r_b = granule_range(g, nb)
+            if ti.static(profile):
+                m, m2 = tile_moments(PR, r_a, r_b, tt, C_PROF)
+                AD[g, t, A_PROF] = m
+                AD[g, t, A_PROF + 1] = m2
+            if ti.static(response):
+                n = ti.f64(0.0)
+                m = ti.f64(0.0)
+                m2 = ti.f64(0.0)
+                mq = ti.f64(0.0)
+                m2q = ti.f64(0.0)
+                for b in range(r_a, r_b):
+                    cx = tile_sum(PR, b, tt, C_CX)
+                    m, m2 = chan(n, m, m2, 1.0, cx, 0.0)
+                    mq, m2q = chan(n, mq, m2q, 1.0, cx * cx, 0.0)
+                    n += 1.0
+                AD[g, t, A_CEN] = m
+                AD[g, t, A_CEN + 1] = m2
+                AD[g, t, A_CEN + 2] = mq
+                AD[g, t, A_CEN + 3] = m2q
+            if ti.static(outflow):
+                if t < H - 1:
+                    for side in ti.static(range(2)):
+                        m, m2 = welford(PR, r_a, r_b, tt, C_OUT + side)
+                        AD[g, t, A_OUT + 2 * side] = m
+                        AD[g, t, A_OUT + 2 * side + 1] = m2
+
+    @ti.kernel
+    def finish(PH: A.PH, PC: A.PC, RS: A.RS, AH: A.AH, AC: A.AC, AR: A.AR, nb: ti.i32):
+        """Merge the partials kept at the requested depths (histogram, correlation, response)."""
+        if ti.static(NHD > 0):
+            for g, jh in ti.ndrange((nb + GRANULE - 1) // GRANULE, NHD):
+                r_a, r_b = granule_range(g, nb)
+                m, m2 = tile_moments(PH, r_a, r_b, jh, 0)
+                AH[g, jh, 0] = m
+                AH[g, jh, 1] = m2
+        if ti.static(NCD > 0):
+            for g, jc, x in ti.ndrange((nb + GRANULE - 1) // GRANULE, NCD, L + 2):
+                r_a, r_b = granule_range(g, nb)
+                m, m2 = corr_moments(PC, r_a, r_b, jc, x)
+                AC[g, jc, x, 0] = m
+                AC[g, jc, x, 1] = m2
+        if ti.static(NRD > 0):
+            for g, jr, i in ti.ndrange((nb + GRANULE - 1) // GRANULE, NRD, W):
+                r_a, r_b = granule_range(g, nb)
+                m, m2 = resp_moments(RS, r_a, r_b, jr, i)
+                AR[g, jr, i, 0] = m
+                AR[g, jr, i, 1] = m2
+
+    return types.SimpleNamespace(reduce_rows=reduce_rows, finish=finish)

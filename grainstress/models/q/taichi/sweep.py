@@ -1,0 +1,83 @@
+"""Design "sweep": one thread per realisation sweeps a chunk of rows inside one launch.
+
+For narrow silos (the many-silos x 32-64 columns shape) the whole state of
+a realisation, rows t and t+1, is a few hundred bytes that stay in the
+thread's L1 cache: each row is observed, then emitted and gathered in one
+pass (:mod:`.window`), and a batch of realisations costs one launch per
+chunk of rows (chunks only bound the memory of the per-row partial
+results).  The parallel loop is over realisations; rows, tiles and columns
+are serial inside it.
+
+Work distribution on the CPU: Taichi 1.7 cuts a parallel range into tasks
+of at least 512 iterations (``cpu_block_dim_adaptive``), so a batch of fewer
+than ~1000 realisations would run on one thread.  The loop therefore runs
+over ``nb * spread`` iterations of which every ``spread``-th does a whole
+realisation (:func:`spread_for`): each task then holds about one
+realisation, and idle iterations cost ~1 ns each.
+"""
+import taichi as ti
+
+from grainstress.models.q.plan import QPlan
+from grainstress.backends.taichi.buffers import arg_types
+from grainstress.backends.taichi.prims import real_type
+from grainstress.models.q.taichi.spec import Spec
+
+TASK_ITEMS = 512          # Taichi's smallest CPU task (iterations)
+
+
+def spread_for(n_items: int, threads: int, device: str) -> int:
+    """Iterations per work item, so that ``n_items`` items fill ``threads`` threads."""
+    if device != "cpu" or n_items >= 4 * TASK_ITEMS * threads:
+        return 1
+    return max(1, min(TASK_ITEMS, (2**31 - 1) // max(n_items, 1)))
+
+
+def make_sweep(plan: QPlan, sp: Spec, phys, observe_tile, ix, grain: int, window_row=None):
+    real = real_type(plan.precision)
+    W, H, NT, NBLK, D = sp.W, sp.H, sp.NT, sp.NBLK, sp.D
+    TOPD = phys.top_draws
+    A = arg_types(real, ix.state_ndim)
+    outflow, C_OUT = plan.outflow, sp.C_OUT
+    windowed = window_row is not None
+
+    @ti.func
+    def one(S: ti.template(), T: ti.template(), PR: ti.template(), PH: ti.template(), PC: ti.template(),
+            RS: ti.template(), FW: ti.template(), HC: ti.template(), RC: ti.template(), DX: ti.template(),
+            b, r, seed, t0, t1):
+        """Rows t0 .. t1 - 1 of realisation r (batch slot b)."""
+        calls = ti.i64(0)
+        if t0 == 0:
+            for blk in range(NBLK):
+                phys.top_block(S, b, r, blk, seed)
+            calls += TOPD * NBLK
+        for t in range(t0, t1):
+            for tl in range(NT):
+                observe_tile(S, PR, PH, PC, RS, FW, HC, DX, b, r, t, t - t0, tl)
+            if t < H - 1:
+                left = ti.f64(0.0)
+                right = ti.f64(0.0)
+                if ti.static(windowed):
+                    left, right = window_row(S, b, r, t, seed)
+                else:
+                    for blk in range(NBLK):
+                        phys.emit_block(S, T, b, r, t, blk, seed)
+                    for i in range(W):
+                        phys.gather_child(S, T, b, t, i)
+                    if ti.static(outflow):
+                        left, right = phys.outflow(T, b, t)
+                calls += D * NBLK
+                if ti.static(outflow):
+                    PR[ix.ix4(b, t - t0, 0, C_OUT)] = left
+                    PR[ix.ix4(b, t - t0, 0, C_OUT + 1)] = right
+        RC[ix.ix2(b, 0)] += calls
+
+    @ti.kernel
+    def sweep(S: A.S, T: A.T, PR: A.PR, PH: A.PH, PC: A.PC, RS: A.RS, FW: A.FW, HC: A.HC, RC: A.RC, DX: A.DX,
+              nb: ti.i32, r0: ti.i64, seed: ti.u32, t0: ti.i32, t1: ti.i32, spread: ti.i32):
+        ti.loop_config(block_dim=grain)
+        for q in range(nb * spread):
+            if q % spread == 0:
+                b = q // spread
+                one(S, T, PR, PH, PC, RS, FW, HC, RC, DX, b, r0 + b, seed, t0, t1)
+
+    return sweep

@@ -1,0 +1,338 @@
+"""The tensorial row step as ``ti.func``: top row, per-grain coefficients, emission window.
+
+Mirrors :class:`grainstress.models.tensorial.numpy.TKernel` operation for
+operation, with the formulae of :mod:`grainstress.models.tensorial.formulae.emission` and
+:mod:`grainstress.models.tensorial.formulae.noise` bound to ``ti`` (:func:`.tensorial_spec.tphysics`):
+
+* top row: F_t = body + overload, F_x = 0; response g_t = δ(i - source), g_x = 0;
+* coefficients (d_t, d_x, η, η', μ, μ') of parent (t, i): constants inline,
+  side textures μ·sign(i - centre) inline, the varying ones read from the
+  coefficient rows ``CB`` filled by :func:`coef_rows` (random p: every row,
+  stream ``STREAM_P``; de Gennes noises: once per block of ``corr_rows``
+  rows, stream ``STREAM_COEF``, Philox column index = noise column
+  i // corr_columns, K noise columns per call);
+* emission (eqs. ``equiF1bis``/``equiF2bis`` discretised): one pass over the
+  children j = 0..W-1 with a window of three parents in registers, child
+  j = body + T(+1) of j-1 + T(0) of j + T(-1) of j+1 (:func:`tensorial.child`
+  order); a parent's legs are computed once per row for both channels.
+  The row-parallel design uses ``child`` instead: each child recomputes its
+  three parents' legs (the same operations, so the same bits).
+
+Blocks (``top_block``, ``p_block``, ``noise_block``) each make the Philox calls
+of K neighbouring columns (K = 4 in float32, 2 in float64), so both designs
+count the same evaluations.
+
+State ``S``: flat, b first (index b·CH·2·W + (ch·2 + parity)·W + i), or, for the
+CUDA sweep (``b_last``), two-dimensional [(ch·2 + parity)·W + i, b], so that
+neighbouring threads (realisations) touch neighbouring addresses; the
+coefficient rows ``CB`` likewise ([k·W + i] after b, or [k·W + i, b]).
+"""
+
+import types
+
+import taichi as ti
+
+from grainstress.formulae.philox import GENERATORS
+from grainstress.models.tensorial.plan import STREAM_COEF, STREAM_OVERLOAD, STREAM_P, TPlan
+from grainstress.backends.taichi.index import flat_index, state_index
+from grainstress.backends.taichi.prims import real_type
+from grainstress.models.q.taichi.spec import overload_terms
+from grainstress.models.tensorial.taichi.spec import TSpec, tgeometry, tphysics
+
+FT, FX, GT, GX = 0, 1, 2, 3
+
+
+def make_tphysics(plan: TPlan, sp: TSpec, b_last: bool = False) -> types.SimpleNamespace:
+    """The row step's ``ti.func`` for ``plan``; ``b_last``: S and CB stored (offset, b) (the CUDA sweep)."""
+    F = tphysics(plan.precision)
+    G = tgeometry()
+    # run.rng (philox4x32-10 unless the plan names another generator of formulae.philox)
+    philox = getattr(F, GENERATORS.get(getattr(plan, "rng", "philox4x32-10"), "philox4x32_10"))
+    real = real_type(plan.precision)
+    W, K, CH, NBLK = sp.W, sp.K, sp.CH, sp.NBLK
+    NV = len(sp.varying)
+    periodic, response = plan.periodic, plan.response
+    f32 = plan.precision == "float32"
+    gw = plan.grain_weight
+    pile = bool(plan.pile_c)
+    pile_c, pile_cap, pile_x = plan.pile_c, plan.pile_cap, plan.pile_center
+    ov = plan.overload
+    ov_kind = ov[0]
+    B0, A0s3, ov_mean, pt_col, pt_mag = overload_terms(ov)
+    src = plan.response_source
+    r_lat = plan.r
+    random_p, p_value, tan2 = plan.random_p, plan.p_value, plan.tan2
+    lt, lx = plan.corr_rows, plan.corr_columns
+    NBN, NKB = sp.NBN, sp.NKB
+    draws = sp.noise_draws
+    ND = len(draws)
+    coef = plan.coef
+    randoms = [c for c in plan.coefs if c.kind == "random"]
+    # per random coefficient: (CB row, law, mean, scale, sigma, zmax, index of u1 in draws, of u2)
+    rnd = [(sp.varying.index(c.name), c.law, c.mean, c.scale, c.sigma, c.zmax, draws.index(c.draws[0]),
+            draws.index(c.draws[-1])) for c in randoms]
+
+    s = state_index(b_last, CH, W)
+    cb = flat_index(b_last, max(NV, 1), W)      # coefficient rows: [b, k, i] flat
+
+    @ti.func
+    def block_uniforms(seed, r, row, blk, d, stream: ti.template()):
+        """The K uniforms of one Philox call: counter (blk, row, d, stream), key (seed, r) (formulae.uniform)."""
+        x0, x1, x2, x3 = philox(ti.u32(blk), ti.u32(row), ti.u32(d), ti.u32(stream), seed, ti.u32(r))
+        u = ti.Vector.zero(real, K)
+        if ti.static(f32):
+            u[0] = F.u01_f32(x0)
+            u[1] = F.u01_f32(x1)
+            u[2] = F.u01_f32(x2)
+            u[3] = F.u01_f32(x3)
+        else:
+            u[0] = F.u01_f64(x0, x1)
+            u[1] = F.u01_f64(x2, x3)
+        return u
+
+    @ti.func
+    def body(t, i):
+        """Grain weight of column i of row t: w_g, or w_g inside the pile |i - x_c| <= c (t + cap) (eq. ``eps``)."""
+        w = real(gw)
+        if ti.static(pile):
+            inside = G.inside_pile(G.pile_x(i, 0.0, pile_x), pile_c, t, pile_cap)
+            w = F.pile_body(inside, real(gw))
+        return w
+
+    @ti.func
+    def top_block(S: ti.template(), b, r, blk, seed):
+        """Row 0 of columns blk·K ..; returns the Philox evaluations made (1 with a random overload)."""
+        calls = 0
+        u = ti.Vector.zero(real, K)
+        if ti.static(ov_kind == "random"):
+            u = block_uniforms(seed, r, 0, blk, 0, STREAM_OVERLOAD)
+            calls += 1
+        for lane in ti.static(range(K)):
+            i = blk * K + lane
+            if i < W:
+                w = body(0, i)
+                if ti.static(ov_kind == "uniform"):
+                    w = w + real(B0)
+                if ti.static(ov_kind == "random"):
+                    w = w + (real(ov_mean) + real(A0s3) * (real(2.0) * u[lane] - real(1.0)))
+                if ti.static(ov_kind == "point"):
+                    if i == pt_col:
+                        w = w + real(pt_mag)
+                S[s(b, FT, 0, i)] = w
+                S[s(b, FX, 0, i)] = real(0.0)
+                if ti.static(response):
+                    S[s(b, GT, 0, i)] = ti.select(i == src, real(1.0), real(0.0))
+                    S[s(b, GX, 0, i)] = real(0.0)
+        return calls
+
+    @ti.func
+    def top(S: ti.template(), b, r, seed):
+        """Row 0; returns the Philox evaluations made."""
+        calls = 0
+        for blk in range(NBLK):
+            calls += top_block(S, b, r, blk, seed)
+        return calls
+
+    def _random_value(law, mean, scale, sigma, zmax, d1, d2):
+        @ti.func
+        def value(u):
+            """The coefficient mean + scale·v from its uniforms u (a Vector over ``draws``)."""
+            v = real(0.0)
+            if ti.static(law == "uniform"):
+                v = F.noise_uniform(u[d1], real(sigma))
+            elif ti.static(law == "gaussian"):
+                v = F.noise_gaussian(u[d1], u[d2], real(sigma), real(zmax))
+            else:
+                v = F.noise_angle(u[d1], real(sigma))
+            return F.coefficient(real(mean), real(scale), v)
+        return value
+
+    rnd_rows = [x[0] for x in rnd]
+    rnd_values = [_random_value(*x[1:]) for x in rnd]
+    kd = sp.varying.index("dt") if random_p else -1
+    ke = sp.varying.index("eta") if random_p else -1
+
+    @ti.func
+    def p_block(CB: ti.template(), b, r, t, blk, seed):
+        """Three-leg p of the parents blk·K .. of row t -> d_t, η rows of CB (one Philox call)."""
+        u = block_uniforms(seed, r, t, blk, 0, STREAM_P)
+        for lane in ti.static(range(K)):
+            i = blk * K + lane
+            if i < W:
+                pp = F.p_uniform(u[lane], real(p_value))
+                CB[cb(b, kd, i)] = F.three_leg_spread(pp)
+                CB[cb(b, ke, i)] = F.three_leg_eta(pp, real(tan2))
+
+    @ti.func
+    def noise_block(CB: ti.template(), b, r, t, kb, seed):
+        """Random coefficients of noise columns kb·K .. (block row t // ℓ_t) -> CB; ND Philox calls."""
+        U = ti.Matrix.zero(real, K, max(ND, 1))
+        for j in ti.static(range(ND)):
+            u = block_uniforms(seed, r, t // lt, kb, draws[j], STREAM_COEF)
+            for lane in ti.static(range(K)):
+                U[lane, j] = u[lane]
+        for lane in ti.static(range(K)):
+            n = kb * K + lane
+            if n < NBN:
+                u = ti.Vector([U[lane, j] for j in ti.static(range(ND))])
+                for k in ti.static(range(len(rnd))):
+                    val = rnd_values[k](u)
+                    for i in range(n * lx, ti.min(n * lx + lx, W)):
+                        CB[cb(b, rnd_rows[k], i)] = val
+
+    @ti.func
+    def coef_rows(CB: ti.template(), b, r, t, seed):
+        """Fill the varying coefficients of row t's parents into CB; returns the Philox evaluations made."""
+        calls = 0
+        if ti.static(random_p):
+            for blk in range(NBLK):
+                p_block(CB, b, r, t, blk, seed)
+            calls += NBLK
+        if ti.static(ND > 0):
+            if t % lt == 0:
+                for kb in range(NKB):
+                    noise_block(CB, b, r, t, kb, seed)
+                calls += ND * NKB
+        return calls
+
+    def _from_row(k):
+        @ti.func
+        def value(CB: ti.template(), b, i):
+            return CB[cb(b, k, i)]
+        return value
+
+    def _constant(x):
+        @ti.func
+        def value(CB: ti.template(), b, i):
+            return real(x)
+        return value
+
+    def _side(mean, centre):
+        @ti.func
+        def value(CB: ti.template(), b, i):
+            return F.coefficient(real(0.0), real(mean), F.side_sign(i, centre))
+        return value
+
+    def _value(name: str):
+        """A ti.func(CB, b, i) -> the coefficient ``name`` of parent i (None: absent, compiled out)."""
+        if name in sp.varying:
+            return _from_row(sp.varying.index(name))
+        if name in ("dt", "dx"):
+            return _constant(plan.spread_t if name == "dt" else plan.spread_x)
+        c = coef[name]
+        if c.kind == "constant":
+            return None if (c.is_zero and name in ("mu", "mu_prime")) else _constant(c.mean)
+        return _side(c.mean, c.centre)
+
+    v_dt, v_dx, v_eta, v_etap, v_mu, v_mup = (_value(n) for n in ("dt", "dx", "eta", "eta_prime", "mu",
+                                                                  "mu_prime"))
+    has_mu, has_mup = v_mu is not None, v_mup is not None
+
+    @ti.func
+    def legs(S: ti.template(), CB: ti.template(), b, par, p, ct: ti.template(), cx: ti.template()):
+        """(T_t(+1), T_t(0), T_t(-1), T_x(+1), T_x(0), T_x(-1)) of parent p in channels (ct, cx)."""
+        ft = S[s(b, ct, par, p)]
+        fx = S[s(b, cx, par, p)]
+        etap = v_etap(CB, b, p)
+        eta = v_eta(CB, b, p)
+        rft = real(0.0)
+        rfx = real(0.0)
+        if ti.static(has_mup):
+            rft = F.scaled_flux2(real(r_lat), etap, fx, v_mup(CB, b, p), ft)
+        else:
+            rft = F.scaled_flux(real(r_lat), etap, fx)
+        if ti.static(has_mu):
+            rfx = F.scaled_flux2(real(r_lat), eta, ft, v_mu(CB, b, p), fx)
+        else:
+            rfx = F.scaled_flux(real(r_lat), eta, ft)
+        dt = v_dt(CB, b, p)
+        dx = v_dx(CB, b, p)
+        tpt = F.emit_plus(dt, ft, rft)
+        tmt = F.emit_minus(dt, ft, rft)
+        tpx = F.emit_plus(dx, fx, rfx)
+        tmx = F.emit_minus(dx, fx, rfx)
+        return ti.Vector([tpt, F.emit_rest(ft, tpt, tmt), tmt, tpx, F.emit_rest(fx, tpx, tmx), tmx])
+
+    @ti.func
+    def emit_row(S: ti.template(), CB: ti.template(), b, t):
+        """Row t+1 from row t; returns the outflow (F_t left, F_t right, F_x left, F_x right) in float64."""
+        par = t % 2
+        dst = 1 - par
+        zero = ti.Vector.zero(real, 6)
+        prev = zero
+        prev_g = zero
+        if ti.static(periodic):
+            prev = legs(S, CB, b, par, W - 1, FT, FX)
+            if ti.static(response):
+                prev_g = legs(S, CB, b, par, W - 1, GT, GX)
+        cur = legs(S, CB, b, par, 0, FT, FX)
+        cur_g = zero
+        if ti.static(response):
+            cur_g = legs(S, CB, b, par, 0, GT, GX)
+        first = cur
+        first_g = cur_g
+        for j in range(W):
+            nxt = zero
+            nxt_g = zero
+            if j + 1 < W:
+                nxt = legs(S, CB, b, par, j + 1, FT, FX)
+                if ti.static(response):
+                    nxt_g = legs(S, CB, b, par, j + 1, GT, GX)
+            else:
+                if ti.static(periodic):
+                    nxt = first
+                    nxt_g = first_g
+            S[s(b, FT, dst, j)] = F.child(body(t + 1, j), prev[0], cur[1], nxt[2])
+            S[s(b, FX, dst, j)] = F.child(real(0.0), prev[3], cur[4], nxt[5])
+            if ti.static(response):
+                S[s(b, GT, dst, j)] = F.child(real(0.0), prev_g[0], cur_g[1], nxt_g[2])
+                S[s(b, GX, dst, j)] = F.child(real(0.0), prev_g[3], cur_g[4], nxt_g[5])
+            prev = cur
+            prev_g = cur_g
+            cur = nxt
+            cur_g = nxt_g
+        # after the loop prev holds parent W-1: its T(+1) leaves on the right; parent 0's T(-1) on the left
+        return ti.f64(first[2]), ti.f64(prev[0]), ti.f64(first[5]), ti.f64(prev[3])
+
+    @ti.func
+    def child(S: ti.template(), CB: ti.template(), b, t, j):
+        """Child j of row t+1 from its three parents (legs recomputed: the same bits as ``emit_row``)."""
+        par = t % 2
+        dst = 1 - par
+        zero = ti.Vector.zero(real, 6)
+        jl = j - 1
+        jr = j + 1
+        if ti.static(periodic):
+            jl = ti.select(jl < 0, W - 1, jl)
+            jr = ti.select(jr >= W, 0, jr)
+        left = zero
+        right = zero
+        left_g = zero
+        right_g = zero
+        if jl >= 0:
+            left = legs(S, CB, b, par, jl, FT, FX)
+            if ti.static(response):
+                left_g = legs(S, CB, b, par, jl, GT, GX)
+        if jr < W:
+            right = legs(S, CB, b, par, jr, FT, FX)
+            if ti.static(response):
+                right_g = legs(S, CB, b, par, jr, GT, GX)
+        own = legs(S, CB, b, par, j, FT, FX)
+        S[s(b, FT, dst, j)] = F.child(body(t + 1, j), left[0], own[1], right[2])
+        S[s(b, FX, dst, j)] = F.child(real(0.0), left[3], own[4], right[5])
+        if ti.static(response):
+            own_g = legs(S, CB, b, par, j, GT, GX)
+            S[s(b, GT, dst, j)] = F.child(real(0.0), left_g[0], own_g[1], right_g[2])
+            S[s(b, GX, dst, j)] = F.child(real(0.0), left_g[3], own_g[4], right_g[5])
+
+    @ti.func
+    def outflow(S: ti.template(), CB: ti.template(), b, t):
+        """(F_t left, F_t right, F_x left, F_x right) leaving row t's parents (open sides), float64."""
+        par = t % 2
+        first = legs(S, CB, b, par, 0, FT, FX)
+        last = legs(S, CB, b, par, W - 1, FT, FX)
+        return ti.f64(first[2]), ti.f64(last[0]), ti.f64(first[5]), ti.f64(last[3])
+
+    return types.SimpleNamespace(s=s, top=top, top_block=top_block, p_block=p_block, noise_block=noise_block,
+                                 child=child, outflow=outflow, coef_rows=coef_rows, emit_row=emit_row,
+                                 top_draws=1 if ov_kind == "random" else 0)

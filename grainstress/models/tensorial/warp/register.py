@@ -1,0 +1,184 @@
+"""The register-resident row of the tensorial models on narrow silos (scheme ``REG``).
+
+As ``SWEEP`` (one thread per realisation, every row of a chunk in one
+launch), but the row lives in registers: F_t and F_x (and g_t, g_x with a
+response) are local ``wp.vec`` of length W, every column index is a
+compile-time constant (the parent loop is unrolled with ``wp.static``), so
+the compiler keeps them in registers.  The state is read from the SWEEP
+buffers (:func:`.tensorial_site.layout`) at the start of a chunk and
+written back at its end, where the correlation kernel and the next chunk
+read it.
+
+The row is :func:`.tensorial_emit.row_emitter`'s over the whole row (j0 = 0,
+j1 = W) with the memory replaced by the vectors, built from the same
+per-parent pieces (:func:`.tensorial_emit.parent_pieces`): parents -1..W
+are visited in increasing order (parent -1 is column W-1 with periodic
+sides, absent with open ones), and child j is written IN PLACE as soon as
+parent j+1 has been read, which is safe because child j needs no parent
+beyond j+1 and parents j..j+1 are read before.  With periodic sides parent
+W is parent 0 again: its T(-1) legs, saved when parent 0 was split, complete
+child W-1 (column W-1 itself is read twice, as parent -1 and as parent W-1,
+before child W-1 overwrites it).  Hence the same arithmetic in the same
+order, the same Philox counters and calls and the same observer order as
+the memory row: the results are bit-identical to ``SWEEP``.
+
+With a response, the peaks (m, X, V of each half) sum the completed g_t row
+twice: it is written back to the state buffer after each row (the only
+per-row memory traffic of REG) and ``peak_store`` reads it there.
+
+Fits (:func:`fits`): the W·2 components·channels state values, in 32-bit
+registers (a float64 value takes two), at most :data:`MAX_REGISTERS` = 128 for
+the automatic choice: float32 W <= 64 without a response (W <= 32 with one),
+float64 W <= 32 (16).  The thread also holds the legs ring (4 x 6 values), the
+Philox words and the observer sums.  The bound is measured (H100, fourth
+session, benchmarks/RESULTS.md): float64 W = 32, 128 words of row state, ran
+REG at 234 G site-updates/s against SWEEP's 62 (``python -m benchmarks kernels``,
+narrow32); float32 W = 32 at 287 against 110.  ``GRAINSTRESS_WARP_SCHEME = reg``
+forces it up to :data:`FORCED_MAX_REGISTERS` (compile time grows with W;
+registers may spill), so that a benchmark can time it beyond the automatic bound.
+"""
+
+from functools import lru_cache
+
+import warp as wp
+
+from grainstress.backends.warp.prims import C3, F3, F4, I3, REAL
+from grainstress.models.tensorial.warp.emit import parent_pieces
+from grainstress.models.tensorial.warp.site import acc_type, layout, observer
+from grainstress.models.tensorial.warp.spec import PARAMS, TSpec
+
+# 32-bit registers of row state (of a thread's 255) up to which narrow silos run REG by default,
+# and up to which GRAINSTRESS_WARP_SCHEME = reg may force it (see the module docstring)
+MAX_REGISTERS = 128
+FORCED_MAX_REGISTERS = 256
+
+
+def fits(precision: str, width: int, response: bool, limit: int = None) -> bool:
+    """W columns x 2 components (x 2 channels with a response) fit in ``limit`` (:data:`MAX_REGISTERS`)
+    32-bit registers, two per float64 value."""
+    words = 1 if precision == "float32" else 2
+    return width * 2 * (2 if response else 1) * words <= (MAX_REGISTERS if limit is None else limit)
+
+
+def vector_type(spec: TSpec):
+    return wp.types.vector(length=spec.width, dtype=REAL[spec.precision])
+
+
+@lru_cache(maxsize=None)
+def row_function(spec: TSpec):
+    """``ft, fx, gt, gx, acc, calls = row(ft, fx, gt, gx, b, r, t, mu, hd, rd, pd, nf, prm, ...)``.
+
+    ft, fx, gt, gx: (W,) row t of the loaded and response channels (gt, gx unused without a
+    response); returns row t+1, the row's observer sums and the number of Philox calls made.
+    """
+    real, W = REAL[spec.precision], spec.width
+    Params = PARAMS[spec.precision]
+    VW = vector_type(spec)
+    pc = parent_pieces(spec)
+    V6, parent, child, start, ring = pc.V6, pc.parent, pc.child, pc.start, pc.ring
+    observe_row = row_observer(spec)
+    every_row = spec.profile or spec.response or spec.fields
+    periodic, resp = spec.periodic, spec.response
+
+    @wp.func
+    def row(ft: VW, fx: VW, gt: VW, gx: VW, b: int, r: wp.uint32, t: int, mu0: wp.float64, hd: int, rd: int,
+            pd: int, nf: int, prm: Params, counts: C3, sxz: I3, rbuf: F3, rsbuf: F3, pbuf: F3, fbuf: F4):
+        xt = VW(ft)
+        xx = VW(fx)
+        yt = VW(gt)
+        yx = VW(gx)
+        acc, calls, m, mp, cblk, pblk, crow = start(t, prm)
+        # ring: legs of parents P-2 and P-1 (a*: loaded, b*: response); s*: parent 0's
+        a2, a1, b2, b1, s0, sg0 = ring()
+        # i = P + 1: parents P = -1..W
+        for i in range(wp.static(W + 2)):
+            L = V6()
+            Lg = V6()
+            # parent P is read unless it is absent (open sides) or parent 0 again (periodic, P = W)
+            if wp.static((1 <= i <= W) or (periodic and i == 0)):
+                gtv = real(0.0)
+                gxv = real(0.0)
+                if wp.static(resp):
+                    gtv = yt[wp.static((i - 1) % W)]
+                    gxv = yx[wp.static((i - 1) % W)]
+                L, Lg, m, mp, cblk, pblk, calls, acc = parent(wp.static((i - 1) % W), wp.static(1 <= i <= W),
+                                                              xt[wp.static((i - 1) % W)], xx[wp.static((i - 1) % W)],
+                                                              gtv, gxv, r, t, crow, m, mp, cblk, pblk, calls, acc,
+                                                              prm)
+                if wp.static(periodic and i == 1):
+                    s0 = L
+                    sg0 = Lg
+            R = L
+            Rg = Lg
+            if wp.static(periodic and i == W + 1):
+                R = s0
+                Rg = sg0
+            if wp.static(i >= 2):
+                # child P-1 = i-2, in place: parents up to P have been read
+                ct, cx, ht, hx = child(wp.static(i - 2), t, a2, a1, R, b2, b1, Rg, prm)
+                xt[wp.static(i - 2)] = ct
+                xx[wp.static(i - 2)] = cx
+                if wp.static(resp):
+                    yt[wp.static(i - 2)] = ht
+                    yx[wp.static(i - 2)] = hx
+            a2 = a1
+            a1 = L
+            if wp.static(resp):
+                b2 = b1
+                b1 = Lg
+        # the observers after the emission, children in increasing column as the emission completes them
+        # (the same sums, bit for bit): no per-site branch in the unrolled emission, and with nothing
+        # observed on every row, one test per row instead of W
+        if wp.static(every_row) or hd >= 0 or pd >= 0:
+            acc = observe_row(acc, xt, xx, yt, yx, b, t + 1, mu0, hd, rd, pd, nf, prm, counts, sxz, rbuf, rsbuf,
+                              pbuf, fbuf)
+        return xt, xx, yt, yx, acc, calls
+
+    return row
+
+
+@lru_cache(maxsize=None)
+def row_observer(spec: TSpec):
+    """``acc = observe_row(acc, ft, fx, gt, gx, b, t, mu, hd, rd, pd, nf, prm, ...)``: the site observers
+    (:func:`.tensorial_site.observer`) of columns 0..W-1 of a finished row, in that order."""
+    W = spec.width
+    Params = PARAMS[spec.precision]
+    VW = vector_type(spec)
+    AV = acc_type(spec)
+    observe = observer(spec)
+
+    @wp.func
+    def observe_row(acc: AV, ft: VW, fx: VW, gt: VW, gx: VW, b: int, t: int, mu0: wp.float64, hd: int, rd: int,
+                    pd: int, nf: int, prm: Params, counts: C3, sxz: I3, rbuf: F3, rsbuf: F3, pbuf: F3, fbuf: F4):
+        for j in range(wp.static(W)):
+            acc = observe(acc, ft[j], fx[j], gt[j], gx[j], j, b, t, mu0, hd, rd, pd, nf, prm, counts, sxz, rbuf,
+                          rsbuf, pbuf, fbuf)
+        return acc
+
+    return observe_row
+
+
+@lru_cache(maxsize=None)
+def row_io(spec: TSpec):
+    """``(load_row(buf, c, par, b) -> (W,) vector, store_row(buf, c, par, b, v))``: component c of a stored row."""
+    VW = vector_type(spec)
+    A4 = wp.array4d(dtype=REAL[spec.precision])
+    load, store = layout(spec)
+    W = spec.width
+
+    @wp.func
+    def load_row(buf: A4, c: int, par: int, b: int):
+        v = VW()
+        for j in range(wp.static(W)):
+            v[j] = load(buf, c, par, j, b)
+        return v
+
+    @wp.func
+    def store_row(buf: A4, c: int, par: int, b: int, v: VW):
+        for j in range(wp.static(W)):
+            store(buf, c, par, j, b, v[j])
+
+    return load_row, store_row
+
+
+__all__ = ["MAX_REGISTERS", "FORCED_MAX_REGISTERS", "fits", "row_function", "row_io", "vector_type"]
