@@ -31,7 +31,7 @@ def scene(width, height, realisations, delta, restart_depth, depths, bins, u_max
 
 
 def measure(args) -> dict:
-    from grainstress.backends.select import make_kernel
+    from grainstress.models.registry import make_kernel
     n_d = int(np.floor(2 * 1.0 * args.restart_depth + 0.5))
     windows = [int(w) for w in args.windows.split(",")]
     depths = sorted({d for w in windows for d in range(w - n_d + 1, w + 1)})

@@ -73,7 +73,8 @@ def _fmt_phases(phases: dict) -> str:
 
 
 def run_effects(args):
-    from grainstress.backends.select import cuda_present, resolve
+    from grainstress.backends.select import cuda_present
+    from grainstress.models.registry import resolve
 
     silos, cols, rows = args.silos, args.columns, args.rows
     device = args.device or ("cuda" if cuda_present() else "cpu")

@@ -120,7 +120,8 @@ def _time_peer(name, precision, shape, repeat, on_gpu):
 
 
 def run_kernels(args):
-    from grainstress.backends.select import BACKENDS, cuda_present
+    from grainstress.backends.select import cuda_present
+    from grainstress.models.registry import MODELS
 
     size = args.size or ("gpu" if cuda_present() else "cpu")
     wanted = args.backends.split(",")

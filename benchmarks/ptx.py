@@ -41,7 +41,7 @@ def main(argv=None):
 
     wp.config.quiet = True
     wp.init()
-    from grainstress.backends.select import make_kernel
+    from grainstress.models.registry import make_kernel
     from grainstress.models.q.warp.kernel import QKernel
     from grainstress.testing.ptx import module_ptx
 

@@ -41,7 +41,7 @@ def _per_batch(t0: float, marks: list, bare_batch: float) -> dict:
 
 def run_runner(args):
     import grainstress
-    from grainstress.backends.select import make_kernel
+    from grainstress.models.registry import make_kernel
 
     W, H, R, B = args.columns, args.rows, args.realisations, args.batch
     scene = bench_scene(R, W, H, args.precision, args.backend, "cpu" if not args.gpu else "cuda")

@@ -41,7 +41,7 @@ def tensorial_scene(silos, columns, rows, precision, backend, device):
 def time_kernel(scene, silos: int, repeat: int):
     """(best wall time of ``kernel.run_batch(0, silos)`` over ``repeat`` runs, the kernel), after a warm-up
     batch of at most 64 realisations that compiles the kernels (cached on the plan)."""
-    from grainstress.backends.select import make_kernel
+    from grainstress.models.registry import make_kernel
 
     from .timing import best_of
 

@@ -1,4 +1,4 @@
-"""Tensorial rows of ``python -m benchmarks kernels``: every backend of ``TENSORIAL_BACKENDS``.
+"""Tensorial rows of ``python -m benchmarks kernels``: every backend of the tensorial registry entry.
 
 The scene is :func:`benchmarks.shapes.tensorial_scene` (random symmetric model, σzz histogram at
 the bottom depth) on the ``narrow`` and ``wide`` shapes of the chosen size; timing as for the
@@ -27,7 +27,7 @@ def _variants(backend, precision, cols):
 
 def tensorial_rows(shapes: dict, wanted, repeat: int, max_sites: float, devices, row, fmt) -> list[dict]:
     """Time every tensorial backend x device x precision on the tensorial shapes among ``shapes``."""
-    from grainstress.backends.select import TENSORIAL_BACKENDS
+    from grainstress.models.registry import MODELS
 
     from .kernels import _time_grainstress   # here: kernels imports this module lazily too
 
@@ -35,7 +35,7 @@ def tensorial_rows(shapes: dict, wanted, repeat: int, max_sites: float, devices,
     for shape_name in [s for s in TENSORIAL_SHAPES if s in shapes]:
         shape = shapes[shape_name]
         for precision in ("float32", "float64"):
-            for backend in [b for b in ("numpy", "warp", "taichi") if b in wanted and b in TENSORIAL_BACKENDS]:
+            for backend in [b for b in ("numpy", "warp", "taichi") if b in wanted and b in MODELS["three_leg"].kernels]:
                 for device, variant in [(d, v) for d in devices(backend)
                                         for v in _variants(backend, precision, shape[1])]:
                     try:

@@ -84,7 +84,7 @@ def run(scene: Optional[str] = typer.Argument(None, help="scene TOML file or bui
 @app.command()
 def validate(scene: str = typer.Argument(..., help="scene TOML file or built-in name")):
     """Print the resolved scene and the effects compiled into its kernels, or its errors."""
-    from grainstress.models.q.plan import plan_from_scene
+    from grainstress.models.registry import plan_from_scene
 
     try:
         sc = load_scene(scene)

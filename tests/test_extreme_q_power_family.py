@@ -20,11 +20,11 @@ import numpy as np
 import pytest
 
 import grainstress
-from grainstress.backends.select import BACKENDS
+from grainstress.models.registry import MODELS
 from grainstress.observables.layout import response_x
 
 EPS = {"float32": 2.0 ** -23, "float64": 2.0 ** -52}
-CPU_BACKENDS = [b for b in ("numpy", "warp", "taichi") if b in BACKENDS]
+CPU_BACKENDS = [b for b in ("numpy", "warp", "taichi") if b in MODELS["q"].kernels]
 
 
 def run(backend, precision, gamma, legs=2, height=64):

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from grainstress.models.q.numpy import QKernel
-from grainstress.models.q.plan import plan_from_scene
+from grainstress.models.registry import plan_from_scene
 
 FAMILIES = [
     {"family": "uniform"}, {"family": "power", "gamma": 0.5}, {"family": "bounded", "q_max": 0.7},

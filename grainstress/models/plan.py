@@ -70,6 +70,15 @@ class ObservedPlan:
     response_depths: tuple[int, ...]
     response_samples: int
 
+    @property
+    def observer_bytes_per_realisation(self) -> int:
+        """Per-realisation observer buffers beyond the rows the runner counts (batch sizing)."""
+        return 0
+
+    def instability_hint(self) -> str:
+        """What to change when a batch's results are not finite or lost to rounding (the guard)."""
+        return "lower the disorder or silo.height, or run in float64 (run.precision)"
+
     @cached_property
     def nominal_means(self) -> tuple[float, ...]:
         """<vertical force> at every depth 1..height (exact for periodic sides; in a sandpile, the mean

@@ -1,26 +1,21 @@
 """How many realisations go into one batch."""
 from __future__ import annotations
 
-from grainstress.models.q.plan import QPlan
+from grainstress.backends.contract import NUMPY_BUDGET_BYTES
 from grainstress.observables.moments import GRANULE
 
-# Working-set budget of one batch.  The NumPy reference holds about
-# (N + 6) rows of (batch, width) per channel at once; compiled backends
-# report their own budget through ``kernel.batch_budget_bytes``.
-NUMPY_BUDGET_BYTES = 96 << 20
 
 
-def auto_batch(plan: QPlan, kernel, realisations: int) -> int:
+def auto_batch(plan, kernel, realisations: int) -> int:
     """Realisations per batch from the memory budget and the scene, in whole granules."""
     itemsize = 4 if plan.precision == "float32" else 8
     channels = 2 if plan.response else 1
     per_real = plan.width * itemsize * channels * (plan.legs + 6)
     per_real += plan.width * 8 * (2 if plan.corr_depths else 1)  # float64 observer copies
     # per-realisation observer buffers: the response rows (float64, W per response depth), the
-    # pressure rows, and the tensorial sigma_xz bin counts (int32, bins + 2 per histogram depth)
+    # pressure rows, and those the model adds (the tensorial sigma_xz bin counts)
     per_real += plan.width * 8 * (len(plan.response_depths) + len(getattr(plan, "pressure_depths", ())))
-    if getattr(plan, "tensorial", False):
-        per_real += 4 * (plan.hist_bins + 2) * len(plan.hist_depths)
+    per_real += plan.observer_bytes_per_realisation
     budget = getattr(kernel, "batch_budget_bytes", NUMPY_BUDGET_BYTES)  # kernel None: on Dask workers
     n = max(1, budget // per_real)
     n = min(n, -(-realisations // GRANULE) * GRANULE)

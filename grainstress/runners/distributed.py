@@ -26,7 +26,7 @@ _KERNELS: dict[str, object] = {}
 
 def batch_task(scene_toml: str, r0: int, r1: int):
     """Run realisations [r0, r1) of the scene on this worker (kernel cached per scene)."""
-    from grainstress.backends.select import make_kernel
+    from grainstress.models.registry import make_kernel
     from grainstress.scene import Scene
 
     kernel = _KERNELS.get(scene_toml)

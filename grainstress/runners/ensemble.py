@@ -19,8 +19,8 @@ from typing import Any, Callable
 
 from grainstress.io import hdf5
 from grainstress.io.provenance import provenance, scene_hash
-from grainstress.backends.select import make_kernel, resolve
-from grainstress.models.q.plan import plan_from_scene
+from grainstress.models.registry import make_kernel, resolve
+from grainstress.models.registry import plan_from_scene
 from grainstress.observables.granules import n_granules
 from grainstress.observables.moments import GRANULE, MergeTree
 from grainstress.runners.guard import check_batch

@@ -31,13 +31,6 @@ class NumericalError(RuntimeError):
     """A batch's results are not finite, or rounding has swamped them."""
 
 
-def _hint(plan) -> str:
-    if getattr(plan, "characteristics", False) and not getattr(plan, "restart_depth", None):
-        return ("the characteristics network without restarts broadens without bound (section 5.2): "
-                "set model.restart_depth (t_D), or lower model.delta or silo.height")
-    return "lower the disorder or silo.height, or run in float64 (run.precision)"
-
-
 def check_batch(plan, granules, r0: int, r1: int) -> None:
     """Raise :class:`NumericalError` if the batch [r0, r1) is not finite or lost to rounding.
 
@@ -61,7 +54,7 @@ def _check(plan, granules: dict, r0: int, r1: int) -> None:
         if bad.any():
             where = np.argwhere(bad)[0]
             raise NumericalError(f"{key}: non-finite values in realisations {r0}..{r1 - 1} (first at granule "
-                                 f"{int(where[0])}, index {tuple(int(i) for i in where[1:])}); {_hint(plan)}")
+                                 f"{int(where[0])}, index {tuple(int(i) for i in where[1:])}); {plan.instability_hint()}")
     limit = EPS[plan.precision] ** -0.5
     nominal = np.abs(np.asarray(plan.nominal_means, dtype=np.float64))
     # (observable, the <w>_d it is relative to or None when already normalised, its depth axis)
@@ -84,4 +77,4 @@ def _check(plan, granules: dict, r0: int, r1: int) -> None:
             raise NumericalError(
                 f"{key}: at depth {depths[int(where[-1])]} the vertical force fluctuates {float(ratio[tuple(where)]):.3g} times its "
                 f"mean (realisations {r0}..{r1 - 1}), beyond the {limit:.3g} = eps^-1/2 that {plan.precision} "
-                f"resolves: row sums lose the mean to rounding; {_hint(plan)}")
+                f"resolves: row sums lose the mean to rounding; {plan.instability_hint()}")

@@ -26,9 +26,10 @@ import tomli_w
 
 from grainstress.scene.base import Section
 from grainstress.scene.errors import SceneError, format_validation_error
-from grainstress.scene.sections import Ensemble, Load, Model, Observe, Pile, QModel, Run, Silo
-from grainstress.models.tensorial.scene import tensorial_checks
-from grainstress.models.characteristics.scene import characteristics_checks
+from grainstress.models import registry
+from grainstress.models.registry import DEFAULT_KIND
+from grainstress.scene.geometry import mean_overload
+from grainstress.scene.sections import Ensemble, Load, Model, Observe, Pile, Run, Silo
 
 
 class Scene(Section):
@@ -42,7 +43,7 @@ class Scene(Section):
                       description="also the default output file name, so no path separators")
     description: str = Field(default="", max_length=2000)
     silo: Silo
-    model: Model = Field(default_factory=QModel)
+    model: Model = Field(default_factory=lambda: registry.entry(DEFAULT_KIND).sections[0]())
     load: Load = Field(default_factory=Load)
     ensemble: Ensemble
     observe: Observe = Field(default_factory=Observe)
@@ -52,9 +53,9 @@ class Scene(Section):
     @model_validator(mode="before")
     @classmethod
     def _default_kind(cls, data: Any) -> Any:
-        # ``kind`` selects the model; a [model] table without it means the q-model.
+        # ``kind`` selects the model; a [model] table without it means the default kind (the q-model).
         if isinstance(data, dict) and isinstance(data.get("model"), dict) and "kind" not in data["model"]:
-            data = {**data, "model": {"kind": "q", **data["model"]}}
+            data = {**data, "model": {"kind": DEFAULT_KIND, **data["model"]}}
         return data
 
     @model_validator(mode="after")
@@ -119,23 +120,9 @@ class Scene(Section):
 
 
 def _cross_checks(s: Scene):
-    """Constraints that involve more than one key."""
+    """Constraints that involve more than one key: those every model shares, then the model's own
+    (its entry's ``checks`` in :mod:`grainstress.models.registry`)."""
     W, H = s.silo.width, s.silo.height
-    if s.model.kind == "q":
-        N = s.model.legs
-        q = s.model.q
-        fams = [q] + ([q.base] if q.family == "arching" else [])
-        for i, f in enumerate(fams):
-            if f.family == "bounded" and f.q_max <= 1.0 / N:
-                key = "model.q.q_max" if i == 0 else "model.q.base.q_max"
-                yield f"{key}: must be > 1/N = {1.0 / N:.6g} for N = {N} legs, got {f.q_max!r}"
-    elif s.model.kind == "characteristics":
-        yield from characteristics_checks(s)
-    else:
-        yield from tensorial_checks(s)
-    if s.run.rng != "philox4x32-10" and s.model.kind != "q":
-        yield (f"run.rng: {s.run.rng!r} is offered for model.kind = 'q' only so far; "
-               f"use 'philox4x32-10' for model.kind = {s.model.kind!r}")
     ov = s.load.overload
     if ov.kind == "point" and ov.column >= W:
         yield f"load.overload.column: must be in [0, {W - 1}] (silo.width = {W}), got {ov.column}"
@@ -159,91 +146,20 @@ def _cross_checks(s: Scene):
     if h is not None:
         if not s.observe.depths:
             yield "observe.histogram: needs observe.depths (the depths at which P(w) is measured)"
-        if s.load.grain_weight == 0.0 and _mean_overload(s) == 0.0:
+        if s.load.grain_weight == 0.0 and mean_overload(s) == 0.0:
             yield ("observe.histogram: the mean weight is zero (load.grain_weight = 0 and no mean "
                    "overload), so w/<w> is undefined")
     if s.observe.outflow and s.silo.boundary not in ("open", "absorbing"):
         yield (f"observe.outflow: needs silo.boundary = 'open' or 'absorbing' ({s.silo.boundary!r} sides lose "
                "nothing)")
-    yield from _geometry_checks(s)
+    if s.observe.pressure and not s.observe.depths:
+        yield "observe.pressure: needs observe.depths (the depths at which w(x) is recorded)"
     if s.observe.fields and W * H * min(s.ensemble.realisations, 64) > 1 << 28:
         yield (f"observe.fields: storing full fields needs width*height*realisations <= 2^28 "
                f"(at most 64 realisations are stored), got {W}*{H}*{min(s.ensemble.realisations, 64)}")
-
-
-def _geometry_checks(s: Scene):
-    """Walls, sandpile and bias (section 2.5), within the lattice cone.
-
-    Walls: q-model only.  Sandpile and pressure profile: the q-model and the
-    lattice tensorial models (three-leg, de Gennes and presets), whose legs
-    reach one column per row (a = 1 column), so a pile edge c >= 1 keeps every
-    emission inside (stability already bounds the stress cone by the lattice
-    cone); and the characteristics network, in physical units (x and t in a),
-    whose undisordered cone is c0: a pile edge c >= c0 (models/characteristics/plan.py).
-    """
-    walls = s.silo.boundary in ("reflecting", "absorbing")
-    lattice_tensorial = s.model.kind in ("three_leg", "de_gennes", "random_symmetric", "mu_model", "double_scalar")
-    if s.model.kind != "q":
-        if walls:
-            yield (f"silo.boundary: {s.silo.boundary!r} walls are implemented for model.kind = 'q' only; "
-                   "use 'periodic' or 'open'")
-        if not (lattice_tensorial or s.model.kind == "characteristics"):
-            if s.pile is not None:
-                yield f"pile: the sandpile geometry is not implemented for model.kind = {s.model.kind!r}"
-            if s.observe.pressure:
-                yield f"observe.pressure: not implemented for model.kind = {s.model.kind!r}"
-            return
-    if s.observe.pressure and not s.observe.depths:
-        yield "observe.pressure: needs observe.depths (the depths at which w(x) is recorded)"
-    if s.model.kind == "characteristics":   # a generation spreads by a/2 over a depth tau0 = a/(2 c0)
-        c0 = s.model.c0
-        yield from _pile_checks(s, a=s.model.tau0, cone=c0,
-                                why=f"the network's cone, c = 1/tan(phi) >= c0 = {c0:g}, the undisordered "
-                                    "characteristics' speed")
-        return
-    if s.model.kind != "q":
-        yield from _pile_checks(s, a=1.0)
-        return
-    b = s.model.bias
-    if b is not None:
-        if s.model.legs != 2:
-            yield f"model.bias: Edwards' biased model is defined for legs = 2 (q± = (1 ± v)/2), got {s.model.legs}"
-        if b.V0 + b.noise > 1.0:
-            yield (f"model.bias: V0 + noise must be <= 1 so that every q stays in [0, 1], got "
-                   f"{b.V0!r} + {b.noise!r} = {b.V0 + b.noise!r}")
-        if s.model.q.family != "fixed":
-            yield ("model.q: with model.bias the disorder is bias.noise; set model.q = { family = 'fixed' }, "
-                   f"got {s.model.q.family!r}")
-    yield from _pile_checks(s, a=(s.model.legs - 1) / 2.0)
-
-
-def _pile_checks(s: Scene, a: float, cone: float = 1.0,
-                 why: str = "the lattice cone, c = 1/tan(phi) >= 1 lattice unit per row"):
-    """``a``: columns per unit of c per row (the lattice unit; the characteristics network: a/(2c0) per
-    generation); ``cone``: the least edge speed c, in the units of c, and ``why`` what it is."""
-    p = s.pile
-    if p is None:
-        return
-    import math
-    c = 1.0 / math.tan(math.radians(p.slope_deg))
-    if c < cone:
-        yield (f"pile.slope_deg: must be <= {math.degrees(math.atan(1.0 / cone)):.6g} ({why}), "
-               f"got {p.slope_deg!r} (c = {c:.4g})")
-    if s.silo.boundary != "periodic":
-        yield f"silo.boundary: a pile sits in an unbounded periodic box; use 'periodic', got {s.silo.boundary!r}"
-    centre = s.silo.width // 2 if p.center is None else p.center
-    half = c * (s.silo.height - 1 + p.cap) * a
-    if centre - half < 0 or centre + half > s.silo.width - 1:
-        yield (f"silo.width: the pile's base spans columns {centre - half:.1f}..{centre + half:.1f}; the silo "
-               f"must contain it (width >= {math.ceil(2 * half) + 2} centred), got width {s.silo.width}")
-
-
-def _mean_overload(s: Scene) -> float:
-    ov = s.load.overload
-    return {"none": 0.0, "uniform": getattr(ov, "B0", 0.0), "random": getattr(ov, "mean", 0.0),
-            "point": getattr(ov, "magnitude", 0.0) / s.silo.width}[ov.kind]
+    yield from registry.scene_checks(s)
 
 
 def nominal_mean(s: Scene, depth: int) -> float:
     """<w> at ``depth`` (1-based) for periodic sides: depth·w_g + mean overload per column."""
-    return depth * s.load.grain_weight + _mean_overload(s)
+    return depth * s.load.grain_weight + mean_overload(s)

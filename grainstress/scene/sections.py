@@ -11,10 +11,8 @@ from typing import Annotated, Literal, Optional, Union
 
 from pydantic import Field, field_validator
 
+from grainstress.models.registry import SECTIONS
 from grainstress.scene.base import Section
-from grainstress.models.q.scene import QDistribution, Uniform
-from grainstress.models.tensorial.scene import DeGennes, DoubleScalar, MuModel, RandomSymmetric, ThreeLeg
-from grainstress.models.characteristics.scene import Characteristics
 
 
 class Silo(Section):
@@ -31,21 +29,6 @@ class Silo(Section):
     width: int = Field(ge=2, le=1 << 26)
     height: int = Field(ge=1, le=1 << 24)
     boundary: Literal["periodic", "open", "reflecting", "absorbing"] = "periodic"
-
-
-class Bias(Section):
-    """Edwards' biased scalar model (section 2.5, eq. ``epe``), N = 2 only.
-
-    q± = (1 ± v)/2 with v = V0·sign(x - x_c) + noise·(2u - 1): the mean drift
-    is V0·sign(x) lattice units a per row (a = half a column for N = 2), away
-    from the axis x_c (the pile's centre, else the middle column); ``noise``
-    is the usual disorder.  |v| <= V0 + noise <= 1 keeps every q in [0, 1].
-    V0 < 1 <= c (the pile's edge speed, at least the lattice cone) also keeps
-    the drift slower than the slope, as eq. ``eps`` needs (V0 < c).
-    """
-
-    V0: float = Field(gt=0.0, lt=1.0)
-    noise: float = Field(default=0.0, ge=0.0, le=1.0)
 
 
 class Pile(Section):
@@ -65,23 +48,8 @@ class Pile(Section):
     center: Optional[int] = Field(default=None, ge=0)
 
 
-class QModel(Section):
-    """The scalar q-model (Chicago model), eq. ``liudiscret`` with N legs.
-
-    N = 2 uses the staggered lattice of figure ``liufig``; odd N uses the
-    centred children (i - (N-1)/2 ... i + (N-1)/2); even N > 2 is staggered
-    like N = 2.
-    """
-
-    kind: Literal["q"] = "q"
-    legs: int = Field(default=2, ge=2, le=16)
-    q: QDistribution = Field(default_factory=Uniform)
-    bias: Optional[Bias] = None
-
-
-# the tensorial models (three_leg, de_gennes and its presets) live in :mod:`.tensorial`
-Model = Annotated[Union[QModel, ThreeLeg, DeGennes, RandomSymmetric, MuModel, DoubleScalar, Characteristics],
-                  Field(discriminator="kind")]
+# every model's own section (grainstress/models/<model>/scene.py), from the model registry
+Model = Annotated[Union[SECTIONS], Field(discriminator="kind")]
 
 
 class NoOverload(Section):

@@ -39,7 +39,7 @@ import pytest
 
 import grainstress
 from grainstress.models.characteristics.numpy import pile_inside
-from grainstress.models.q.plan import plan_from_scene
+from grainstress.models.registry import plan_from_scene
 
 from .helpers import abs_sums, cscene, generations, sums
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from grainstress.models.characteristics.numpy import CKernel, Net
-from grainstress.models.q.plan import plan_from_scene
+from grainstress.models.registry import plan_from_scene
 
 from .helpers import cscene
 

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import grainstress
-from grainstress.backends.select import resolve
+from grainstress.models.registry import resolve
 
 from .helpers import cscene
 

@@ -56,7 +56,7 @@ import grainstress  # noqa: E402
 from grainstress.models.q.taichi import program as tprog  # noqa: E402
 from grainstress.backends.taichi import runtime  # noqa: E402
 from grainstress.models.q.taichi.kernel import QKernel  # noqa: E402
-from grainstress.models.q.plan import plan_from_scene  # noqa: E402
+from grainstress.models.registry import plan_from_scene  # noqa: E402
 from grainstress.testing.equivalence import assert_equivalent  # noqa: E402
 
 from equivalence_helpers import check_within, moment_floors, same_bits  # noqa: E402  (same directory)

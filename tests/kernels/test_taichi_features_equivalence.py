@@ -36,10 +36,11 @@ import pytest
 ti = pytest.importorskip("taichi")
 
 import grainstress  # noqa: E402
-from grainstress.backends import select as registry  # noqa: E402
+from grainstress.backends import select  # noqa: E402
+from grainstress.models import registry  # noqa: E402
 from grainstress.models.q.taichi import program as tprog  # noqa: E402
 from grainstress.models.q.taichi.kernel import QKernel  # noqa: E402
-from grainstress.models.q.plan import plan_from_scene  # noqa: E402
+from grainstress.models.registry import plan_from_scene  # noqa: E402
 
 
 from equivalence_helpers import FEATURE_BATCH, FEATURE_R, check_pressure_floors  # noqa: E402
@@ -142,14 +143,14 @@ def test_taichi_edwards_bias_on_sandpile_matches_numpy(monkeypatch):
 
 def test_taichi_feature_plans_are_accepted_and_auto_picks_taichi_on_cpu(monkeypatch):
     sc = scene(26, 12, 2, pile={"slope_deg": 45.0}, bias={"V0": 0.3}, pressure=True)
-    monkeypatch.setattr(registry, "cuda_present", lambda: False)
+    monkeypatch.setattr(select, "cuda_present", lambda: False)
     assert registry.resolve(taichi_scene(sc)) == ("taichi", "cpu")
     assert registry.resolve(sc.replace(**{"run.backend": "auto", "run.device": "auto"})) == \
-        (registry.FASTEST_CPU, "cpu")
-    monkeypatch.setattr(registry, "cuda_present", lambda: True)
+        (select.FASTEST_CPU, "cpu")
+    monkeypatch.setattr(select, "cuda_present", lambda: True)
     assert registry.resolve(sc.replace(**{"run.backend": "auto", "run.device": "auto"})) == ("warp", "cuda")
     # a backend that lacks an effect is refused, naming the scene key
-    monkeypatch.setitem(registry.Q_FEATURES, "taichi", set(registry.Q_FEATURE_KEYS) - {"Edwards bias"})
+    monkeypatch.setitem(registry.MODELS["q"].features, "taichi", set(registry.MODELS["q"].feature_keys) - {"Edwards bias"})
     with pytest.raises(ValueError, match=r"'taichi' does not implement model.bias; use one of numpy, warp"):
         registry.resolve(taichi_scene(sc))
     assert registry.resolve(sc.replace(**{"run.backend": "auto", "run.device": "cpu"}))[0] != "taichi"

@@ -75,7 +75,7 @@ from grainstress.backends.select import cuda_present  # noqa: E402
 from grainstress.backends.taichi import runtime  # noqa: E402
 from grainstress.models.tensorial.taichi.kernel import TKernel  # noqa: E402
 from grainstress.models.tensorial.taichi.sweep import tprogram  # noqa: E402
-from grainstress.models.q.plan import plan_from_scene  # noqa: E402
+from grainstress.models.registry import plan_from_scene  # noqa: E402
 from grainstress.testing.equivalence import assert_equivalent  # noqa: E402
 
 from equivalence_helpers import check_within, enter_taichi_cuda_case, moment_floors, run_cuda_child  # noqa: E402

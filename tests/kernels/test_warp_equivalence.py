@@ -50,10 +50,10 @@ warp = pytest.importorskip("warp")
 DEVICE = os.environ.get("GRAINSTRESS_WARP_TEST_DEVICE", "cpu")
 
 import grainstress  # noqa: E402
-from grainstress.backends.select import make_kernel  # noqa: E402
+from grainstress.models.registry import make_kernel  # noqa: E402
 from grainstress.models.q.warp import kernel as wq  # noqa: E402
 from grainstress.models.q.warp import tile  # noqa: E402
-from grainstress.models.q.plan import plan_from_scene  # noqa: E402
+from grainstress.models.registry import plan_from_scene  # noqa: E402
 from grainstress.testing.equivalence import assert_equivalent  # noqa: E402
 
 from equivalence_helpers import histogram_counts_match, moment_floors  # noqa: E402  (same directory)

@@ -43,12 +43,12 @@ warp = pytest.importorskip("warp")
 DEVICE = os.environ.get("GRAINSTRESS_WARP_TEST_DEVICE", "cpu")
 
 import grainstress  # noqa: E402
-from grainstress.backends import select as registry  # noqa: E402
-from grainstress.backends.select import make_kernel  # noqa: E402
+from grainstress.models import registry  # noqa: E402
+from grainstress.models.registry import make_kernel  # noqa: E402
 from grainstress.models.q.warp import kernels as wk  # noqa: E402
 from grainstress.models.q.warp import kernel as wq  # noqa: E402
 from grainstress.models.q.warp.spec import REG, ROWS, SWEEP, make_spec  # noqa: E402
-from grainstress.models.q.plan import plan_from_scene  # noqa: E402
+from grainstress.models.registry import plan_from_scene  # noqa: E402
 
 
 from equivalence_helpers import FEATURE_BATCH, FEATURE_R, check_pressure_floors  # noqa: E402

@@ -26,7 +26,7 @@ import pytest
 wp = pytest.importorskip("warp")
 
 import grainstress  # noqa: E402
-from grainstress.backends.select import make_kernel  # noqa: E402
+from grainstress.models.registry import make_kernel  # noqa: E402
 from grainstress.backends.warp import reduce  # noqa: E402
 from grainstress.models.tensorial.warp import reduce as tensorial_reduce
 from grainstress.observables.granules import n_granules  # noqa: E402

@@ -18,7 +18,7 @@ import pytest
 wp = pytest.importorskip("warp")
 
 import grainstress  # noqa: E402
-from grainstress.backends.select import make_kernel  # noqa: E402
+from grainstress.models.registry import make_kernel  # noqa: E402
 from grainstress.models.q.warp import kernel as wq  # noqa: E402
 from grainstress.testing.ptx import module_ptx  # noqa: E402
 

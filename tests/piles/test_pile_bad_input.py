@@ -30,15 +30,16 @@ def test_pile_and_wall_bad_input(extra, message):
 
 
 def test_gpu_backends_take_pile_scenes_and_refuse_only_what_they_lack(monkeypatch):
-    from grainstress.backends import select as registry
+    from grainstress.backends import select
+    from grainstress.models import registry
     s = grainstress.Scene.from_dict({**BASE, "pile": {"slope_deg": 45}, "run": {"backend": "warp", "device": "cpu"}})
     plain = grainstress.Scene.from_dict({**BASE, "run": {"backend": "auto"}})
     assert registry.resolve(s) == ("warp", "cpu")
     # auto chooses for a pile what it chooses for a plain scene
     assert registry.resolve(s.replace(**{"run.backend": "auto", "run.device": "auto"})) == registry.resolve(plain)
     # a backend without the effect is refused, naming the scene key, and auto passes it over
-    monkeypatch.setitem(registry.Q_FEATURES, "warp", set())
+    monkeypatch.setitem(registry.MODELS["q"].features, "warp", set())
     with pytest.raises(ValueError, match="'warp' does not implement pile; use one of numpy, taichi"):
         registry.resolve(s)
-    monkeypatch.setattr(registry, "cuda_present", lambda: True)
+    monkeypatch.setattr(select, "cuda_present", lambda: True)
     assert registry.resolve(s.replace(**{"run.backend": "auto", "run.device": "auto"})) == ("taichi", "cuda")

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from grainstress.models.tensorial.numpy import TKernel
-from grainstress.models.q.plan import plan_from_scene
+from grainstress.models.registry import plan_from_scene
 
 from ..conftest import make_scene
 

@@ -13,7 +13,7 @@ import pytest
 
 import grainstress
 from grainstress.models.tensorial.numpy import TKernel
-from grainstress.models.q.plan import plan_from_scene
+from grainstress.models.registry import plan_from_scene
 from grainstress.scene import SceneError
 
 from .helpers import tscene

@@ -73,10 +73,11 @@ def test_tensorial_scene_round_trips_through_toml_and_hashes():
 
 
 def test_backend_without_a_tensorial_kernel_is_refused(monkeypatch):
-    from grainstress.backends import select as registry
+    from grainstress.models import registry
     s = grainstress.Scene.from_dict({**GOOD, "model": {"kind": "three_leg", "p": 0.5},
                                      "run": {"backend": "taichi", "device": "cpu"}})
-    monkeypatch.setattr(registry, "TENSORIAL_BACKENDS", {"numpy": registry.TENSORIAL_BACKENDS["numpy"]})
+    for backend in ("warp", "taichi"):
+        monkeypatch.delitem(registry.MODELS["three_leg"].kernels, backend)
     with pytest.raises(ValueError, match="run.backend: 'taichi' has no kernel for model.kind = 'three_leg'"):
         registry.resolve(s)
     assert registry.resolve(s.replace(**{"run.backend": "auto"})) == ("numpy", "cpu")

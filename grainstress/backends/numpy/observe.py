@@ -22,10 +22,10 @@ from grainstress.formulae.bind import bind_modules
 from grainstress.models.q.plan import QPlan
 from grainstress.observables.granules import granule_counts, granule_moments, n_granules
 from grainstress.observables.moments import Moments
+from grainstress.backends.contract import MAX_FIELDS
 from grainstress.backends.numpy.prims import namespace
 
 _O = bind_modules([observe], namespace("float64"))
-MAX_FIELDS = 64
 
 
 class RowObservers:

@@ -17,8 +17,8 @@ import warp as wp
 
 from grainstress.observables.granules import n_granules
 from grainstress.observables.moments import GRANULE, Moments
-from grainstress.backends.numpy.observe import MAX_FIELDS
-from grainstress.models.q.numpy import BatchResult
+from grainstress.backends.contract import MAX_FIELDS
+from grainstress.backends.contract import BatchResult
 from grainstress.backends.warp import reduce
 
 DEVICES = ("cpu", "cuda")

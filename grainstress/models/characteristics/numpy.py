@@ -29,10 +29,10 @@ from grainstress.formulae import observe, pile
 from grainstress.formulae.bind import bind_modules
 from grainstress.models.characteristics.plan import STREAM_SPEED, CPlan, pile_inside
 from grainstress.observables.granules import granule_counts, granule_moments
-from grainstress.runners.batching import NUMPY_BUDGET_BYTES
+from grainstress.backends.contract import NUMPY_BUDGET_BYTES
 from grainstress.backends.numpy.observe import RowObservers
 from grainstress.backends.numpy.prims import namespace
-from grainstress.models.q.numpy import BatchResult
+from grainstress.backends.contract import BatchResult
 
 
 def char_namespace(precision: str) -> dict:

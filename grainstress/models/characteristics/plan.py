@@ -108,7 +108,6 @@ class CPlan(ObservedPlan):
     pile_center: float = 0.0    # x of the pile axis, in columns
     pressure_depths: tuple[int, ...] = ()
 
-    characteristics = True
     periodic = True
     legs = 2                    # two children per parent; row_shift(2, n) = h_n, the half-column stagger
     corr_depths = ()
@@ -129,6 +128,12 @@ class CPlan(ObservedPlan):
     def uses_rng(self) -> bool:
         return self.random or self.overload[0] == "random"
 
+    def instability_hint(self) -> str:
+        if not self.restart_depth:
+            return ("the characteristics network without restarts broadens without bound (section 5.2): "
+                    "set model.restart_depth (t_D), or lower model.delta or silo.height")
+        return super().instability_hint()
+
     def restarts_at(self, n: int) -> bool:
         """Generation n (>= 1) is re-laid on the regular lattice."""
         return self.restart_generations > 0 and n > 0 and n % self.restart_generations == 0
@@ -145,9 +150,6 @@ class CPlan(ObservedPlan):
         overload = nominal_means(self.overload, 0.0, self.width, self.height)
         return tuple(o + self.grain_weight * k / self.width for o, k in zip(overload, inside))
 
-    def derived_variables(self, state: dict) -> dict:
-        from grainstress.observables.characteristics import derived_variables
-        return derived_variables(state, self)
 
     def effects(self) -> list[str]:
         """The effects compiled into the kernels, for ``validate`` and provenance."""

@@ -55,8 +55,13 @@ class Characteristics(Section):
 
 
 def characteristics_checks(s):
-    """Cross checks of the characteristics network: geometry, restart period, observables it has."""
+    """Cross checks of the characteristics network: geometry (a sandpile within the network's cone: a
+    generation spreads by a/2 over a depth tau0 = a/(2 c0)), restart period, observables it has."""
+    from grainstress.scene.geometry import pile_checks, rng_refused, walls_refused
+
     m = s.model
+    yield from rng_refused(s)
+    yield from walls_refused(s, m.kind)
     if s.silo.boundary != "periodic":
         yield (f"silo.boundary: must be 'periodic' for model.kind = 'characteristics' (the network of "
                f"figure carac wraps around), got {s.silo.boundary!r}")
@@ -70,3 +75,6 @@ def characteristics_checks(s):
         yield "observe.outflow: is not measured by model.kind = 'characteristics' (periodic only), got true"
     if obs.fields:
         yield "observe.fields: is not stored by model.kind = 'characteristics', got true"
+    yield from pile_checks(s, a=m.tau0, cone=m.c0,
+                           why=f"the network's cone, c = 1/tan(phi) >= c0 = {m.c0:g}, the undisordered "
+                               "characteristics' speed")

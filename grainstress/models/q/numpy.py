@@ -14,29 +14,13 @@ import numpy as np
 from grainstress.formulae import lattice, pile, qsplit
 from grainstress.formulae.bind import bind_modules
 from grainstress.models.q.plan import STREAM_Q, QFamily, QPlan
+from grainstress.backends.contract import BatchResult
 from grainstress.backends.numpy.base import ReferenceKernel
 from grainstress.backends.numpy.observe import RowObservers
 from grainstress.backends.numpy.prims import namespace
 
 _F = {p: bind_modules([qsplit, pile], {**namespace(p), "absolute": np.abs}) for p in ("float32", "float64")}
 _G = _F["float64"]   # the pile geometry is float64 on every precision (formulae/pile.py)
-
-
-@dataclass
-class BatchResult:
-    """What one batch of realisations [r0, r1) produced.
-
-    ``granules``: per-granule summaries, in realisation order (merge them with
-    :func:`grainstress.observables.moments.fold`); ``samples``/``fields``: rows
-    of single realisations, keyed by realisation index.
-    """
-
-    r0: int
-    r1: int
-    granules: list[dict]
-    samples: dict[int, np.ndarray] = field(default_factory=dict)
-    fields: dict[int, np.ndarray] = field(default_factory=dict)
-    rng_calls: int = 0
 
 
 class QKernel(ReferenceKernel):

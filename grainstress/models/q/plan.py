@@ -96,7 +96,7 @@ class QPlan(ObservedPlan):
     corr_max_lag: int
     outflow: bool
     fields: bool
-    # section 2.5 geometry and texture (every backend; see ``features`` and registry.Q_FEATURES)
+    # section 2.5 geometry and texture (every backend; see ``features`` and the registry entry's ``features``)
     boundary: str = "periodic"          # periodic | open | reflecting | absorbing
     pile_c: float = 0.0                 # pile edge speed in columns per row (0: no pile)
     pile_cap: int = 0
@@ -117,7 +117,7 @@ class QPlan(ObservedPlan):
         """Optional effects a backend must implement to run this plan (empty: the core model).
 
         ``absorbing`` walls are not listed: they are open sides whose outflow is observed.
-        The backends that implement each effect: ``kernels.registry.Q_FEATURES``.
+        The backends that implement each effect: the ``features`` of the q entry of :mod:`grainstress.models.registry`.
         """
         out = set()
         if self.boundary == "reflecting":
@@ -156,12 +156,7 @@ class QPlan(ObservedPlan):
 
 
 def plan_from_scene(scene: Scene) -> QPlan:
-    if scene.model.kind == "characteristics":  # models/characteristics/plan.py
-        from grainstress.models.characteristics.plan import plan_from_scene as characteristics_plan
-        return characteristics_plan(scene)
-    if scene.model.kind != "q":  # the tensorial models have their own plan (models/tensorial/plan.py)
-        from grainstress.models.tensorial.plan import plan_from_scene as tensorial_plan
-        return tensorial_plan(scene)
+    """The q-model's plan of ``scene`` (a scene whose ``model.kind`` is ``q``)."""
     obs = scene.observe
     corr = obs.correlation
     return QPlan(

@@ -19,9 +19,9 @@ from grainstress.models.tensorial.formulae import noise
 from grainstress.models.tensorial.formulae import emission as tensorial
 from grainstress.formulae.bind import bind_modules
 from grainstress.models.tensorial.plan import STREAM_COEF, STREAM_P, Coef, TPlan
-from grainstress.runners.batching import NUMPY_BUDGET_BYTES
+from grainstress.backends.contract import NUMPY_BUDGET_BYTES
 from grainstress.backends.numpy.prims import namespace
-from grainstress.models.q.numpy import BatchResult
+from grainstress.backends.contract import BatchResult
 from grainstress.models.tensorial.numpy_observe import TensorObservers
 
 

@@ -126,8 +126,12 @@ class TPlan(ObservedPlan):
     pile_center: float = 0.0
     pressure_depths: tuple[int, ...] = ()
 
-    tensorial = True
     legs = 3                   # three children per parent (used for batch sizing and row shifts)
+
+    @property
+    def observer_bytes_per_realisation(self) -> int:
+        """The sigma_xz bin counts (int32, bins + 2 per histogram depth) of every realisation."""
+        return 4 * (self.hist_bins + 2) * len(self.hist_depths)
 
     @property
     def r(self) -> float:

@@ -256,10 +256,6 @@ class ThreeLeg(Section):
                 "mu": Constant(value=0.0), "mu_prime": Constant(value=0.0)}
 
 
-TENSORIAL_KINDS = ("three_leg", "de_gennes", "random_symmetric", "mu_model", "double_scalar")
-TensorialModel = Union[ThreeLeg, DeGennes, RandomSymmetric, MuModel, DoubleScalar]
-
-
 # -- cross checks ---------------------------------------------------------------
 
 def stability_points(model) -> tuple[list[Point], list[Point]]:
@@ -301,7 +297,17 @@ def _keys(kind: str, name: str) -> tuple[str, str]:
 
 
 def tensorial_checks(s):
-    """Cross checks of a tensorial model: coefficient laws, noise sharing, texture, stability."""
+    """Cross checks of a tensorial model: walls and Philox-7 refused, a sandpile within the lattice cone
+    (a = 1 column: the legs reach one column per row), coefficient laws, noise sharing, texture, stability."""
+    from grainstress.scene.geometry import pile_checks, rng_refused, walls_refused
+
+    yield from rng_refused(s)
+    yield from walls_refused(s, s.model.kind)
+    yield from pile_checks(s, a=1.0)
+    yield from _coefficient_checks(s)
+
+
+def _coefficient_checks(s):
     m, W = s.model, s.silo.width
     if m.kind != "three_leg":
         coefs = m.coefficients()

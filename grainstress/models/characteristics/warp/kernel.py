@@ -44,7 +44,7 @@ from grainstress.models.characteristics.plan import CPlan
 from grainstress.observables.granules import granule_counts, granule_moments, n_granules
 from grainstress.observables.moments import GRANULE, Moments
 from grainstress.backends.numpy.observe import RowObservers
-from grainstress.models.q.numpy import BatchResult
+from grainstress.backends.contract import BatchResult
 from grainstress.models.characteristics.warp import kernels as ck
 
 _DEVICES = ("cpu", "cuda")

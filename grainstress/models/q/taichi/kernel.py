@@ -22,7 +22,7 @@ import numpy as np
 
 from grainstress.models.q.plan import QPlan
 from grainstress.observables.moments import GRANULE
-from grainstress.models.q.numpy import BatchResult
+from grainstress.backends.contract import BatchResult
 from grainstress.backends.taichi import runtime
 from grainstress.backends.taichi.buffers import Buffers
 from grainstress.backends.taichi.host import BATCH_BUDGET_BYTES, choose_design, common_summaries, granule_counts, mom, rows_kept

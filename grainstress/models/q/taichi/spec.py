@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from grainstress.formulae.uniform import COLUMNS_PER_CALL
 from grainstress.models.q.plan import QPlan
 from grainstress.observables.moments import GRANULE
-from grainstress.backends.numpy.observe import MAX_FIELDS
+from grainstress.backends.contract import MAX_FIELDS
 
 TILE = 1024  # columns per reduction tile (a multiple of 4, the widest Philox block)
 

@@ -62,7 +62,7 @@ import warp as wp
 
 from grainstress.formulae import lattice
 from grainstress.models.q.plan import QPlan
-from grainstress.models.q.numpy import BatchResult
+from grainstress.backends.contract import BatchResult
 from grainstress.models.q.warp import kernels
 from grainstress.models.q.warp import register
 from grainstress.models.q.warp import strip

@@ -27,8 +27,8 @@ import taichi as ti  # noqa: E402
 
 from grainstress.models.tensorial.plan import TPlan
 from grainstress.observables.moments import GRANULE
-from grainstress.backends.numpy.observe import MAX_FIELDS
-from grainstress.models.q.numpy import BatchResult
+from grainstress.backends.contract import MAX_FIELDS
+from grainstress.backends.contract import BatchResult
 from grainstress.backends.taichi.buffers import PARTIAL_BUDGET_BYTES  # bound on PR: sets the rows per chunk (patchable here)
 from grainstress.backends.taichi.host import BATCH_BUDGET_BYTES, choose_design, common_summaries, granule_counts, rows_kept
 from grainstress.backends.taichi.host import mom as _mom, pair as _pair

@@ -25,7 +25,7 @@ import taichi as ti
 
 from grainstress.models.tensorial.plan import TPlan
 from grainstress.observables.moments import GRANULE
-from grainstress.backends.numpy.observe import MAX_FIELDS
+from grainstress.backends.contract import MAX_FIELDS
 from grainstress.backends.taichi.buffers import nominal_field
 from grainstress.models.q.taichi.reduce import chan, granule_range, over_realisations
 from grainstress.models.tensorial.taichi.physics import FT, FX, GT, GX

@@ -66,7 +66,7 @@ import numpy as np
 import warp as wp
 
 from grainstress.models.tensorial.plan import TPlan
-from grainstress.models.q.numpy import BatchResult
+from grainstress.backends.contract import BatchResult
 from grainstress.models.tensorial.warp import kernels as tk
 from grainstress.models.tensorial.warp import reduce as tr
 from grainstress.models.tensorial.warp import register as treg

@@ -1,0 +1,57 @@
+"""The kernel contract: what every model's kernel on every backend provides, and what it returns.
+
+A kernel is built from a frozen plan (``models/<model>/plan.py``) and runs batches of realisations.
+The runner (:mod:`grainstress.runners.ensemble`) relies on nothing else:
+
+* ``Kernel(plan)`` (NumPy) or ``Kernel(plan, device="cpu" | "cuda")`` (Warp, Taichi);
+* ``kernel.run_batch(r0, r1) -> BatchResult``: realisations [r0, r1), r0 a multiple of ``GRANULE``;
+* ``kernel.batch_budget_bytes``: the working-set budget the runner sizes batches from;
+* ``kernel.plan``: the plan it is specialised on.
+
+The limits every backend shares are here too, so that no backend imports another to learn them.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from grainstress.observables.moments import GRANULE
+
+MAX_FIELDS = 64
+"""Full fields (``observe.fields``) are kept for the first ``MAX_FIELDS`` realisations only."""
+
+NUMPY_BUDGET_BYTES = 96 << 20
+"""Working-set budget of one NumPy batch: the reference holds about (N + 6) rows of (batch, width)
+per channel at once.  Compiled backends report their own budget as ``kernel.batch_budget_bytes``."""
+
+
+@dataclass
+class BatchResult:
+    """What one batch of realisations [r0, r1) produced.
+
+    ``granules``: per-granule summaries (one per ``GRANULE`` realisations), in realisation order
+    (merge them with :func:`grainstress.observables.moments.fold`); ``samples``/``fields``: rows of
+    single realisations, keyed by realisation index; ``rng_calls``: Philox evaluations made.
+    """
+
+    r0: int
+    r1: int
+    granules: list[dict]
+    samples: dict[int, np.ndarray] = field(default_factory=dict)
+    fields: dict[int, np.ndarray] = field(default_factory=dict)
+    rng_calls: int = 0
+
+
+@runtime_checkable
+class Kernel(Protocol):
+    """A model's kernel on one backend, specialised on one plan."""
+
+    plan: object
+    batch_budget_bytes: int
+
+    def run_batch(self, r0: int, r1: int) -> BatchResult: ...
+
+
+__all__ = ["BatchResult", "Kernel", "MAX_FIELDS", "NUMPY_BUDGET_BYTES", "GRANULE"]
