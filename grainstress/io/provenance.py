@@ -6,7 +6,7 @@ import platform
 import subprocess
 from pathlib import Path
 
-from grainstress import __version__
+from grainstress._version import __version__
 
 
 def git_revision() -> str:

@@ -121,3 +121,17 @@ def observed_fields(scene) -> dict:
         response_depths=tuple(resp.depths) if resp else (),
         response_samples=min(resp.samples, scene.ensemble.realisations) if resp else 0,
     )
+
+
+def pile_fields(scene, a: float) -> dict:
+    """The sandpile fields of a plan (eq. ``eps``): the axis, the pressure depths and, with a pile, its
+    edge speed ``pile_c`` = a/tan φ in columns per row (``a``: columns per lattice unit per row) and cap."""
+    import math
+
+    pile = scene.pile
+    centre = scene.silo.width // 2 if pile is None or pile.center is None else pile.center
+    out = {"pile_center": float(centre),
+           "pressure_depths": tuple(scene.observe.depths) if scene.observe.pressure else ()}
+    if pile is not None:
+        out.update(pile_c=a / math.tan(math.radians(pile.slope_deg)), pile_cap=pile.cap)
+    return out

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from grainstress.formulae import lattice
-from grainstress.models.q.plan import QPlan
+
 
 LAYOUT_VERSION = 3   # 2: the merge tree (resume state) is stored in /merge_tree, a group per node;
                      # 3: stacked, merge_tree/levels and merge_tree/KEY/{n,mean,m2|counts} with a row axis
@@ -53,6 +53,12 @@ DESCRIPTIONS = {
     "outflow": "weight leaving through the open sides below each depth (side 0 left, 1 right)",
     "pressure": "w(x) over realisations at the pressure depths (pressure profile, e.g. under a pile)",
 }
+
+# -- added by the runner to every model with a histogram (grainstress/observables/histogram.py) ----
+MOMENT_DIMS["hist_frac"] = ("hist_depth", "w_bin")
+UNITS["hist_frac"] = "1"
+DESCRIPTIONS["hist_frac"] = ("fraction of a granule's sites (32 realisations) in each bin of u = w/<w>_d, "
+                             "one sample per granule: the between-realisation error of P(u)")
 
 # -- the tensorial models (grainstress/models/tensorial/plan.py): w is σzz = F_t in the keys above ----
 MOMENT_DIMS.update({
@@ -100,7 +106,7 @@ DESCRIPTIONS.update({
 })
 
 
-def coords(plan: QPlan) -> dict[str, np.ndarray]:
+def coords(plan) -> dict[str, np.ndarray]:
     """Coordinate values of every dimension used under ``plan``."""
     du = plan.hist_umax / plan.hist_bins if plan.hist_bins else 0.0
     return {
@@ -123,6 +129,6 @@ def coords(plan: QPlan) -> dict[str, np.ndarray]:
     }
 
 
-def response_x(plan: QPlan, depth: int) -> np.ndarray:
+def response_x(plan, depth: int) -> np.ndarray:
     """Physical x of every column at ``depth`` relative to the source (no wrapping)."""
     return np.arange(plan.width) + lattice.row_shift(plan.legs, depth - 1) - plan.response_source

@@ -1,15 +1,5 @@
-"""Base class of every scene section: frozen, hashable, no unknown keys.
+"""The base class of every scene section (defined with the model sections, in
+:mod:`grainstress.models.section`, so that the model folders never import the scene package)."""
+from grainstress.models.section import Section
 
-A scene is the cache key of the kernels specialised to it (see
-``grainstress.kernels``), so every section must be immutable and hashable:
-lists in TOML become tuples here.
-"""
-from __future__ import annotations
-
-from pydantic import BaseModel, ConfigDict
-
-
-class Section(BaseModel):
-    """A frozen, validated scene section that rejects unknown keys."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True)
+__all__ = ["Section"]

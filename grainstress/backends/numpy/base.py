@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from grainstress.models.q.plan import STREAM_OVERLOAD
+from grainstress.formulae.streams import STREAM_OVERLOAD
 from grainstress.backends.numpy.rng import row_uniforms
 
 

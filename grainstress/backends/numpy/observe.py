@@ -19,7 +19,6 @@ import numpy as np
 
 from grainstress.formulae import lattice, observe
 from grainstress.formulae.bind import bind_modules
-from grainstress.models.q.plan import QPlan
 from grainstress.observables.granules import granule_counts, granule_moments, n_granules
 from grainstress.observables.moments import Moments
 from grainstress.backends.contract import MAX_FIELDS
@@ -29,7 +28,7 @@ _O = bind_modules([observe], namespace("float64"))
 
 
 class RowObservers:
-    def __init__(self, plan: QPlan, r0: int, r1: int):
+    def __init__(self, plan, r0: int, r1: int):
         self.p = plan
         self.r0, self.r1 = r0, r1
         self.nG = n_granules(r1 - r0)

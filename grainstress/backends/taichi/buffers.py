@@ -23,11 +23,10 @@ import types
 import numpy as np
 import taichi as ti
 
-from grainstress.models.q.plan import QPlan
 from grainstress.observables.moments import GRANULE
 from grainstress.backends.taichi.index import flat_shape, shape
 from grainstress.backends.taichi.prims import real_type
-from grainstress.models.q.taichi.spec import MAX_FIELDS, Spec
+from grainstress.backends.contract import MAX_FIELDS
 
 PARTIAL_BUDGET_BYTES = 64 << 20   # bound on PR: sets the rows per chunk
 
@@ -46,7 +45,7 @@ def arg_types(real, state_ndim: int) -> types.SimpleNamespace:
 
 
 class Buffers:
-    def __init__(self, plan: QPlan, sp: Spec, cap: int, b_last: bool, leg_amounts: bool = True):
+    def __init__(self, plan, sp, cap: int, b_last: bool, leg_amounts: bool = True):
         self.cap = cap
         ng = -(-cap // GRANULE)
         real = real_type(plan.precision)

@@ -13,7 +13,8 @@ import numpy as np
 
 from grainstress.observables.moments import GRANULE, Moments
 from grainstress.backends.taichi import runtime
-from grainstress.models.q.taichi.spec import MAX_FIELDS, TILE
+from grainstress.backends.contract import MAX_FIELDS
+from grainstress.backends.taichi.layout import TILE
 
 BATCH_BUDGET_BYTES = {"cpu": 256 << 20, "cuda": 2 << 30}
 SWEEP_MAX_WIDTH_CUDA = 1 << 11      # a CUDA thread per realisation only for narrow silos

@@ -85,11 +85,14 @@ over-flow).  For t_D = 10a, Δ = 0.1 the tail exponent is 2.02 ± 0.01 at
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 from functools import cached_property, lru_cache
 
-from grainstress.scene import Scene
-from grainstress.models.plan import ObservedPlan, nominal_means, observed_fields, pile_effects
-from grainstress.models.q.plan import STREAM_OVERLOAD
+from grainstress.models.plan import ObservedPlan, nominal_means, observed_fields, pile_effects, pile_fields
+from grainstress.formulae.streams import STREAM_OVERLOAD
+
+if TYPE_CHECKING:   # plans take a validated scene; they never import the scene package
+    from grainstress.scene import Scene
 
 STREAM_SPEED = 4
 
@@ -179,12 +182,10 @@ class CPlan(ObservedPlan):
 
 
 def plan_from_scene(scene: Scene) -> CPlan:
-    from grainstress.models.tensorial.plan import _pile     # axis, pressure depths and 1/tan φ, as for the lattice models
-
     m = scene.model
-    pile = _pile(scene)
+    pile = pile_fields(scene, a=1.0)     # c = 1/tan φ in a per a ...
     if "pile_c" in pile:
-        pile["pile_c"] *= m.tau0     # a per a -> columns per generation
+        pile["pile_c"] *= m.tau0             # ... -> columns per generation
     return CPlan(
         **observed_fields(scene),
         c0=float(m.c0), delta=float(m.delta),

@@ -29,7 +29,7 @@ from typing import Literal, Optional
 
 from pydantic import Field
 
-from grainstress.scene.base import Section
+from grainstress.models.section import Section
 
 
 class Characteristics(Section):
@@ -57,7 +57,7 @@ class Characteristics(Section):
 def characteristics_checks(s):
     """Cross checks of the characteristics network: geometry (a sandpile within the network's cone: a
     generation spreads by a/2 over a depth tau0 = a/(2 c0)), restart period, observables it has."""
-    from grainstress.scene.geometry import pile_checks, rng_refused, walls_refused
+    from grainstress.models.geometry import pile_checks, rng_refused, walls_refused
 
     m = s.model
     yield from rng_refused(s)

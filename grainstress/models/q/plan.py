@@ -13,12 +13,15 @@ Random streams (the 4th Philox counter word):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from grainstress.scene import Scene, nominal_mean
-from grainstress.models.plan import ObservedPlan, base_effects, pile_effects, observed_fields
+from grainstress.formulae.streams import STREAM_OVERLOAD
+from grainstress.models.plan import ObservedPlan, base_effects, observed_fields, pile_effects, pile_fields
+
+if TYPE_CHECKING:   # plans take a validated scene; they never import the scene package
+    from grainstress.scene import Scene
 
 STREAM_Q = 0
-STREAM_OVERLOAD = 1
 
 
 @dataclass(frozen=True)
@@ -172,19 +175,13 @@ def plan_from_scene(scene: Scene) -> QPlan:
 
 
 def _geometry(scene: Scene) -> dict:
-    import math
-
-    m, pile = scene.model, scene.pile
-    a = (m.legs - 1) / 2.0                  # the lattice unit: largest leg displacement, in columns
-    centre = scene.silo.width // 2 if pile is None or pile.center is None else pile.center
-    out = {"boundary": scene.silo.boundary, "pile_center": float(centre),
-           "pressure_depths": tuple(scene.observe.depths) if scene.observe.pressure else ()}
-    if pile is not None:
-        out.update(pile_c=a / math.tan(math.radians(pile.slope_deg)), pile_cap=pile.cap)
+    m = scene.model
+    # the lattice unit a: the largest leg displacement, in columns
+    out = {"boundary": scene.silo.boundary, **pile_fields(scene, a=(m.legs - 1) / 2.0)}
     if m.bias is not None:
         out.update(bias_v0=m.bias.V0, bias_noise=m.bias.noise)
     return out
 
 
-__all__ = ["QPlan", "QFamily", "plan_from_scene", "resolve_family", "nominal_mean",
+__all__ = ["QPlan", "QFamily", "plan_from_scene", "resolve_family",
            "STREAM_Q", "STREAM_OVERLOAD"]

@@ -29,7 +29,7 @@ from typing import Annotated, Literal, Optional, Union
 
 from pydantic import Field
 
-from grainstress.scene.base import Section
+from grainstress.models.section import Section
 
 
 class Uniform(Section):
@@ -117,7 +117,7 @@ class QModel(Section):
 def q_checks(s):
     """Cross checks of the q-model: q_max above 1/N, Edwards' bias (N = 2, |v| <= 1, fixed q), and a
     sandpile within the lattice cone, in lattice units a = (N-1)/2 columns."""
-    from grainstress.scene.geometry import pile_checks
+    from grainstress.models.geometry import pile_checks
 
     N, q = s.model.legs, s.model.q
     fams = [q] + ([q.base] if q.family == "arching" else [])

@@ -34,11 +34,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from grainstress.scene import Scene
-from grainstress.models.plan import ObservedPlan, base_effects, pile_effects, observed_fields
+from grainstress.models.plan import ObservedPlan, base_effects, observed_fields, pile_effects, pile_fields
 from grainstress.models.tensorial.scene import COEFFICIENTS
-from grainstress.models.q.plan import STREAM_OVERLOAD
+from grainstress.formulae.streams import STREAM_OVERLOAD
+
+if TYPE_CHECKING:   # plans take a validated scene; they never import the scene package
+    from grainstress.scene import Scene
 
 STREAM_P = 2
 STREAM_COEF = 3
@@ -224,20 +227,8 @@ def plan_from_scene(scene: Scene) -> TPlan:
         corr_max_lag=corr.max_lag if corr else 0,
         outflow=obs.outflow,
         fields=obs.fields,
-        **_pile(scene),
+        **pile_fields(scene, a=1.0),
     )
-
-
-def _pile(scene: Scene) -> dict:
-    import math
-
-    pile = scene.pile
-    centre = scene.silo.width // 2 if pile is None or pile.center is None else pile.center
-    out = {"pile_center": float(centre),
-           "pressure_depths": tuple(scene.observe.depths) if scene.observe.pressure else ()}
-    if pile is not None:
-        out.update(pile_c=1.0 / math.tan(math.radians(pile.slope_deg)), pile_cap=pile.cap)
-    return out
 
 
 __all__ = ["TPlan", "Coef", "plan_from_scene", "STREAM_OVERLOAD", "STREAM_P", "STREAM_COEF", "SLOTS",

@@ -37,7 +37,7 @@ from typing import Annotated, Literal, Optional, Union
 from pydantic import Field, field_validator
 
 from grainstress.models.tensorial.stability import Point, box_points, violation
-from grainstress.scene.base import Section
+from grainstress.models.section import Section
 
 COEFFICIENTS = ("eta", "eta_prime", "mu", "mu_prime")
 Law = Literal["uniform", "gaussian", "angle"]
@@ -299,7 +299,7 @@ def _keys(kind: str, name: str) -> tuple[str, str]:
 def tensorial_checks(s):
     """Cross checks of a tensorial model: walls and Philox-7 refused, a sandpile within the lattice cone
     (a = 1 column: the legs reach one column per row), coefficient laws, noise sharing, texture, stability."""
-    from grainstress.scene.geometry import pile_checks, rng_refused, walls_refused
+    from grainstress.models.geometry import pile_checks, rng_refused, walls_refused
 
     yield from rng_refused(s)
     yield from walls_refused(s, s.model.kind)

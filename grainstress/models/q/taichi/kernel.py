@@ -26,9 +26,9 @@ from grainstress.backends.contract import BatchResult
 from grainstress.backends.taichi import runtime
 from grainstress.backends.taichi.buffers import Buffers
 from grainstress.backends.taichi.host import BATCH_BUDGET_BYTES, choose_design, common_summaries, granule_counts, mom, rows_kept
-from grainstress.models.q.taichi.program import b_last, program
+from grainstress.models.q.taichi.program import program
 from grainstress.models.q.taichi.spec import spec_of
-from grainstress.models.q.taichi.sweep import spread_for
+from grainstress.backends.taichi.programs import b_last, spread_for
 
 
 class QKernel:

@@ -24,7 +24,9 @@ from grainstress.models.q.plan import QPlan
 from grainstress.observables.moments import GRANULE
 from grainstress.backends.taichi.prims import observers
 from grainstress.backends.taichi.buffers import nominal_field
-from grainstress.models.q.taichi.spec import MAX_FIELDS, TILE, Spec
+from grainstress.backends.contract import MAX_FIELDS
+from grainstress.backends.taichi.layout import TILE
+from grainstress.models.q.taichi.spec import Spec
 
 
 def make_observe(plan: QPlan, sp: Spec, ix):

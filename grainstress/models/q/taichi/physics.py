@@ -31,7 +31,8 @@ from grainstress.models.q.taichi.family import make_fractions
 from grainstress.formulae import pile as pile_formulae
 from grainstress.formulae.bind import bind_modules
 from grainstress.backends.taichi.prims import namespace, observers, physics, real_type
-from grainstress.models.q.taichi.spec import Spec, overload_terms
+from grainstress.backends.taichi.layout import overload_terms
+from grainstress.models.q.taichi.spec import Spec
 
 
 @lru_cache(maxsize=None)

@@ -8,10 +8,9 @@ plan constant is baked in through ``ti.static``.
 """
 from __future__ import annotations
 
-import dataclasses
 import types
-from collections import OrderedDict
 
+from grainstress.backends.taichi.programs import CPU_GRAIN, CUDA_BLOCK, ProgramCache, b_last, check_design
 from grainstress.models.q.plan import QPlan
 from grainstress.backends.taichi.index import make_index
 from grainstress.models.q.taichi.observe import make_observe
@@ -21,45 +20,6 @@ from grainstress.models.q.taichi.rows import make_rows
 from grainstress.models.q.taichi.spec import Spec, spec_of
 from grainstress.models.q.taichi.sweep import make_sweep
 from grainstress.models.q.taichi.window import make_window, usable
-
-DESIGNS = ("sweep", "rows")
-CPU_GRAIN = 1        # realisations per CPU work item of the sweep (each is a whole silo)
-CUDA_BLOCK = 128     # threads per CUDA block of the sweep
-
-
-class ProgramCache:
-    """The ``size`` most recently used programs, keyed by (plan with its seed cleared, *rest).
-
-    Shared by the q-model (:func:`program`) and the tensorial models
-    (:func:`.tensorial_sweep.tprogram`), one cache each.
-    """
-
-    def __init__(self, build, size: int = 32):
-        self.build, self.size = build, size   # build(plan without seed, *rest) -> program
-        self._progs: "OrderedDict[tuple, types.SimpleNamespace]" = OrderedDict()
-
-    def get(self, plan, *rest) -> types.SimpleNamespace:
-        key = (dataclasses.replace(plan, seed=0), *rest)
-        prog = self._progs.get(key)
-        if prog is None:
-            prog = self.build(*key)
-            self._progs[key] = prog
-            while len(self._progs) > self.size:
-                self._progs.popitem(last=False)
-        else:
-            self._progs.move_to_end(key)
-        return prog
-
-
-def check_design(design: str, what: str = "Taichi kernel design") -> None:
-    if design not in DESIGNS:
-        raise ValueError(f"unknown {what} {design!r}; choose from {DESIGNS}")
-
-
-def b_last(device: str, design: str) -> bool:
-    """Realisation index last (coalesced per-thread rows) for the CUDA sweep only."""
-    return device == "cuda" and design == "sweep"
-
 
 def program(plan: QPlan, device: str, design: str) -> types.SimpleNamespace:
     check_design(design)

@@ -17,7 +17,8 @@ import taichi as ti
 from grainstress.models.q.plan import QPlan
 from grainstress.backends.taichi.buffers import arg_types
 from grainstress.backends.taichi.prims import real_type
-from grainstress.models.q.taichi.spec import TILE, Spec
+from grainstress.backends.taichi.layout import TILE
+from grainstress.models.q.taichi.spec import Spec
 
 
 

@@ -12,15 +12,14 @@ whatever the batch size or thread count.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
+from grainstress.backends.taichi.layout import TILE, channels, depth_slots, mean_overload
 from grainstress.formulae.uniform import COLUMNS_PER_CALL
 from grainstress.models.q.plan import QPlan
 from grainstress.observables.moments import GRANULE
 from grainstress.backends.contract import MAX_FIELDS
 
-TILE = 1024  # columns per reduction tile (a multiple of 4, the widest Philox block)
 
 
 @dataclass(frozen=True)
@@ -51,39 +50,6 @@ class Spec:
     pres_slots: tuple = ()   # pressure depths; their w rows follow the response rows in RS/AR
 
 
-def channels(*fields: tuple) -> tuple:
-    """Consecutive channel offsets of ``(present, width)`` fields (-1 for an absent one), then the total."""
-    offsets, c = [], 0
-    for present, width in fields:
-        offsets.append(c if present else -1)
-        c += width if present else 0
-    return (*offsets, c)
-
-
-def mean_overload(plan) -> float:
-    """The overload's mean per column (0 without one; a point load spread over the width)."""
-    ov = plan.overload
-    return 0.0 if ov[0] == "none" else ov[-1] / (plan.width if ov[0] == "point" else 1)
-
-
-def overload_terms(ov: tuple) -> tuple:
-    """``(B0, A0·sqrt(3), mean, point column, point magnitude)`` of ``plan.overload`` (neutral when absent)."""
-    kind = ov[0]
-    return (ov[1] if kind == "uniform" else 0.0,
-            ov[1] * math.sqrt(3.0) if kind == "random" else 0.0,
-            ov[2] if kind == "random" else 0.0,
-            ov[1] if kind == "point" else -1,
-            ov[2] if kind == "point" else 0.0)
-
-
-def depth_slots(plan) -> dict:
-    """The sorted unique depths of each observer kind (slot = index, the reference's row order)."""
-    return dict(hist_slots=tuple(sorted(set(plan.hist_depths))),
-                corr_slots=tuple(sorted(set(plan.corr_depths))),
-                resp_slots=tuple(sorted(set(plan.response_depths))) if plan.response else (),
-                pres_slots=tuple(sorted(set(plan.pressure_depths))))
-
-
 def spec_of(plan: QPlan) -> Spec:
     W, N = plan.width, plan.legs
     K = COLUMNS_PER_CALL[plan.precision]
@@ -99,5 +65,4 @@ def spec_of(plan: QPlan) -> Spec:
                 **depth_slots(plan))
 
 
-__all__ = ["Spec", "spec_of", "channels", "mean_overload", "overload_terms", "depth_slots", "TILE", "GRANULE",
-           "MAX_FIELDS"]
+__all__ = ["Spec", "spec_of"]

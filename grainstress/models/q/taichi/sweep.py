@@ -22,16 +22,6 @@ from grainstress.backends.taichi.buffers import arg_types
 from grainstress.backends.taichi.prims import real_type
 from grainstress.models.q.taichi.spec import Spec
 
-TASK_ITEMS = 512          # Taichi's smallest CPU task (iterations)
-
-
-def spread_for(n_items: int, threads: int, device: str) -> int:
-    """Iterations per work item, so that ``n_items`` items fill ``threads`` threads."""
-    if device != "cpu" or n_items >= 4 * TASK_ITEMS * threads:
-        return 1
-    return max(1, min(TASK_ITEMS, (2**31 - 1) // max(n_items, 1)))
-
-
 def make_sweep(plan: QPlan, sp: Spec, phys, observe_tile, ix, grain: int, window_row=None):
     real = real_type(plan.precision)
     W, H, NT, NBLK, D = sp.W, sp.H, sp.NT, sp.NBLK, sp.D

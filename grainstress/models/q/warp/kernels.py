@@ -27,7 +27,7 @@ from functools import lru_cache
 
 import warp as wp
 
-from grainstress.models.q.plan import STREAM_OVERLOAD
+from grainstress.formulae.streams import STREAM_OVERLOAD
 from grainstress.models.q.warp import features
 from grainstress.backends.warp import philox
 from grainstress.models.q.warp import register

@@ -33,7 +33,7 @@ from grainstress.backends.taichi.buffers import PARTIAL_BUDGET_BYTES  # bound on
 from grainstress.backends.taichi.host import BATCH_BUDGET_BYTES, choose_design, common_summaries, granule_counts, rows_kept
 from grainstress.backends.taichi.host import mom as _mom, pair as _pair
 from grainstress.backends.taichi.prims import real_type
-from grainstress.models.q.taichi.sweep import spread_for
+from grainstress.backends.taichi.programs import spread_for
 from grainstress.models.tensorial.taichi.spec import tspec_of
 from grainstress.models.tensorial.taichi.sweep import tprogram
 

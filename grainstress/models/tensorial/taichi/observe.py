@@ -27,7 +27,7 @@ from grainstress.models.tensorial.plan import TPlan
 from grainstress.observables.moments import GRANULE
 from grainstress.backends.contract import MAX_FIELDS
 from grainstress.backends.taichi.buffers import nominal_field
-from grainstress.models.q.taichi.reduce import chan, granule_range, over_realisations
+from grainstress.backends.taichi.reduce import chan, granule_range, over_realisations
 from grainstress.models.tensorial.taichi.physics import FT, FX, GT, GX
 from grainstress.models.tensorial.taichi.spec import TSpec, tobservers
 

@@ -36,7 +36,7 @@ from grainstress.formulae.philox import GENERATORS
 from grainstress.models.tensorial.plan import STREAM_COEF, STREAM_OVERLOAD, STREAM_P, TPlan
 from grainstress.backends.taichi.index import flat_index, state_index
 from grainstress.backends.taichi.prims import real_type
-from grainstress.models.q.taichi.spec import overload_terms
+from grainstress.backends.taichi.layout import overload_terms
 from grainstress.models.tensorial.taichi.spec import TSpec, tgeometry, tphysics
 
 FT, FX, GT, GX = 0, 1, 2, 3

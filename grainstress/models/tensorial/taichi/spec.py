@@ -33,7 +33,7 @@ from grainstress.formulae.bind import bind_modules
 from grainstress.formulae.uniform import COLUMNS_PER_CALL
 from grainstress.models.tensorial.plan import TPlan
 from grainstress.backends.taichi.prims import namespace
-from grainstress.models.q.taichi.spec import channels, depth_slots, mean_overload
+from grainstress.backends.taichi.layout import channels, depth_slots, mean_overload
 
 
 def tensor_namespace(precision: str) -> dict:

@@ -18,8 +18,8 @@ import taichi as ti
 
 from grainstress.models.tensorial.plan import TPlan
 from grainstress.backends.taichi.prims import real_type
-from grainstress.models.q.taichi.program import CPU_GRAIN, CUDA_BLOCK, DESIGNS, ProgramCache, check_design  # noqa: F401
-from grainstress.models.q.taichi.program import b_last as b_last_default  # realisation index last for the CUDA sweep only
+from grainstress.backends.taichi.programs import CPU_GRAIN, CUDA_BLOCK, DESIGNS, ProgramCache, check_design  # noqa: F401
+from grainstress.backends.taichi.programs import b_last as b_last_default  # realisation index last for the CUDA sweep only
 from grainstress.models.tensorial.taichi.observe import make_tobserve, make_treduce
 from grainstress.models.tensorial.taichi.physics import make_tphysics
 from grainstress.models.tensorial.taichi.rows import make_trows

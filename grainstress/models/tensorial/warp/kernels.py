@@ -23,7 +23,7 @@ from functools import lru_cache
 
 import warp as wp
 
-from grainstress.models.q.plan import STREAM_OVERLOAD
+from grainstress.formulae.streams import STREAM_OVERLOAD
 from grainstress.backends.warp import philox
 from grainstress.models.tensorial.warp import register as treg
 from grainstress.backends.warp.accumulator import acc_type, row_writer
