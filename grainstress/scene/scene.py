@@ -24,11 +24,11 @@ else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 import tomli_w
 
-from grainstress.scene.base import Section
+from grainstress.models.section import Section
 from grainstress.scene.errors import SceneError, format_validation_error
 from grainstress.models import registry
 from grainstress.models.registry import DEFAULT_KIND
-from grainstress.scene.geometry import mean_overload
+from grainstress.models.geometry import mean_overload
 from grainstress.scene.sections import Ensemble, Load, Model, Observe, Pile, Run, Silo
 
 

@@ -12,7 +12,7 @@ from typing import Annotated, Literal, Optional, Union
 from pydantic import Field, field_validator
 
 from grainstress.models.registry import SECTIONS
-from grainstress.scene.base import Section
+from grainstress.models.section import Section
 
 
 class Silo(Section):
