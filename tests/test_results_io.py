@@ -7,7 +7,7 @@ import xarray as xr
 import grainstress
 from grainstress.io import ResultsFileError
 
-from .conftest import run_interrupted
+from tests.conftest import run_interrupted
 
 FULL = dict(silo={"width": 24, "height": 12}, ensemble={"realisations": 70, "seed": 3, "batch": 32},
             observe={"depths": [4, 12], "histogram": {"bins": 12, "u_max": 4.0},

@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from .corpus import CASES, HASHES, run_case
+from tests.golden.corpus import CASES, HASHES, run_case
 
 RECORDED = json.loads(HASHES.read_text())
 
