@@ -11,7 +11,7 @@ with kernels on NumPy (reference), NVIDIA Warp and Taichi.
 >>> res.dataset.profile_mean.values.tolist()
 [1.0, 2.0, 3.0, 4.0]
 """
-from grainstress._version import __version__
+from grainstress.version import __version__
 from grainstress.scene import Scene, SceneError
 from grainstress.runners.ensemble import open_results as open
 from grainstress.runners.ensemble import run

@@ -3,25 +3,8 @@ from __future__ import annotations
 
 import hashlib
 import platform
-import subprocess
-from pathlib import Path
 
-from grainstress._version import __version__
-
-
-def git_revision() -> str:
-    """The git revision of the grainstress checkout, or 'unknown' for an installed copy."""
-    here = Path(__file__).resolve().parent
-    try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True,
-                             timeout=5)
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=here,
-                               capture_output=True, text=True, timeout=5)
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    if out.returncode != 0:
-        return "unknown"
-    return out.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
+from grainstress.version import __version__, git_revision
 
 
 def scene_hash(scene_toml: str) -> str:
