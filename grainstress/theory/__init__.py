@@ -1,8 +1,10 @@
 """Closed forms of Claudin, Bouchaud, Cates & Wittmer (1998), "Models of
 stress fluctuations in granular media", for checking the simulations.
 
-Modules (equation labels refer to the paper's LaTeX source):
+Modules (equation labels refer to the paper's LaTeX source; :mod:`.equations` maps them to
+the published numbers, table in ``EQUATIONS.md``):
 
+* :mod:`.equations`   -- label -> equation number in Phys. Rev. E 57, 4441; ``cite``.
 * :mod:`.scalar`      -- section 2: ``exptail``, tail exponents, ``realG0``,
                           the exact lattice kernel (``Q2``), ``Dchapeau``.
 * :mod:`.meanfield`   -- numerical fixed point of the recursion ``recu``.
