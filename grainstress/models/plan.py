@@ -1,29 +1,20 @@
-"""Pieces every model plan shares: the top load as a hashable tuple, the nominal
-mean force per depth, and the effects every kernel lists first."""
+"""Pieces every model plan shares: the fields decoded from the scene (geometry, load, seed, the
+observables), the nominal mean force per depth, and the effects every kernel lists first."""
 from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
 
-
-def overload_tuple(load) -> tuple:
-    """("none",) | ("uniform", B0) | ("random", A0, mean) | ("point", column, magnitude)."""
-    ov = load.overload
-    if ov.kind == "uniform":
-        return ("uniform", float(ov.B0))
-    if ov.kind == "random":
-        return ("random", float(ov.A0), float(ov.mean))
-    if ov.kind == "point":
-        return ("point", int(ov.column), float(ov.magnitude))
-    return ("none",)
+from grainstress.backends.precision import Precision
+from grainstress.models.options import Overload
 
 
-def nominal_means(overload: tuple, grain_weight: float, width: int, height: int) -> tuple[float, ...]:
+def nominal_means(overload: Overload, grain_weight: float, width: int, height: int) -> tuple[float, ...]:
     """<vertical force> at depths 1..height: d·w_g plus the mean overload per column.
 
     Exact for periodic sides, where the vertical force is conserved row by row.
     """
-    mean_ov = 0.0 if overload[0] == "none" else overload[-1] / (width if overload[0] == "point" else 1)
+    mean_ov = overload.mean_per_column(width)
     return tuple(d * grain_weight + mean_ov for d in range(1, height + 1))
 
 
@@ -43,7 +34,7 @@ def base_effects(plan) -> list[str]:
     return [f"boundary={'periodic' if plan.periodic else 'open'}",
             f"precision={plan.precision}",
             f"gravity={'on' if plan.grain_weight else 'off'}",
-            f"overload={plan.overload[0]}",
+            f"overload={plan.overload.kind}",
             f"rng={plan.rng if plan.uses_rng else 'none'}"]
 
 
@@ -56,9 +47,9 @@ class ObservedPlan:
 
     width: int
     height: int
-    precision: str
+    precision: Precision        # run.precision, as a value object (a str: "float32" | "float64")
     grain_weight: float
-    overload: tuple            # see :func:`overload_tuple`
+    overload: Overload
     seed: int
     rng: str                   # run.rng: "philox4x32-10" | "philox4x32-7"
     profile: bool
@@ -110,8 +101,8 @@ def observed_fields(scene) -> dict:
     obs = scene.observe
     hist, resp = obs.histogram, obs.response
     return dict(
-        width=scene.silo.width, height=scene.silo.height, precision=scene.run.precision,
-        grain_weight=float(scene.load.grain_weight), overload=overload_tuple(scene.load),
+        width=scene.silo.width, height=scene.silo.height, precision=Precision(scene.run.precision),
+        grain_weight=float(scene.load.grain_weight), overload=Overload.of(scene.load),
         seed=scene.ensemble.seed, rng=scene.run.rng, profile=obs.profile,
         hist_depths=tuple(obs.depths) if hist else (),
         hist_bins=hist.bins if hist else 0,

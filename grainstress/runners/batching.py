@@ -8,7 +8,7 @@ from grainstress.observables.moments import GRANULE
 
 def auto_batch(plan, kernel, realisations: int) -> int:
     """Realisations per batch from the memory budget and the scene, in whole granules."""
-    itemsize = 4 if plan.precision == "float32" else 8
+    itemsize = plan.precision.itemsize
     channels = 2 if plan.response else 1
     per_real = plan.width * itemsize * channels * (plan.legs + 6)
     per_real += plan.width * 8 * (2 if plan.corr_depths else 1)  # float64 observer copies

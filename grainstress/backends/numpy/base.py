@@ -2,7 +2,6 @@
 and the unit point source of the response channel."""
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
@@ -18,7 +17,7 @@ class ReferenceKernel:
 
     def __init__(self, plan):
         self.plan = plan
-        self.real = np.float32 if plan.precision == "float32" else np.float64
+        self.real = plan.precision.numpy
         self.rng_calls = 0
 
     def _uniforms(self, rs, row, draw, stream, width=None):
@@ -32,13 +31,13 @@ class ReferenceKernel:
         p, real = self.plan, self.real
         w = np.ascontiguousarray(np.broadcast_to(body, (len(rs), p.width)), dtype=real)
         ov = p.overload
-        if ov[0] == "uniform":
-            w += real(ov[1])
-        elif ov[0] == "random":
+        if ov.kind == "uniform":
+            w += real(ov.added)
+        elif ov.random:
             u = self._uniforms(rs, 0, 0, STREAM_OVERLOAD)
-            w += real(ov[2]) + real(ov[1] * math.sqrt(3.0)) * (real(2.0) * u - real(1.0))
-        elif ov[0] == "point":
-            w[:, ov[1]] += real(ov[2])
+            w += real(ov.added) + real(ov.amplitude) * (real(2.0) * u - real(1.0))
+        elif ov.kind == "point":
+            w[:, ov.column] += real(ov.added)
         return w
 
     def unit_source(self, B: int) -> np.ndarray:

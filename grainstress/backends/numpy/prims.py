@@ -9,6 +9,7 @@ import numpy as np
 
 from grainstress.formulae import philox, uniform
 from grainstress.formulae.bind import bind_modules
+from grainstress.backends.precision import Precision
 
 
 def _u32(x):
@@ -20,7 +21,7 @@ def _u64(x):
 
 
 def namespace(precision: str = "float64") -> dict:
-    real = np.float32 if precision == "float32" else np.float64
+    real = Precision(precision).numpy
     return {
         "u32": _u32,
         "u64": _u64,

@@ -13,6 +13,7 @@ import taichi as ti
 
 from grainstress.formulae.philox import GENERATORS
 from grainstress.backends.taichi.prims import physics, real_type
+from grainstress.backends.precision import Precision
 
 
 def make_draws(precision: str, n_draws: int, stream: int, rng: str = "philox4x32-10"):
@@ -23,7 +24,7 @@ def make_draws(precision: str, n_draws: int, stream: int, rng: str = "philox4x32
     F = physics(precision)
     philox = getattr(F, GENERATORS[rng])
     real = real_type(precision)
-    K = 4 if precision == "float32" else 2
+    K = Precision(precision).columns_per_call
     width = max(n_draws, 1)
 
     @ti.func

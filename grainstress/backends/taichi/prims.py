@@ -14,6 +14,7 @@ import taichi as ti
 
 from grainstress.formulae import lattice, observe, philox, qsplit, uniform
 from grainstress.formulae.bind import bind_modules
+from grainstress.backends.precision import Precision
 
 
 @ti.func
@@ -22,7 +23,7 @@ def _floor_int(x):
 
 
 def real_type(precision: str):
-    return ti.f32 if precision == "float32" else ti.f64
+    return ti.f32 if Precision(precision).single else ti.f64
 
 
 def namespace(precision: str = "float64") -> dict:

@@ -103,7 +103,7 @@ class WarpHost:
         if self._bufs is not None and self._bufs["B"] == B:
             return self._bufs
         p, s, dev, f64 = self.plan, self.spec, self.wp_device, self._f64
-        real = wp.float32 if p.precision == "float32" else wp.float64
+        real = wp.float32 if p.precision.single else wp.float64
         G, W, S, L = n_granules(B), p.width, s.nstrips, p.corr_max_lag
         shape = self._state_shape(B)
         one3, one4 = (1, 1, 1), (1, 1, 1, 1)

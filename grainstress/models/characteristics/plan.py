@@ -129,7 +129,7 @@ class CPlan(ObservedPlan):
 
     @property
     def uses_rng(self) -> bool:
-        return self.random or self.overload[0] == "random"
+        return self.random or self.overload.random
 
     def instability_hint(self) -> str:
         if not self.restart_depth:
@@ -162,7 +162,7 @@ class CPlan(ObservedPlan):
                "boundary=periodic",
                f"precision={self.precision}",
                f"gravity={'on' if self.grain_weight else 'off'}",
-               f"overload={self.overload[0]}",
+               f"overload={self.overload.kind}",
                f"rng={'philox4x32-10' if self.uses_rng else 'none'}"]
         if self.random:
             out.append(f"speed c0*tan(pi/4+theta), theta uniform in +-Delta*pi/4, per point and generation "

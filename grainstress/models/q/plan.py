@@ -17,67 +17,10 @@ from typing import TYPE_CHECKING
 
 from grainstress.formulae.streams import STREAM_OVERLOAD
 from grainstress.models.plan import ObservedPlan, base_effects, observed_fields, pile_effects, pile_fields
+from grainstress.models.qfamily.plan import STREAM_Q, QFamily, resolve_family  # noqa: F401 (the q-model's names)
 
 if TYPE_CHECKING:   # plans take a validated scene; they never import the scene package
     from grainstress.scene import Scene
-
-STREAM_Q = 0
-
-
-@dataclass(frozen=True)
-class QFamily:
-    """A resolved q family: its name, parameters and draw layout.
-
-    ``draws`` is the number of uniforms per grain; for ``arching`` draw 0
-    decides whether the grain arches, draw 1 picks the binary leg, and draws
-    2.. feed the base family.
-    """
-
-    name: str
-    legs: int
-    inv_gamma: float = 1.0
-    lam: float = 1.0          # bounded mixing weight λ
-    p_arch: float = 0.0
-    base: "QFamily | None" = None
-
-    @property
-    def draws(self) -> int:
-        if self.name == "fixed":
-            return 0
-        if self.name == "binary":
-            return 1
-        if self.name == "uniform" and self.legs == 2:
-            return 1
-        if self.name == "bounded" and self.legs == 2:
-            return 1
-        if self.name == "arching":
-            return 2 + self.base.draws
-        return self.legs
-
-    @property
-    def base_fraction(self) -> float:
-        """(1 - λ)/N: the floor of every q in the ``bounded`` family."""
-        return (1.0 - self.lam) / self.legs
-
-    def describe(self) -> str:
-        if self.name == "power":
-            return f"power(gamma={1.0 / self.inv_gamma:g})"
-        if self.name == "bounded":
-            return f"bounded(lambda={self.lam:g})"
-        if self.name == "arching":
-            return f"arching(p_arch={self.p_arch:g}, base={self.base.describe()})"
-        return self.name
-
-
-def resolve_family(q, legs: int) -> QFamily:
-    f = q.family
-    if f == "power":
-        return QFamily("power", legs, inv_gamma=1.0 / q.gamma)
-    if f == "bounded":
-        return QFamily("bounded", legs, lam=(q.q_max - 1.0 / legs) / (1.0 - 1.0 / legs))
-    if f == "arching":
-        return QFamily("arching", legs, p_arch=q.p_arch, base=resolve_family(q.base, legs))
-    return QFamily(f, legs)
 
 
 @dataclass(frozen=True)
@@ -114,7 +57,7 @@ class QPlan(ObservedPlan):
 
     @property
     def uses_rng(self) -> bool:
-        return self.family.draws > 0 or self.overload[0] == "random" or self.bias_noise > 0
+        return self.family.draws > 0 or self.overload.random or self.bias_noise > 0
 
     def features(self) -> set[str]:
         """Optional effects a backend must implement to run this plan (empty: the core model).

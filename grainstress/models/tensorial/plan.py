@@ -159,7 +159,7 @@ class TPlan(ObservedPlan):
 
     @property
     def uses_rng(self) -> bool:
-        return self.random_p or bool(self.noise_slots) or self.overload[0] == "random"
+        return self.random_p or bool(self.noise_slots) or self.overload.random
 
     @property
     def c0(self) -> float:

@@ -35,7 +35,6 @@ fraction are the same bits.
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import warp as wp
@@ -66,8 +65,8 @@ class CKernel:
         self.device = device
         self.dev = wp.get_device(device)
         self.backend_version = wp.config.version
-        self.real = np.float32 if plan.precision == "float32" else np.float64
-        self.k = ck.build(plan.precision, plan.random, plan.response, plan.overload[0], bool(plan.pile_c))
+        self.real = plan.precision.numpy
+        self.k = ck.build(plan.precision, plan.random, plan.response, plan.overload.kind, bool(plan.pile_c))
         self.rng_calls = 0
         self.batch_budget_bytes = (int(min(4 << 30, 0.4 * getattr(self.dev, "free_memory", 8 << 30)))
                                    if device == "cuda" else 128 << 20)
@@ -111,13 +110,10 @@ class CKernel:
         geo = [float(p.tau0), float(p.pile_c), float(p.pile_cap), float(p.pile_center)]   # pile (float64)
         seed = wp.uint32(p.seed)
         ov = p.overload
-        ov_add = {"none": 0.0, "uniform": ov[-1], "random": ov[-1] if ov[0] == "random" else 0.0,
-                  "point": ov[-1]}[ov[0]]
-        ov_amp = ov[1] * math.sqrt(3.0) if ov[0] == "random" else 0.0
-        ov_col = ov[1] if ov[0] == "point" else -1
+        ov_add, ov_amp, ov_col = ov.added, ov.amplitude, ov.point_column
         wp.launch(k.top, dim=(W, B), inputs=[*cur, seed, r0, rreal(p.grain_weight), rreal(ov_add), rreal(ov_amp),
                                              ov_col, p.response_source, W, *geo], device=self.dev)
-        if ov[0] == "random":
+        if ov.random:
             self.rng_calls += 1
         obs = RowObservers(p, r0, r1)          # the accumulator and granule cutter of the reference
         pending = []                            # generations whose row statistics sit in ``rows``

@@ -27,11 +27,10 @@ import taichi as ti
 
 from grainstress.models.q.plan import STREAM_OVERLOAD, STREAM_Q, QPlan
 from grainstress.backends.taichi.draws import lane_draws, make_draws
-from grainstress.models.q.taichi.family import make_fractions
+from grainstress.models.qfamily.taichi import make_fractions
 from grainstress.formulae import pile as pile_formulae
 from grainstress.formulae.bind import bind_modules
 from grainstress.backends.taichi.prims import namespace, observers, physics, real_type
-from grainstress.backends.taichi.layout import overload_terms
 from grainstress.models.q.taichi.spec import Spec
 
 
@@ -48,13 +47,13 @@ def make_physics(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
     gw = plan.grain_weight
     periodic = plan.periodic
     ov = plan.overload
-    ov_kind = ov[0]
+    ov_kind = ov.kind
     top_draws = 1 if ov_kind == "random" else 0
     q_draws = make_draws(plan.precision, sp.D, STREAM_Q, plan.rng)
     ov_draws = make_draws(plan.precision, top_draws, STREAM_OVERLOAD, plan.rng)
     fractions = make_fractions(plan.family, plan.precision)
     ragged = W % K != 0                      # the last Philox block is partial
-    B0, A0s3, ov_mean, pt_col, pt_mag = overload_terms(ov)
+    B0, A0s3, ov_mean, pt_col, pt_mag = ov.terms()
     src = plan.response_source
     one_wrap = W >= N                        # a leg offset wraps at most once
     P, G, O = pile_physics(plan.precision), pile_physics("float64"), observers()

@@ -69,6 +69,7 @@ from grainstress.models.q.warp import strip
 from grainstress.models.q.warp import tile
 from grainstress.backends.warp.host import WarpHost
 from grainstress.models.q.warp.spec import REG, ROWS, SWEEP, TILE, make_params, make_spec
+from grainstress.backends.precision import Precision
 
 
 class QKernel(WarpHost):
@@ -99,7 +100,7 @@ class QKernel(WarpHost):
     @classmethod
     def rows_strip(cls, precision: str) -> int:
         """Columns per strip of ROWS: ``rows_strip_calls`` Philox blocks (of 4 float32 or 2 float64 draws)."""
-        return cls.rows_strip_calls * (4 if precision == "float32" else 2)
+        return cls.rows_strip_calls * Precision(precision).columns_per_call
 
     @classmethod
     def tile_strip(cls, precision: str) -> int:
@@ -145,7 +146,7 @@ class QKernel(WarpHost):
         s = self.spec
         H = self.plan.height
         per_row = max(1, s.slots["n_row"]) * B * s.nstrips * 8
-        state = 2 * B * s.width * (4 if s.precision == "float32" else 8)
+        state = 2 * B * s.width * s.precision.itemsize
         rc = max(1, max(self.stats_budget_bytes, state) // per_row)
         if not s.slots["n_row"]:
             rc = H   # no per-row sums to store: one launch sweeps every row (cut only by corr/pressure depths)

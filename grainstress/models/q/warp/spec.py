@@ -14,23 +14,18 @@ Slots of the per-site accumulator vector (float64, :mod:`.specs`), in order: pro
 (shifted sums of u - 1, stored per histogram depth).
 """
 
-import math
 from dataclasses import dataclass
 
 import warp as wp
 
 from grainstress.models.q.plan import QFamily, QPlan
+from grainstress.models.qfamily.plan import family_shape  # noqa: F401 (the spec's cache key)
 from grainstress.backends.warp.specs import SpecBase
 
 SWEEP = "sweep"   # one thread per realisation, all rows in one launch
 ROWS = "rows"     # one thread per (realisation, strip of columns), one launch per row
 REG = "reg"       # SWEEP with the row in registers (narrow silos, models/q/warp/register.py)
 TILE = "tile"     # ROWS with T rows per launch from a window in registers (models/q/warp/tile.py)
-
-
-def family_shape(f: QFamily) -> QFamily:
-    """The family with its numbers zeroed: what the fractions' code depends on."""
-    return QFamily(f.name, f.legs, base=family_shape(f.base) if f.base is not None else None)
 
 
 def _leaf(f: QFamily) -> QFamily:
@@ -85,7 +80,7 @@ class Spec(SpecBase):
 def make_spec(plan: QPlan, scheme: str, strip: int, one_body: bool = False) -> Spec:
     return Spec(
         precision=plan.precision, width=plan.width, legs=plan.legs, periodic=plan.periodic,
-        family=family_shape(plan.family), overload=plan.overload[0],
+        family=family_shape(plan.family), overload=plan.overload.kind,
         profile=plan.profile, hist=bool(plan.hist_depths), response=plan.response,
         outflow=plan.outflow and not plan.periodic and plan.height > 1, fields=plan.fields,
         corr=bool(plan.corr_depths), scheme=scheme,
@@ -126,9 +121,7 @@ def make_params(plan: QPlan):
     ov = plan.overload
     p.seed = plan.seed
     p.wg = plan.grain_weight
-    p.ov_add = {"none": 0.0, "uniform": ov[-1], "random": ov[-1], "point": ov[-1]}[ov[0]]
-    p.ov_amp = ov[1] * math.sqrt(3.0) if ov[0] == "random" else 0.0
-    p.ov_col = ov[1] if ov[0] == "point" else -1
+    p.ov_add, p.ov_amp, p.ov_col = ov.added, ov.amplitude, ov.point_column
     p.qfix = 1.0 / plan.legs
     leaf = _leaf(plan.family)
     p.lam = leaf.lam if leaf.name == "bounded" else 1.0

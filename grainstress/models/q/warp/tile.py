@@ -40,6 +40,7 @@ from grainstress.models.q.warp import site
 from grainstress.models.q.warp import strip
 from grainstress.backends.warp.prims import C3, F3, F4, REAL
 from grainstress.models.q.warp.spec import PARAMS, Spec
+from grainstress.backends.precision import Precision
 
 ROWS_PER_LAUNCH = 15     # T (odd); fewer when the halos would exceed half the strip (large N)
 # registers per thread for the window(s): V values per channel (two 32-bit words per float64)
@@ -71,7 +72,7 @@ def geometry(precision: str, width: int, legs: int, response: bool, strip_cols: 
     Needs whole strips and whole Philox blocks (W % S == 0, S % K == 0), so that
     every window starts on a block and a periodic wrap never splits one.
     """
-    K = 4 if precision == "float32" else 2
+    K = Precision(precision).columns_per_call
     S = strip_cols
     if S % K or width % S or width < 2 * S:
         return None
@@ -80,7 +81,7 @@ def geometry(precision: str, width: int, legs: int, response: bool, strip_cols: 
         T -= 2
     hL, hR = _halos(legs, T, K)
     g = Geometry(S, T, hL, hR)
-    words = g.V * (2 if response else 1) * (2 if precision == "float64" else 1)
+    words = g.V * (2 if response else 1) * Precision(precision).words_per_draw
     return g if words <= MAX_WINDOW_WORDS else None
 
 

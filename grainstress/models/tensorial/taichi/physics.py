@@ -36,7 +36,6 @@ from grainstress.formulae.philox import GENERATORS
 from grainstress.models.tensorial.plan import STREAM_COEF, STREAM_OVERLOAD, STREAM_P, TPlan
 from grainstress.backends.taichi.index import flat_index, state_index
 from grainstress.backends.taichi.prims import real_type
-from grainstress.backends.taichi.layout import overload_terms
 from grainstress.models.tensorial.taichi.spec import TSpec, tgeometry, tphysics
 
 FT, FX, GT, GX = 0, 1, 2, 3
@@ -52,13 +51,13 @@ def make_tphysics(plan: TPlan, sp: TSpec, b_last: bool = False) -> types.SimpleN
     W, K, CH, NBLK = sp.W, sp.K, sp.CH, sp.NBLK
     NV = len(sp.varying)
     periodic, response = plan.periodic, plan.response
-    f32 = plan.precision == "float32"
+    f32 = plan.precision.single
     gw = plan.grain_weight
     pile = bool(plan.pile_c)
     pile_c, pile_cap, pile_x = plan.pile_c, plan.pile_cap, plan.pile_center
     ov = plan.overload
-    ov_kind = ov[0]
-    B0, A0s3, ov_mean, pt_col, pt_mag = overload_terms(ov)
+    ov_kind = ov.kind
+    B0, A0s3, ov_mean, pt_col, pt_mag = ov.terms()
     src = plan.response_source
     r_lat = plan.r
     random_p, p_value, tan2 = plan.random_p, plan.p_value, plan.tan2

@@ -129,7 +129,7 @@ class TKernel(WarpHost):
         a scene without per-row observables runs all its rows in one chunk."""
         s, H = self.spec, self.plan.height
         per_row = (s.slots["n_row"] * s.nstrips + (6 if s.response else 0)) * B * 8
-        state = 4 * B * s.width * (4 if s.precision == "float32" else 8)
+        state = 4 * B * s.width * s.precision.itemsize
         rc = max(1, max(self.stats_budget_bytes, state) // per_row) if per_row else H
         return self._clamp_chunk(rc)
 

@@ -46,6 +46,7 @@ from grainstress.backends.warp.prims import C3, F3, F4, I3, REAL
 from grainstress.models.tensorial.warp.emit import parent_pieces
 from grainstress.models.tensorial.warp.site import acc_type, layout, observer
 from grainstress.models.tensorial.warp.spec import PARAMS, TSpec
+from grainstress.backends.precision import Precision
 
 # 32-bit registers of row state (of a thread's 255) up to which narrow silos run REG by default,
 # and up to which GRAINSTRESS_WARP_SCHEME = reg may force it (see the module docstring)
@@ -56,7 +57,7 @@ FORCED_MAX_REGISTERS = 256
 def fits(precision: str, width: int, response: bool, limit: int = None) -> bool:
     """W columns x 2 components (x 2 channels with a response) fit in ``limit`` (:data:`MAX_REGISTERS`)
     32-bit registers, two per float64 value."""
-    words = 1 if precision == "float32" else 2
+    words = Precision(precision).words_per_draw
     return width * 2 * (2 if response else 1) * words <= (MAX_REGISTERS if limit is None else limit)
 
 

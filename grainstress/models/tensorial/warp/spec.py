@@ -15,7 +15,6 @@ histogram slots ``HS1, HS2`` (sums of u - 1, u = σzz/<σzz>_d) and ``VS1, VS2``
 (of v = σxz/<σzz>_d), stored per histogram depth.
 """
 
-import math
 import typing
 from dataclasses import dataclass
 
@@ -107,7 +106,7 @@ def make_spec(plan: TPlan, scheme: str, strip: int, coalesced: bool = True) -> T
     return TSpec(
         precision=plan.precision, width=plan.width, periodic=plan.periodic, scheme=scheme,
         strip=plan.width if scheme != ROWS else strip, random_p=plan.random_p, draws=draws, coefs=shapes,
-        overload=plan.overload[0], pile=bool(plan.pile_c), profile=plan.profile, hist=bool(plan.hist_depths),
+        overload=plan.overload.kind, pile=bool(plan.pile_c), profile=plan.profile, hist=bool(plan.hist_depths),
         response=plan.response, outflow=plan.outflow and not plan.periodic and plan.height > 1,
         fields=plan.fields, corr=bool(plan.corr_depths), pressure=bool(plan.pressure_depths),
         rng=getattr(plan, "rng", "philox4x32-10"), blocked=plan.corr_columns > 1, coalesced=coalesced)
@@ -164,9 +163,7 @@ def make_params(plan: TPlan):
     ov = plan.overload
     p.seed = plan.seed
     p.wg = plan.grain_weight
-    p.ov_add = 0.0 if ov[0] == "none" else ov[-1]
-    p.ov_amp = ov[1] * math.sqrt(3.0) if ov[0] == "random" else 0.0
-    p.ov_col = ov[1] if ov[0] == "point" else -1
+    p.ov_add, p.ov_amp, p.ov_col = ov.added, ov.amplitude, ov.point_column
     p.r = plan.r
     p.tan2 = plan.tan2
     p.p_max = plan.p_value
