@@ -1,7 +1,39 @@
-"""Readable scene errors: one line per problem, naming the key path and the allowed range."""
+"""Readable scene errors: one line per problem, naming the key path and the allowed range.
+
+Messages stay short whatever the input: a value is shown by :func:`short_repr` (a 10 MB
+description or a million depths print as their first few characters or entries and their length),
+a line is cut at :data:`MAX_LINE` characters and a :class:`SceneError` prints its first
+:data:`MAX_SHOWN` problems and how many more there are.
+"""
 from __future__ import annotations
 
+import reprlib
+
 from pydantic import ValidationError
+
+from grainstress.models.registry import MODELS
+
+MAX_LINE = 1000       # characters of one problem line
+MAX_SHOWN = 20        # problems printed by str(SceneError); ``problems`` keeps them all
+
+_REPR = reprlib.Repr()
+_REPR.maxstring = _REPR.maxother = 60
+_REPR.maxlist = _REPR.maxtuple = _REPR.maxset = 6
+_REPR.maxdict = 4
+_REPR.maxlevel = 2
+
+
+def short_repr(v) -> str:
+    """``repr(v)`` cut to a few dozen characters; long strings and lists also give their length."""
+    text = _REPR.repr(v)
+    if (isinstance(v, (str, bytes)) and len(v) > _REPR.maxstring) or \
+            (isinstance(v, (list, tuple, dict)) and len(v) > _REPR.maxlist):
+        text += f" (length {len(v)})"
+    return text
+
+
+def _cut(line: str) -> str:
+    return line if len(line) <= MAX_LINE else line[:MAX_LINE - 1] + "…"
 
 # pydantic error type -> message template over its ``ctx``
 _TEMPLATES = {
@@ -34,8 +66,11 @@ class SceneError(ValueError):
     """A scene failed validation.  ``problems`` holds one ``key.path: message`` per problem."""
 
     def __init__(self, problems: list[str]):
-        self.problems = list(problems)
-        super().__init__("invalid scene:\n  " + "\n  ".join(self.problems))
+        self.problems = [_cut(str(p)) for p in problems]
+        shown = self.problems[:MAX_SHOWN]
+        if len(self.problems) > MAX_SHOWN:
+            shown.append(f"... and {len(self.problems) - MAX_SHOWN} more problems")
+        super().__init__("invalid scene:\n  " + "\n  ".join(shown))
 
 
 def _path(loc: tuple) -> str:
@@ -59,8 +94,8 @@ _UNION_FIELDS = {"model", "q", "base", "overload"}
 _TAGS = {"uniform", "power", "bounded", "binary", "fixed", "arching", "q", "none", "random", "point"}
 # tensorial models (models/tensorial/scene.py): their kinds, coefficient fields and coefficient kinds
 _UNION_FIELDS |= {"p", "eta", "eta_prime", "mu", "mu_prime"}
-_TAGS |= {"three_leg", "de_gennes", "random_symmetric", "mu_model", "double_scalar", "constant", "side"}
-_TAGS |= {"characteristics"}  # models/characteristics/scene.py
+_TAGS |= {"constant", "side"}
+_TAGS |= set(MODELS)          # every model.kind (grainstress.models.registry)
 
 
 def format_validation_error(err: ValidationError) -> list[str]:
@@ -77,6 +112,6 @@ def format_validation_error(err: ValidationError) -> list[str]:
         template = _TEMPLATES.get(kind)
         msg = template.format(**ctx) if template else e["msg"]
         if kind not in ("missing", "extra_forbidden", "union_tag_not_found", "union_tag_invalid"):
-            msg += f", got {e.get('input')!r}"
+            msg += f", got {short_repr(e.get('input'))}"
         lines.append(f"{path or '(scene)'}: {msg}")
     return lines

@@ -12,20 +12,17 @@ True
 """
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Any, Optional
 
 from pydantic import Field, ValidationError, model_validator
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 import tomli_w
 
 from grainstress.models.section import Section
 from grainstress.scene.errors import SceneError, format_validation_error
+from grainstress.scene.limits import limit_checks
+from grainstress.scene.parsing import parse_toml, plain, read_scene_file, set_dotted
 from grainstress.models import registry
 from grainstress.models.registry import DEFAULT_KIND
 from grainstress.models.geometry import mean_overload
@@ -68,28 +65,29 @@ class Scene(Section):
     # -- construction ------------------------------------------------------
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "Scene":
+        """Validate ``data`` strictly: no string, boolean or float is taken for an integer, no string or
+        boolean for a number (an integer is taken for a float), and every list becomes a tuple first
+        (:func:`grainstress.scene.parsing.plain`)."""
+        if not isinstance(data, dict):
+            raise SceneError([f"(scene): must be a table, got {type(data).__name__}"])
+        data = plain(data)
         try:
-            return cls.model_validate(data)
+            return cls.model_validate(data, strict=True)
         except ValidationError as err:
             problems = []
             for line in format_validation_error(err):
                 problems.extend(line.split("\n"))
             raise SceneError(problems) from None
+        except RecursionError:
+            raise SceneError(["(scene): nested too deeply"]) from None
 
     @classmethod
     def from_toml_text(cls, text: str) -> "Scene":
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as err:
-            raise SceneError([f"(toml): malformed TOML: {err}"]) from None
-        return cls.from_dict(data)
+        return cls.from_dict(parse_toml(text))
 
     @classmethod
     def from_toml(cls, path: str | Path) -> "Scene":
-        path = Path(path)
-        if not path.is_file():
-            raise SceneError([f"(file): no scene file at {path}"])
-        return cls.from_toml_text(path.read_text())
+        return cls.from_toml_text(read_scene_file(path))
 
     # -- output ------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
@@ -103,11 +101,7 @@ class Scene(Section):
         """A new scene with dotted-key overrides, e.g. ``replace(**{"run.backend": "numpy"})``."""
         data = self.to_dict()
         for dotted, value in overrides.items():
-            node = data
-            *head, last = dotted.replace("__", ".").split(".")
-            for key in head:
-                node = node.setdefault(key, {})
-            node[last] = value
+            set_dotted(data, dotted, value)
         return Scene.from_dict(data)
 
     # -- derived quantities ------------------------------------------------
@@ -157,6 +151,7 @@ def _cross_checks(s: Scene):
     if s.observe.fields and W * H * min(s.ensemble.realisations, 64) > 1 << 28:
         yield (f"observe.fields: storing full fields needs width*height*realisations <= 2^28 "
                f"(at most 64 realisations are stored), got {W}*{H}*{min(s.ensemble.realisations, 64)}")
+    yield from limit_checks(s)
     yield from registry.scene_checks(s)
 
 
