@@ -14,6 +14,7 @@ import numpy as np
 from grainstress.formulae import lattice, pile, qsplit
 from grainstress.formulae.bind import bind_modules
 from grainstress.models.q.plan import STREAM_Q, QFamily, QPlan
+from grainstress.models.qfamily.numpy import fractions as family_fractions, split as family_split
 from grainstress.backends.contract import BatchResult
 from grainstress.backends.numpy.base import ReferenceKernel
 from grainstress.backends.numpy.observe import RowObservers
@@ -66,51 +67,11 @@ class QKernel(ReferenceKernel):
         return [F.bias_fraction(v) * np.ones((len(rs), 1), dtype=real)]
 
     def _fractions(self, fam: QFamily, rs, t, d0):
-        F, real, N = self.F, self.real, fam.legs
-        u = [self._uniforms(rs, t, d0 + d, STREAM_Q) for d in range(fam.draws)] \
-            if fam.name != "arching" else None
-        if fam.name == "fixed":
-            return [real(1.0 / N)] * (N - 1)
-        if fam.name in ("uniform", "bounded"):
-            if N == 2:
-                q = [F.uniform2_fraction(u[0])]
-                if fam.name == "bounded":
-                    q = [F.leg_fraction(q[0], real(1.0), real(fam.lam), real(fam.base_fraction))]
-                return q
-            e = [F.leg_weight_uniform(x) for x in u]
-        elif fam.name == "power":
-            le = [F.leg_log_weight_power(x, real(fam.inv_gamma)) for x in u]
-            top = le[0]
-            for x in le[1:]:
-                top = np.maximum(top, x)
-            e = [F.leg_weight_shifted(x, top) for x in le]
-        elif fam.name == "binary":
-            leg = F.binary_leg(u[0], N)
-            return [F.binary_fraction(k, leg) for k in range(N - 1)]
-        elif fam.name == "arching":
-            a = F.arches(self._uniforms(rs, t, d0, STREAM_Q), real(fam.p_arch))
-            leg = F.binary_leg(self._uniforms(rs, t, d0 + 1, STREAM_Q), N)
-            qb = self._fractions(fam.base, rs, t, d0 + 2)
-            return [np.where(a, F.binary_fraction(k, leg), qb[k]) for k in range(N - 1)]
-        else:  # pragma: no cover - validated by the scene
-            raise ValueError(fam.name)
-        s = e[0]
-        for x in e[1:]:
-            s = s + x
-        inv = real(1.0) / s
-        lam = real(fam.lam if fam.name == "bounded" else 1.0)
-        base = real(fam.base_fraction if fam.name == "bounded" else 0.0)
-        return [F.leg_fraction(e[k], inv, lam, base) for k in range(N - 1)]
+        return family_fractions(fam, self.F, self.real, lambda d: self._uniforms(rs, t, d, STREAM_Q), d0)
 
     def split(self, q: list, w: np.ndarray) -> list:
         """Amounts T_0..T_{N-1} sent down each leg; Σ_k T_k = w to one rounding."""
-        F = self.F
-        T = [F.leg_amount(qk, w) for qk in q]
-        emitted = T[0]
-        for x in T[1:]:
-            emitted = emitted + x
-        T.append(F.last_leg_amount(w, emitted))
-        return T
+        return family_split(self.F, q, w)
 
     # -- emission to the next row ---------------------------------------------
     def emit(self, T: list, t: int, body):

@@ -31,7 +31,7 @@ from functools import lru_cache
 
 import warp as wp
 
-from grainstress.models.q.warp import family
+from grainstress.models.qfamily import warp as family
 from grainstress.models.q.warp import features
 from grainstress.backends.warp import philox
 from grainstress.models.q.warp import site
@@ -82,7 +82,7 @@ def parent_pieces(spec: Spec) -> types.SimpleNamespace:
     D = spec.draws
     RM, TV, push, gather = _ring(spec)
     return types.SimpleNamespace(RM=RM, TV=TV, push=push, gather=gather, load_words=philox.loader(D, spec.rng),
-                                 WM=philox.words_type(D), q_of=family.fractions(spec.family, spec.precision, D),
+                                 WM=philox.words_type(D), q_of=family.fractions(spec.family, spec.precision, D, 0, PARAMS[spec.precision]),
                                  split=family.amounts(spec.legs, spec.precision), lost=site.outflow(spec))
 
 

@@ -1,6 +1,7 @@
-"""The q family of every grain: fractions q_0..q_{N-2} from its uniform draws.
+"""The q family of every grain on Taichi: fractions q_0..q_{N-2} from its uniform draws.
 
-Mirrors ``QKernel._fractions`` of the NumPy reference draw for draw and
+Shared by the 2D q-model (``models/q/taichi``) and the 2+1-D one (``models/q3d/taichi``).
+Mirrors :func:`grainstress.models.qfamily.numpy.fractions` of the NumPy reference draw for draw and
 operation for operation (eq. ``liudiscret`` with N legs; the last leg takes
 the remainder, see :func:`grainstress.formulae.qsplit.last_leg_amount`):
 
@@ -15,7 +16,7 @@ The family is a plan constant: only its branch is compiled.
 
 import taichi as ti
 
-from grainstress.models.q.plan import QFamily
+from grainstress.models.qfamily.plan import QFamily
 from grainstress.backends.taichi.prims import physics, real_type
 
 

@@ -1,6 +1,7 @@
-"""The fractions q_0..q_{N-2} of one grain, per q family (eq. ``liudiscret`` with N legs).
+"""The fractions q_0..q_{N-2} of one grain on Warp, per q family (eq. ``liudiscret`` with N legs).
 
-Exactly ``QKernel._fractions`` of the NumPy reference, one grain at a time:
+Shared by the 2D q-model (``models/q/warp``) and the 2+1-D one (``models/q3d/warp``).
+Exactly :func:`grainstress.models.qfamily.numpy.fractions` of the NumPy reference, one grain at a time:
 draw indices, formulae and the order of every sum are the same.  The family
 is a closure constant, so only its own branch is compiled.  The last leg is
 not here: it takes the remainder (:func:`amounts`).
@@ -10,28 +11,28 @@ from functools import lru_cache
 
 import warp as wp
 
-from grainstress.models.q.plan import QFamily
+from grainstress.models.qfamily.plan import QFamily
 from grainstress.backends.warp import philox
 from grainstress.backends.warp.prims import F, REAL
-from grainstress.models.q.warp.spec import PARAMS
 
 
 @lru_cache(maxsize=None)
-def fractions(fam: QFamily, precision: str, draws: int, d0: int = 0):
+def fractions(fam: QFamily, precision: str, draws: int, d0: int, Params):
     """``q = fractions(m, s, prm)`` for column s of a block whose Philox words are ``m``.
 
     ``draws`` is the number of word rows in ``m`` (the top family's draws);
-    ``d0`` the first draw of this (sub)family (2 for the base of ``arching``).
+    ``d0`` the first draw of this (sub)family (2 for the base of ``arching``);
+    ``Params`` the model's Warp struct type of ``prm``, which has the family's numbers
+    ``qfix``, ``lam``, ``base``, ``inv_gamma`` and ``p_arch``.
     """
     Fp, real, N, name = F[precision], REAL[precision], fam.legs, fam.name
     QV = wp.types.vector(length=N - 1, dtype=real)
     EV = wp.types.vector(length=N, dtype=real)
     WM = philox.words_type(draws)
-    Params = PARAMS[precision]
     u = philox.uniform(precision, draws)
     simplex = name in ("uniform", "bounded") and N == 2
     weights = name in ("uniform", "bounded", "power") and not simplex
-    base = fractions(fam.base, precision, draws, d0 + 2) if name == "arching" else None
+    base = fractions(fam.base, precision, draws, d0 + 2, Params) if name == "arching" else None
 
     @wp.func
     def q_of(m: WM, s: int, prm: Params):
