@@ -20,6 +20,7 @@ import numpy as np
 import xarray as xr
 
 from grainstress.models import registry
+from grainstress.observables.histogram import HIST_FRAC, density_sem
 from grainstress.observables.layout import COUNT_DIMS, DESCRIPTIONS, MOMENT_DIMS, UNITS, coords
 from grainstress.scene import Scene
 
@@ -93,6 +94,11 @@ def variables(res: Results) -> tuple[dict, dict, dict]:
         data[f"{key}_m2"] = (dims, m.m2, {"long_name": "sum of squared deviations (Chan)"})
         data[f"{key}_var"] = (dims, m.var, {"long_name": "sample variance", "units": f"({UNITS[key]})^2"})
         data[f"{key}_sem"] = (dims, m.sem, {"long_name": "standard error of the mean", "units": UNITS[key]})
+    if HIST_FRAC in res.state:      # P(u)'s error bar from the spread between granules of realisations
+        data["hist_density_sem"] = (("hist_depth", "w_bin"),
+                                    density_sem(res.state[HIST_FRAC], plan.hist_umax / plan.hist_bins),
+                                    {"long_name": "standard error of hist_density between granules of "
+                                                  "32 realisations (batch means)", "units": "1"})
     if "corr" in res.state:
         corr = res.state["corr"].mean - res.state["corr_mean"].mean[:, None] ** 2
         data["correlation"] = (("corr_depth", "lag"), corr,

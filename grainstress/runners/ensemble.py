@@ -22,6 +22,7 @@ from grainstress.io.provenance import provenance, scene_hash
 from grainstress.models.registry import make_kernel, resolve
 from grainstress.models.registry import plan_from_scene
 from grainstress.observables.granules import n_granules
+from grainstress.observables.histogram import add_granule_fractions
 from grainstress.observables.moments import GRANULE, MergeTree
 from grainstress.runners.guard import check_batch
 from grainstress.results import Results
@@ -101,7 +102,7 @@ def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, ov
             for b in source:
                 r0, r1 = b.r0, b.r1
                 check_batch(plan, b.granules, r0, r1)   # before it is merged or written
-                tree.push(b.granules, n_granules(b.r1 - b.r0))
+                tree.push(add_granule_fractions(b.granules, tree), n_granules(b.r1 - b.r0))
                 state = tree.result()
                 samples.update(b.samples)
                 fields.update(b.fields)
