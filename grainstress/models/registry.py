@@ -18,7 +18,9 @@ Fields of a :class:`ModelEntry`:
 * ``variables``: ``variables(state, plan) -> {name: (dims, values, attrs)}``, result variables
   derived from the merged statistics (or ``None``);
 * ``compare``: ``comparisons(results) -> list[Comparison]``, the closed forms of the theory that
-  apply to a results file of this model (or ``None``: only the model-independent ones).
+  apply to a results file of this model (or ``None``: only the model-independent ones);
+* ``curves``: ``curves(results, what) -> list[Curve]``, the theory curves that the figures of
+  :mod:`grainstress.plot` draw beside observable ``what`` (or ``None``).
 
 Adding a model is one new folder and one entry in :data:`MODELS`.
 """
@@ -52,6 +54,7 @@ class ModelEntry:
     kernels: dict[str, str] = field(default_factory=dict)
     variables: str | None = None
     compare: str | None = None
+    curves: str | None = None
     # optional effects of the plan (``plan.features()``), the scene key that asks for each, and the
     # backends that implement each: a scene with an effect a backend lacks is refused on it
     feature_keys: dict[str, str] = field(default_factory=dict)
@@ -73,6 +76,7 @@ _Q = ModelEntry(
              "warp": "grainstress.models.q.warp.kernel:QKernel",
              "taichi": "grainstress.models.q.taichi.kernel:QKernel"},
     compare="grainstress.models.q.compare:comparisons",
+    curves="grainstress.models.q.curves:curves",
     feature_keys={"reflecting walls": "silo.boundary = 'reflecting'", "sandpile": "pile",
                   "Edwards bias": "model.bias", "pressure profile": "observe.pressure"},
     # Warp: SWEEP and ROWS (models/q/warp/features.py; REG plans have none); Taichi: sweep and rows
@@ -181,3 +185,9 @@ def comparisons(kind: str, res) -> list:
     """The model's comparisons with theory (``[]`` when it defines none)."""
     e = entry(kind)
     return _loaded(e.compare)(res) if e.compare else []
+
+
+def theory_curves(kind: str, res, what: str) -> list:
+    """The model's theory curves of observable ``what`` (``[]`` when it defines none)."""
+    e = entry(kind)
+    return _loaded(e.curves)(res, what) if e.curves else []
