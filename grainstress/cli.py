@@ -51,8 +51,8 @@ def run(scene: Optional[str] = typer.Argument(None, help="scene TOML file or bui
         tls_ca: Optional[Path] = typer.Option(None, "--tls-ca-file", help="CA certificate for a TLS scheduler"),
         tls_cert: Optional[Path] = typer.Option(None, "--tls-cert", help="client certificate (PEM)"),
         tls_key: Optional[Path] = typer.Option(None, "--tls-key", help="client private key (PEM)")):
-    """Run a scene and write OUT.h5 and, when a histogram is observed, OUT.png of P(w/<w>)."""
-    from grainstress.plot import plot_histograms
+    """Run a scene and write OUT.h5 and OUT.png, the figure that fits it (a pile's pressure profile, P(w/<w>), ...)."""
+    from grainstress.plot import save as save_figure
     from grainstress.runners.ensemble import run as run_scene
 
     try:
@@ -75,7 +75,7 @@ def run(scene: Optional[str] = typer.Argument(None, help="scene TOML file or bui
         _fail(f"error: {err}")
     except KeyboardInterrupt:
         _fail(f"interrupted; completed batches are in {out} (continue with --resume)", 130)
-    png = plot_histograms(res, out.with_suffix(".png"))
+    png = save_figure(res, out.with_suffix(".png"))
     if not quiet:
         typer.echo(res.provenance["run_summary"])
         typer.echo(f"wrote {out}" + (f" and {png}" if png else ""))
@@ -105,18 +105,27 @@ def scenes():
 
 @app.command()
 def plot(results: Path = typer.Argument(..., help="results file written by 'grainstress run'"),
-         out: Optional[Path] = typer.Option(None, "-o", "--out", help="PNG path (default: beside the file)")):
-    """Plot P(w/<w>) of a results file."""
-    from grainstress.plot import plot_histograms
+         out: Optional[Path] = typer.Option(None, "-o", "--out", help="PNG path (default: beside the file)"),
+         what: Optional[str] = typer.Option(None, "--what", help="histogram | response | profile | pressure | "
+                                            "correlation (default: the one that fits the scene)")):
+    """Plot an observable of a results file (default: the figure that fits its scene)."""
+    from grainstress.plot import check_what, default_what
+    from grainstress.plot import save as save_figure
     from grainstress.runners.ensemble import open_results
 
     try:
         res = open_results(results)
     except ResultsFileError as err:
         _fail(f"error: {err}")
-    png = plot_histograms(res, out or results.with_suffix(".png"))
-    if png is None:
-        _fail(f"{results} holds no histogram (observe.histogram was not set)")
+    what = what or default_what(res)
+    if what is None:
+        _fail(f"{results}: nothing to plot (the scene observes none of histogram, response, profile, pressure, "
+              "correlation)")
+    try:
+        check_what(res, what)
+    except ValueError as err:
+        _fail(f"{results}: {err}")
+    png = save_figure(res, out or results.with_suffix(".png"), what)
     typer.echo(f"wrote {png}")
 
 
