@@ -15,5 +15,6 @@ from grainstress.version import __version__
 from grainstress.scene import Scene, SceneError
 from grainstress.runners.ensemble import open_results as open
 from grainstress.runners.ensemble import run
+from grainstress.runners.sweep import sweep
 
-__all__ = ["Scene", "SceneError", "run", "open", "__version__"]
+__all__ = ["Scene", "SceneError", "run", "open", "sweep", "__version__"]

@@ -1,0 +1,79 @@
+"""The sweep file: an ``xarray.Dataset`` written with h5py in the netCDF-4 layout.
+
+Every dimension is an HDF5 dimension scale holding its coordinate (as in the
+results files, :mod:`grainstress.io.hdf5`), so ``xarray.open_dataset(path,
+engine="h5netcdf")`` reads it.  Written directly with h5py rather than by
+``Dataset.to_netcdf``: h5netcdf's writer looks every dimension up again for
+each variable, which measured 2.4 s for the ~100 variables of a small
+tensorial sweep on 2 cores (about 25 ms a variable), where h5py takes
+milliseconds.  Only what results hold is supported: numbers, booleans
+(stored as int8 with the attribute ``dtype = "bool"``, which xarray decodes)
+and strings (variable-length UTF-8), with string, number or list-of-string
+attributes.  The file is written to ``PATH.partial`` and renamed over
+``PATH`` (atomic on POSIX): a killed writer leaves the previous file.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import h5py
+import numpy as np
+import xarray as xr
+
+COMPRESS_FROM = 4096          # elements: larger numeric variables are gzip-compressed
+_PHONY = "This is a netCDF dimension but not a netCDF variable."
+
+
+def write_dataset(ds: xr.Dataset, path: str | Path) -> None:
+    """Write ``ds`` to ``path`` atomically (through ``PATH.partial``)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".partial")
+    try:
+        with h5py.File(tmp, "w") as f:
+            _fill(f, ds)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _fill(f: h5py.File, ds: xr.Dataset) -> None:
+    scales = {}
+    for dim, size in ds.sizes.items():
+        if dim in ds.variables:
+            d = scales[dim] = _create(f, dim, ds.variables[dim].values)
+            _attrs(d, ds.variables[dim].attrs)
+            d.make_scale(dim)
+        else:
+            d = scales[dim] = f.create_dataset(dim, shape=(size,), dtype="f4")
+            d.make_scale(f"{_PHONY}{size:10d}")
+    for name, var in ds.variables.items():
+        if name in ds.sizes:
+            continue
+        d = _create(f, name, var.values)
+        for i, dim in enumerate(var.dims):
+            d.dims[i].attach_scale(scales[dim])
+        _attrs(d, var.attrs)
+        if var.dtype == bool:
+            d.attrs["dtype"] = "bool"
+    _attrs(f, ds.attrs)
+
+
+def _create(f: h5py.File, name: str, values: np.ndarray) -> h5py.Dataset:
+    values = np.asarray(values)
+    if values.dtype.kind in "OUS":
+        return f.create_dataset(name, data=values.astype(object), dtype=h5py.string_dtype())
+    if values.dtype == bool:
+        values = values.astype(np.int8)
+    compression = "gzip" if values.size >= COMPRESS_FROM and values.ndim else None
+    return f.create_dataset(name, data=values, compression=compression)
+
+
+def _attrs(obj, attrs: dict) -> None:
+    for k, v in attrs.items():
+        if isinstance(v, bool):
+            v = int(v)
+        if isinstance(v, (list, tuple)) and all(isinstance(x, str) for x in v):
+            v = np.array(v, dtype=h5py.string_dtype())
+        obj.attrs[k] = v

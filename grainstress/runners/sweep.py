@@ -1,0 +1,297 @@
+"""Parameter sweeps: one scene run at every point of a grid of swept keys, into one file.
+
+:func:`sweep` runs every point of the outer product of the axes
+(:mod:`grainstress.runners.sweep_grid`) through the ensemble runner
+(:func:`grainstress.runners.ensemble.run`, with Dask when asked: one client
+serves every point) and stacks the points' datasets into one
+``xarray.Dataset`` whose first dimensions are the swept keys, named by their
+dotted key (``ds.sel({"model.p.p_max": 0.5})``).  At a point, every variable
+holds the same bits as a run of that point's scene alone.
+
+The file ``OUT`` (HDF5, netCDF-4 layout: ``xarray.open_dataset(OUT,
+engine="h5netcdf")`` or :func:`open_sweep`) holds, besides the stacked
+variables:
+
+* ``point_done`` (swept dims, bool): which points are in; the others are NaN
+  (integer variables are then stored as floats) until the sweep completes;
+* ``scene_toml`` (swept dims, string): each point's resolved scene;
+* ``point_NAME`` (swept dims): each provenance attribute that differs between
+  points (``point_wall_time_s``, ``point_scene_sha256``, ...); attributes shared
+  by every point stay root attributes;
+* root attributes ``format`` = ``grainstress-sweep``, ``sweep_version``,
+  ``sweep_keys``, ``base_scene_toml`` / ``base_scene_sha256`` (the scene
+  before sweeping), ``points``, ``points_completed``.
+
+Resume.  While it runs, each point's ensemble lives in its own results file
+``OUT.parts/point-NNNN.h5``, written after every batch by the runner, and
+``OUT`` is rewritten (atomically, through ``OUT.partial``) after every point.
+An interrupted sweep (Ctrl-C, ``kill -9``) loses at most the batch in flight:
+``resume=True`` (``--resume``) skips the finished points, continues the
+interrupted one from its file, and ends with the same bits as an
+uninterrupted sweep.  When the last point is in, ``OUT`` is written whole
+and ``OUT.parts`` is removed.  Points whose coordinates differ (a sweep of
+``silo.height`` changes ``depth``) are aligned by an outer join, NaN where a
+point has no value.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import shutil
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping
+
+import numpy as np
+import xarray as xr
+
+from grainstress.io.provenance import scene_hash
+from grainstress.io.sweep_file import write_dataset
+from grainstress.runners.ensemble import open_results, run
+from grainstress.runners.sweep_grid import Axis, SweepError, grid, make_axes
+from grainstress.scene import Scene
+
+log = logging.getLogger("grainstress")
+
+FORMAT = "grainstress-sweep"
+SWEEP_VERSION = 1
+PARTS_MARKER = "grainstress-sweep-parts"   # the file that marks OUT.parts as this module's to delete
+_PER_RUN_ATTRS = ("run_summary",)          # in memory only, never in a results file: dropped alike
+
+__all__ = ["sweep", "open_sweep", "stack", "Axis", "SweepError"]
+
+
+def sweep(scene: Scene, vary: Mapping[str, Any] | Iterable[Axis], out: str | Path | None = None, *, resume: bool = False,
+          overwrite: bool = False, progress: bool | None = None,
+          on_point: Callable[[int, int, dict], None] | None = None,
+          on_batch: Callable[[Any], None] | None = None, workers: int | None = None,
+          scheduler: str | None = None, gpus: bool = False, security=None, client=None,
+          **overrides: Any) -> xr.Dataset:
+    """Run ``scene`` at every point of the grid ``vary`` and return the stacked ``xarray.Dataset``.
+
+    ``vary`` maps dotted scene keys to ``"START:STOP:N"``, ``"[a, b, ...]"`` or
+    a sequence of values; the grid is their outer product, the last key
+    varying fastest.  ``overrides`` (dotted keys) change the scene first.
+    With ``out`` the sweep is written to that file (see the module
+    docstring), which must not exist unless ``resume`` or ``overwrite``.
+    ``on_point(i, n, {key: value})`` is called before point i of n runs, and
+    ``on_batch(results)`` after every batch of every point (as for :func:`grainstress.run`).
+    ``workers``, ``scheduler``, ``gpus``, ``security``, ``client``: as for
+    :func:`grainstress.run`; one Dask client serves every point.
+    """
+    if overrides:
+        scene = scene.replace(**overrides)
+    axes = make_axes(vary)
+    points = grid(scene, axes)
+    store = _Store(Path(out), scene, axes) if out is not None else None
+    if store is not None:
+        finished = store.prepare(resume, overwrite)
+        if finished is not None:
+            return finished
+    own = client is None and (bool(workers) or bool(scheduler) or gpus)
+    if own:
+        from grainstress.runners.distributed import make_client
+        client = make_client(workers=workers, scheduler=scheduler, gpus=gpus, security=security)
+    done: list[xr.Dataset | None] = [None] * len(points)
+    try:
+        for i, (values, sc) in enumerate(points):
+            where = dict(zip((a.key for a in axes), values))
+            if on_point is not None:
+                on_point(i, len(points), where)
+            log.info("sweep point %d/%d: %s", i + 1, len(points), where)
+            if store is None:
+                done[i] = run(sc, progress=progress, client=client, on_batch=on_batch).dataset
+                continue
+            part = store.part(i)
+            if not _complete(part, sc):
+                run(sc, part, resume=True, progress=progress, client=client, on_batch=on_batch)
+            done[i] = open_results(part).dataset
+            if i + 1 < len(points):
+                store.write(stack(done, axes, [s for _, s in points], scene))
+    finally:
+        if own:
+            cluster = getattr(client, "cluster", None)
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    ds = stack(done, axes, [s for _, s in points], scene)
+    if store is not None:
+        store.write(ds)
+        store.remove_parts()
+    return ds
+
+
+def _complete(part: Path, scene: Scene) -> bool:
+    return part.is_file() and open_results(part).completed >= scene.ensemble.realisations
+
+
+def stack(datasets: list[xr.Dataset | None], axes: list[Axis], scenes: list[Scene], base: Scene) -> xr.Dataset:
+    """The points' datasets (grid order; ``None``: not run yet) as one Dataset over the swept dims."""
+    keys = [a.key for a in axes]
+    shape = tuple(len(a.values) for a in axes)
+    ds = _stack_same(datasets, axes, shape) if _same_layout(datasets) else _stack_outer(datasets, axes, shape)
+    ds = ds.transpose(*keys, ...)
+    for a in axes:
+        ds[a.key].attrs.update({"long_name": f"swept scene key {a.key}", "scene_key": a.key})
+    present = np.array([d is not None for d in datasets])
+    ds["point_done"] = (keys, present.reshape(shape), {"long_name": "the point's ensemble is complete"})
+    ds["scene_toml"] = (keys, np.array([s.to_toml() for s in scenes]).reshape(shape),
+                        {"long_name": "resolved scene of the point (TOML)"})
+    common = _provenance(ds, [d.attrs if d is not None else None for d in datasets], keys, shape)
+    ds.attrs.update(common)
+    base_toml = base.to_toml()
+    ds.attrs.update({"format": FORMAT, "sweep_version": SWEEP_VERSION, "sweep_keys": keys,
+                     "base_scene_toml": base_toml, "base_scene_sha256": scene_hash(base_toml),
+                     "points": int(present.size), "points_completed": int(present.sum())})
+    return ds
+
+
+def _same_layout(datasets: list[xr.Dataset | None]) -> bool:
+    """Whether every finished point has the same variables, dims, shapes, dtypes and coordinates."""
+    have = [d for d in datasets if d is not None]
+    first = have[0]
+    sig = {k: (v.dims, v.shape, v.dtype) for k, v in first.variables.items()}
+    return all({k: (v.dims, v.shape, v.dtype) for k, v in d.variables.items()} == sig
+               and all(np.array_equal(d.variables[c].values, first.variables[c].values) for c in first.coords)
+               for d in have[1:])
+
+
+def _stack_same(datasets: list[xr.Dataset | None], axes: list[Axis], shape: tuple) -> xr.Dataset:
+    """Stack points of one layout with NumPy: each variable's values, unchanged, at its grid point."""
+    keys = [a.key for a in axes]
+    first = next(d for d in datasets if d is not None)
+    pending = any(d is None for d in datasets)
+    data = {}
+    for name, var in first.data_vars.items():
+        dtype = np.result_type(var.dtype, np.float64) if pending and var.dtype.kind in "iub" else var.dtype
+        blank = np.full(var.shape, np.nan if dtype.kind in "fc" else 0, dtype=dtype)
+        values = np.stack([np.asarray(d.variables[name].values, dtype=dtype) if d is not None else blank
+                           for d in datasets])
+        data[name] = (keys + list(var.dims), values.reshape(shape + var.shape), var.attrs)
+    coords = {k: (k, np.asarray(a.values)) for k, a in zip(keys, axes)}
+    coords.update({c: first[c].variable for c in first.coords})
+    return xr.Dataset(data, coords=coords)
+
+
+def _stack_outer(datasets: list[xr.Dataset | None], axes: list[Axis], shape: tuple) -> xr.Dataset:
+    """Stack points whose coordinates or variables differ: xarray's outer join, NaN where a point has none."""
+    keys = [a.key for a in axes]
+    template = next(d for d in datasets if d is not None)
+    blank = _strip(template).where(False)           # a pending point: NaN everywhere
+    tiles = np.empty(shape, dtype=object)
+    for flat, idx in enumerate(np.ndindex(shape)):
+        d = _strip(datasets[flat]) if datasets[flat] is not None else blank
+        tiles[idx] = d.expand_dims({k: [a.values[j]] for k, a, j in zip(keys, axes, idx)})
+    return xr.combine_nested(tiles.tolist(), concat_dim=keys, join="outer", data_vars="all", coords="different",
+                             compat="equals", combine_attrs="drop")
+
+
+def _strip(ds: xr.Dataset) -> xr.Dataset:
+    ds = ds.copy(deep=False)
+    ds.attrs = {}
+    return ds
+
+
+def _provenance(ds: xr.Dataset, attrs: list[dict | None], keys: list[str], shape: tuple) -> dict:
+    """Attributes equal at every finished point (returned, for the root) and the others as
+    ``point_NAME`` variables over the swept dims (added to ``ds``)."""
+    have = [a for a in attrs if a is not None]
+    names = sorted({k for a in have for k in a} - set(_PER_RUN_ATTRS))
+    common = {}
+    for name in names:
+        vals = [a.get(name) if a is not None else None for a in attrs]
+        seen = [v for a, v in zip(attrs, vals) if a is not None]
+        if all(name in a for a in have) and all(_same(v, seen[0]) for v in seen):
+            common[name] = seen[0]
+            continue
+        numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in seen)
+        if numeric:
+            arr = np.array([np.nan if v is None else v for v in vals], dtype=float)
+        else:
+            arr = np.array(["" if v is None else str(v) for v in vals])
+        ds[f"point_{name}"] = (keys, arr.reshape(shape), {"long_name": f"provenance attribute {name} of the point"})
+    return common
+
+
+def _same(a, b) -> bool:
+    return type(a) is type(b) and (np.array_equal(a, b) if isinstance(a, (list, np.ndarray)) else a == b)
+
+
+def open_sweep(path: str | Path) -> xr.Dataset:
+    """Read a sweep file written by :func:`sweep` (loaded into memory; the file is closed)."""
+    path = Path(path)
+    if not path.is_file():
+        raise SweepError(f"no sweep file at {path}")
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as f:
+            ds = f.load()
+    except (OSError, ValueError) as err:
+        raise SweepError(f"{path} is not a readable sweep file (corrupt or truncated?): {err}") from None
+    if ds.attrs.get("format") != FORMAT:
+        raise SweepError(f"{path} is not a grainstress sweep file (format {ds.attrs.get('format')!r})")
+    ds.attrs = {k: v.tolist() if isinstance(v, (np.ndarray, np.generic)) else v for k, v in ds.attrs.items()}
+    if isinstance(ds.attrs.get("sweep_keys"), str):      # netCDF readers give a 1-element array as a scalar
+        ds.attrs["sweep_keys"] = [ds.attrs["sweep_keys"]]
+    return ds
+
+
+class _Store:
+    """``OUT`` and its folder of per-point results files ``OUT.parts``."""
+
+    def __init__(self, out: Path, scene: Scene, axes: list[Axis]):
+        self.out, self.scene, self.axes = out, scene, axes
+        self.parts = out.with_name(out.name + ".parts")
+
+    def part(self, i: int) -> Path:
+        return self.parts / f"point-{i:04d}.h5"
+
+    def prepare(self, resume: bool, overwrite: bool) -> xr.Dataset | None:
+        """Check OUT against this sweep; the finished Dataset when ``resume`` finds OUT complete."""
+        parent = self.out.resolve().parent
+        if not parent.is_dir():
+            raise SweepError(f"cannot write the sweep to {self.out}: {parent} does not exist")
+        exists = self.out.exists() or self.parts.exists()
+        if exists and not (resume or overwrite):
+            raise FileExistsError(f"{self.out} exists; pass --resume to continue it or --overwrite to replace it")
+        if exists and not resume:
+            self.remove_parts(force=True)
+        elif self.out.exists():
+            ds = open_sweep(self.out)
+            self._check_same(ds)
+            if int(ds.attrs.get("points_completed", -1)) == int(ds.attrs.get("points", 0)):
+                self.remove_parts()
+                return ds
+        marker = self.parts / PARTS_MARKER
+        if resume and marker.is_file() and marker.read_text() != self._identity():
+            raise SweepError(f"{self.parts} holds the points of another sweep; refusing to resume it "
+                             f"(pass --overwrite to replace it)")
+        self.parts.mkdir(exist_ok=True)
+        marker.write_text(self._identity())
+        return None
+
+    def _identity(self) -> str:
+        """The base scene's hash and the axes, as the marker file of OUT.parts holds them."""
+        return json.dumps({"base_scene_sha256": scene_hash(self.scene.to_toml()),
+                           "axes": [[a.key, list(a.values)] for a in self.axes]}) + "\n"
+
+    def _check_same(self, ds: xr.Dataset) -> None:
+        keys = [a.key for a in self.axes]
+        if ds.attrs.get("base_scene_sha256") != scene_hash(self.scene.to_toml()):
+            raise SweepError(f"{self.out} holds a sweep of another scene; refusing to resume it with "
+                             f"{self.scene.name!r} (pass --overwrite to replace it)")
+        if list(ds.attrs.get("sweep_keys", [])) != keys or any(
+                ds[a.key].values.tolist() != list(a.values) for a in self.axes):
+            raise SweepError(f"{self.out} holds a sweep over other values "
+                             f"({', '.join(f'{k}={ds[k].values.tolist()}' for k in ds.attrs.get('sweep_keys', []))}); "
+                             f"refusing to resume it (pass --overwrite to replace it)")
+
+    def write(self, ds: xr.Dataset) -> None:
+        write_dataset(ds, self.out)
+
+    def remove_parts(self, force: bool = False) -> None:
+        """Delete OUT.parts (only a folder this module made: it holds the marker file)."""
+        if not self.parts.is_dir():
+            return
+        if (self.parts / PARTS_MARKER).is_file():
+            shutil.rmtree(self.parts)
+        elif force:
+            raise SweepError(f"{self.parts} exists and was not made by grainstress sweep; remove it first")
