@@ -81,6 +81,63 @@ def run(scene: Optional[str] = typer.Argument(None, help="scene TOML file or bui
         typer.echo(f"wrote {out}" + (f" and {png}" if png else ""))
 
 
+def _tls_security(tls_ca: Optional[Path], tls_cert: Optional[Path], tls_key: Optional[Path]):
+    """A Dask Security requiring encryption when any certificate is given, else None."""
+    if not (tls_ca or tls_cert or tls_key):
+        return None
+    from distributed.security import Security
+    return Security(tls_ca_file=str(tls_ca) if tls_ca else None, tls_client_cert=str(tls_cert) if tls_cert else None,
+                    tls_client_key=str(tls_key) if tls_key else None, require_encryption=True)
+
+
+@app.command()
+def sweep(scene: str = typer.Argument(..., help="scene TOML file or built-in name"),
+          vary: List[str] = typer.Option(..., "--vary", help="KEY=START:STOP:N or KEY=[a, b, ...]; repeat for a grid, "
+                                         "e.g. --vary model.p.p_max=0.1:1.0:10"),
+          out: Optional[Path] = typer.Option(None, "-o", "--out", help="sweep file (default: NAME.sweep.h5)"),
+          resume: bool = typer.Option(False, "--resume", help="continue an interrupted sweep in OUT"),
+          overwrite: bool = typer.Option(False, "--overwrite", help="replace an existing OUT"),
+          set_: List[str] = typer.Option([], "--set", help="override a scene key for every point"),
+          quiet: bool = typer.Option(False, "-q", "--quiet", help="no progress, no summary"),
+          workers: Optional[int] = typer.Option(None, "--workers", min=1, help="Dask LocalCluster of N processes (loopback)"),
+          scheduler: Optional[str] = typer.Option(None, "--scheduler", help="join a Dask scheduler, e.g. tls://host:8786"),
+          gpus: bool = typer.Option(False, "--gpus", help="dask-cuda LocalCUDACluster, one worker per GPU"),
+          tls_ca: Optional[Path] = typer.Option(None, "--tls-ca-file", help="CA certificate for a TLS scheduler"),
+          tls_cert: Optional[Path] = typer.Option(None, "--tls-cert", help="client certificate (PEM)"),
+          tls_key: Optional[Path] = typer.Option(None, "--tls-key", help="client private key (PEM)")):
+    """Run a scene over the grid of the --vary axes and write one file with the swept keys as dimensions."""
+    from grainstress.runners.sweep import SweepError
+    from grainstress.runners.sweep import sweep as run_sweep
+    from grainstress.runners.sweep_grid import make_axes, parse_vary
+
+    try:
+        sc = load_scene(scene)
+        if set_:
+            sc = sc.replace(**_overrides(set_))
+        axes = make_axes([parse_vary(v) for v in vary])
+    except SceneError as err:
+        _fail(str(err))
+    except SweepError as err:
+        _fail(f"error: {err}")
+    out = out or Path(f"{sc.name}.sweep.h5")
+
+    def tell(i, n, where):
+        if not quiet:
+            typer.echo(f"point {i + 1}/{n}: " + ", ".join(f"{k}={v}" for k, v in where.items()), err=True)
+
+    try:
+        ds = run_sweep(sc, axes, out, resume=resume, overwrite=overwrite, progress=None if not quiet else False,
+                       on_point=tell, workers=workers, scheduler=scheduler, gpus=gpus,
+                       security=_tls_security(tls_ca, tls_cert, tls_key))
+    except (FileExistsError, ResultsFileError, SweepError, ValueError, RuntimeError, OSError) as err:
+        _fail(f"error: {err}")
+    except KeyboardInterrupt:
+        _fail(f"interrupted; finished points are in {out} (continue with --resume)", 130)
+    if not quiet:
+        typer.echo(f"wrote {out}: {ds.attrs['points']} points over " + " x ".join(
+            f"{k} ({ds.sizes[k]})" for k in ds.attrs["sweep_keys"]))
+
+
 @app.command()
 def validate(scene: str = typer.Argument(..., help="scene TOML file or built-in name")):
     """Print the resolved scene and the effects compiled into its kernels, or its errors."""
