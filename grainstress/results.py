@@ -110,9 +110,9 @@ def variables(res: Results) -> tuple[dict, dict, dict]:
         used_dims.update(dims)
     if res.samples:
         idx = sorted(res.samples)
-        data["response_samples"] = (("sample", "response_depth", "x"), np.stack([res.samples[i] for i in idx]),
+        data["response_samples"] = (plan.sample_dims, np.stack([res.samples[i] for i in idx]),
                                     {"long_name": "unaveraged response of single realisations"})
-        used_dims.update(("sample", "response_depth", "x"))
+        used_dims.update(plan.sample_dims)
     if res.fields:
         idx = sorted(res.fields)
         f = np.stack([res.fields[i] for i in idx])

@@ -66,6 +66,20 @@ class ObservedPlan:
         """Per-realisation observer buffers beyond the rows the runner counts (batch sizing)."""
         return 0
 
+    @property
+    def row_sites(self) -> int:
+        """Grains per row: the width (2D rows; a 2+1-D plan's layer has width² of them)."""
+        return self.width
+
+    @property
+    def sample_dims(self) -> tuple[str, ...]:
+        """The dims of ``response_samples`` (one unaveraged response row per response depth)."""
+        return ("sample", "response_depth", "x")
+
+    def extra_coords(self) -> dict:
+        """Coordinates of the dims only this model's outputs have (:func:`grainstress.observables.layout.coords`)."""
+        return {}
+
     def instability_hint(self) -> str:
         """What to change when a batch's results are not finite or lost to rounding (the guard)."""
         return "lower the disorder or silo.height, or run in float64 (run.precision)"

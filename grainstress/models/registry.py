@@ -20,7 +20,9 @@ Fields of a :class:`ModelEntry`:
 * ``compare``: ``comparisons(results) -> list[Comparison]``, the closed forms of the theory that
   apply to a results file of this model (or ``None``: only the model-independent ones);
 * ``curves``: ``curves(results, what) -> list[Curve]``, the theory curves that the figures of
-  :mod:`grainstress.plot` draw beside observable ``what`` (or ``None``).
+  :mod:`grainstress.plot` draw beside observable ``what`` (or ``None``);
+* ``layers``: the model's rows are W × W layers (a 2+1-D model: ``observe.response.source_y``
+  applies, and its plan's ``row_sites`` is W²); False for the 2D models.
 
 Adding a model is one new folder and one entry in :data:`MODELS`.
 """
@@ -34,6 +36,7 @@ from typing import Any, Callable
 from grainstress.backends.select import choose
 from grainstress.models.characteristics.scene import Characteristics
 from grainstress.models.q.scene import QModel
+from grainstress.models.q3d.scene import Q3Model
 from grainstress.models.tensorial.scene import DeGennes, DoubleScalar, MuModel, RandomSymmetric, ThreeLeg
 
 
@@ -55,6 +58,7 @@ class ModelEntry:
     variables: str | None = None
     compare: str | None = None
     curves: str | None = None
+    layers: bool = False
     # optional effects of the plan (``plan.features()``), the scene key that asks for each, and the
     # backends that implement each: a scene with an effect a backend lacks is refused on it
     feature_keys: dict[str, str] = field(default_factory=dict)
@@ -102,12 +106,22 @@ _CHARACTERISTICS = ModelEntry(
     variables="grainstress.models.characteristics.variables:derived_variables",
 )
 
+_Q3D = ModelEntry(
+    name="q3d", sections=(Q3Model,), layers=True,
+    checks="grainstress.models.q3d.scene:q3_checks",
+    planner="grainstress.models.q3d.plan:plan_from_scene",
+    kernels={"numpy": "grainstress.models.q3d.numpy:Q3Kernel"},
+    variables="grainstress.models.q3d.variables:derived_variables",
+)
+
 DEFAULT_KIND = "q"
 """The kind of a `[model]` table that names none (and of a scene without one)."""
 
-ENTRIES: tuple[ModelEntry, ...] = (_Q, _TENSORIAL, _CHARACTERISTICS)
+ENTRIES: tuple[ModelEntry, ...] = (_Q, _TENSORIAL, _CHARACTERISTICS, _Q3D)
 MODELS: dict[str, ModelEntry] = {kind: e for e in ENTRIES for kind in e.kinds}
 """``model.kind`` -> its :class:`ModelEntry`."""
+LAYERED: tuple[str, ...] = tuple(kind for kind, e in MODELS.items() if e.layers)
+"""The kinds of the 2+1-D models (rows are W × W layers)."""
 
 SECTIONS: tuple = tuple(s for e in ENTRIES for s in e.sections)
 """Every model's scene section, for the scene's ``[model]`` union (discriminated by ``kind``)."""

@@ -106,6 +106,33 @@ DESCRIPTIONS.update({
 })
 
 
+# -- 2+1-D models (rows are W x W layers: grainstress/models/q3d/plan.py); profile, hist_u, hist_counts and
+# corr_mean keep their 2D meaning over the W² grains of a layer (observables: backends/numpy/observe_layers.py)
+MOMENT_DIMS.update({
+    "centroid_xy": ("depth", "axis"),
+    "centroid_r2": ("depth",),
+    "response_xy": ("response_depth", "y", "x"),
+    "response_radial": ("response_depth", "radius"),
+    "corr_radial": ("corr_depth", "corr_radius"),
+})
+UNITS.update({
+    "centroid_xy": "in-layer spacing",
+    "centroid_r2": "in-layer spacing^2",
+    "response_xy": "1 (per unit point force)",
+    "response_radial": "1 (per unit point force and grain)",
+    "corr_radial": "grain weight^2",
+})
+DESCRIPTIONS.update({
+    "centroid_xy": "centroid ([x], [y])(t) of the response in one realisation, about the source",
+    "centroid_r2": "[x]^2 + [y]^2 of the response's centroid (its mean is the centroid wandering <[r]^2>)",
+    "response_xy": "point-source response G(x, y, t) over realisations (eq. Q1), [y][x]",
+    "response_radial": "mean of the response over the grains of each unit annulus r <= |(x, y)| < r + 1 per "
+                       "realisation",
+    "corr_radial": "c(r) = mean of a(D) = mean_i dw_i dw_{i+D} over the lag vectors D with r <= |D| < r + 1, "
+                   "per realisation",
+})
+
+
 def coords(plan) -> dict[str, np.ndarray]:
     """Coordinate values of every dimension used under ``plan``."""
     du = plan.hist_umax / plan.hist_bins if plan.hist_bins else 0.0
@@ -126,6 +153,7 @@ def coords(plan) -> dict[str, np.ndarray]:
         "sxz_bin": -plan.hist_umax + (np.arange(plan.hist_bins) + 0.5) * 2.0 * du,
         "sxz_bin_ext": np.concatenate([[-np.inf], -plan.hist_umax + (np.arange(plan.hist_bins) + 0.5) * 2.0 * du,
                                        [np.inf]]),
+        **plan.extra_coords(),   # the model's own dims (2+1-D: y, axis, radius, corr_radius)
     }
 
 

@@ -10,11 +10,12 @@ def auto_batch(plan, kernel, realisations: int) -> int:
     """Realisations per batch from the memory budget and the scene, in whole granules."""
     itemsize = plan.precision.itemsize
     channels = 2 if plan.response else 1
-    per_real = plan.width * itemsize * channels * (plan.legs + 6)
-    per_real += plan.width * 8 * (2 if plan.corr_depths else 1)  # float64 observer copies
-    # per-realisation observer buffers: the response rows (float64, W per response depth), the
+    sites = plan.row_sites                                   # grains per row: W, or W² for 2+1-D layers
+    per_real = sites * itemsize * channels * (plan.legs + 6)
+    per_real += sites * 8 * (2 if plan.corr_depths else 1)  # float64 observer copies
+    # per-realisation observer buffers: the response rows (float64, a row per response depth), the
     # pressure rows, and those the model adds (the tensorial sigma_xz bin counts)
-    per_real += plan.width * 8 * (len(plan.response_depths) + len(getattr(plan, "pressure_depths", ())))
+    per_real += sites * 8 * (len(plan.response_depths) + len(getattr(plan, "pressure_depths", ())))
     per_real += plan.observer_bytes_per_realisation
     budget = getattr(kernel, "batch_budget_bytes", NUMPY_BUDGET_BYTES)  # kernel None: on Dask workers
     n = max(1, budget // per_real)

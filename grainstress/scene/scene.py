@@ -127,6 +127,12 @@ def _cross_checks(s: Scene):
     if r is not None:
         if r.source is not None and r.source >= W:
             yield f"observe.response.source: must be in [0, {W - 1}] (silo.width = {W}), got {r.source}"
+        if r.source_y is not None:
+            if not registry.entry(s.model.kind).layers:
+                yield (f"observe.response.source_y: only 2+1-D models (model.kind = {', '.join(registry.LAYERED)}) "
+                       f"have a y coordinate; model.kind = {s.model.kind!r} has 2D rows")
+            elif r.source_y >= W:
+                yield f"observe.response.source_y: must be in [0, {W - 1}] (silo.width = {W}), got {r.source_y}"
         for i, d in enumerate(r.depths):
             if not 1 <= d <= H:
                 yield f"observe.response.depths[{i}]: must be in [1, {H}] (silo.height = {H}), got {d}"

@@ -124,12 +124,15 @@ class Response(Section):
     """Point-source response G(x,t) (eq. ``Q1``) in a second, weightless channel.
 
     It shares the disorder of the loaded run.  ``source`` is the top column
-    where a unit force is applied (default: the middle column).  ``depths``
-    are where the averaged G and the ``samples`` single realisations are kept;
-    the centroid [x](t) and <[x]²>(t) are recorded at every depth.
+    where a unit force is applied (default: the middle column); 2+1-D models
+    (rows are W × W layers) also take ``source_y``, the source's line (default:
+    the middle one), which 2D models refuse.  ``depths`` are where the averaged
+    G and the ``samples`` single realisations are kept; the centroid [x](t) and
+    <[x]²>(t) are recorded at every depth.
     """
 
     source: Optional[int] = Field(default=None, ge=0)
+    source_y: Optional[int] = Field(default=None, ge=0)
     depths: tuple[int, ...] = ()
     samples: int = Field(default=3, ge=0, le=1024)
 
