@@ -30,12 +30,12 @@ from pathlib import Path
 
 import numpy as np
 
-from grainstress import Scene, run
+from grainstress import run
 from grainstress.observables.layout import response_x
 from grainstress.theory import B_tensorial_2d, R_x, renormalised, sigma_c
 from grainstress.theory.tensorial import gamma_critical, lambda_critical, R_critical_x
 from grainstress.theory import lattice_disorder as lt
-from grainstress.report.figure import Figure, axes, save
+from grainstress.report.figure import Figure, axes, save, scene
 
 C0SQ = 0.6
 C0 = float(np.sqrt(C0SQ))
@@ -43,29 +43,22 @@ CORR_ROWS = 4
 BATCHES = 16
 
 
-def _response_batches(sigma: float, depths: list[int], width: int, realisations: int, seed: int,
-                      corr_rows: int = CORR_ROWS) -> dict:
-    """Averaged response of the random symmetric model (c0² = 0.6, tan ψ = 1, uniform v), in batches.
+def _response_batches(base) -> dict:
+    """Averaged response of a random symmetric scene (``Gwdfig``, ``Gsdfig-*``: c0² = 0.6, tan ψ = 1,
+    uniform v), in batches: ``BATCHES`` runs of ``realisations // BATCHES`` realisations with seeds
+    seed, seed + 1, ...
 
-    ``BATCHES`` runs of ``realisations // BATCHES`` realisations with seeds seed, seed + 1, ...
-    Returns x (columns from the source, sorted, shape (width,)), and per depth: ``mean`` and
+    Returns x (columns from the source, sorted, shape (width,)), and per response depth: ``mean`` and
     ``sem`` (over all realisations, per site, shape (width,)) and ``batch`` (each batch's average,
     shape (BATCHES, width)); ``wall`` seconds.
     """
     t0 = time.perf_counter()
-    per = max(realisations // BATCHES, 2)
+    per = max(base.ensemble.realisations // BATCHES, 2)
+    depths = list(base.observe.response.depths)
     batch = {d: [] for d in depths}
     var = {d: 0.0 for d in depths}
     for b in range(BATCHES):
-        s = Scene.from_dict({
-            "name": "random_symmetric", "silo": {"width": width, "height": max(depths)},
-            "model": {"kind": "random_symmetric", "c0": C0, "sigma": float(sigma), "distribution": "uniform",
-                      "tan_psi": 1.0, "corr_rows": corr_rows},
-            "load": {"grain_weight": 0.0},
-            "ensemble": {"realisations": per, "seed": seed + b},
-            "observe": {"profile": False, "response": {"depths": list(depths), "source": width // 2, "samples": 0}},
-            "run": {"backend": "auto"}})
-        res = run(s)
+        res = run(base.replace(**{"ensemble.realisations": per, "ensemble.seed": base.ensemble.seed + b}))
         ds = res.dataset
         for d in depths:
             x = response_x(res.plan, d)
@@ -104,7 +97,6 @@ def Gwdfig(size: str, out: Path) -> Figure:
     ``sim_xi_minus``/``sim_R_scaled`` (sim right peak in its own units) and ``xi_dip_lo``,
     ``xi_dip_hi`` (where the paper's curve is negative).
     """
-    full = size == "full"
     # -- the paper's figure (footnote parameters)
     sig = 0.32 * sigma_c(C0SQ)
     cR, alpha, gamma = renormalised(C0SQ, sig)
@@ -115,14 +107,17 @@ def Gwdfig(size: str, out: Path) -> Figure:
     Rth = R_x(xth, tt, cR, alpha, gamma) * scale
     xi_th = (xth - cR * tt) / np.sqrt(4 * abs(ghat) * tt)
     # -- the lattice at the same sigma/sigma_c
-    H = 161 if full else 81
+    sc = scene("Gwdfig", size, {"silo.width": 2 * 160 + 32, "silo.height": 161, "observe.response.depths": [161],
+                                "observe.response.source": 160 + 16, "ensemble.realisations": 32000})
+    H = sc.silo.height
     t = H - 1
-    W = 2 * t + 32
+    W = sc.silo.width                                     # 2t + 32: the cone and 16 columns beside it
     s_lat = lt.lattice_sigma(0.32, C0SQ, CORR_ROWS)
+    assert (sc.model.sigma, sc.model.c0, sc.model.corr_rows) == (s_lat, C0, CORR_ROWS)
     s_map, ell_map = lt.paper_disorder(s_lat, CORR_ROWS)
     cRm, alm, gam = renormalised(C0SQ, s_map, ell_map)          # same c_R and α; γ scales with ℓ_t
     g0 = lt.bare_gamma(C0SQ)
-    sim = _response_batches(s_lat, [H], W, 32000 if full else 4000, seed=21)
+    sim = _response_batches(sc)
     x = sim["x"]
     avg, sem = sim[H]["mean"], sim[H]["sem"]
     xp, R0, R2 = lt.random_symmetric_response(C0SQ, s_lat, CORR_ROWS, t, W)
@@ -144,7 +139,7 @@ def Gwdfig(size: str, out: Path) -> Figure:
     neg = xi_th[(xi_th > 0) & (Rth < 0)]
     cone = on & (np.abs(x) <= t) & (sem > 0)
     min_pull = float((avg[cone] / sem[cone]).min())
-    plt, fig, ax = axes(3)
+    fig, ax = axes(3)
     a = ax[0, 0]
     a.errorbar(x[on], avg[on], yerr=sem[on], fmt="o", ms=2, lw=0.6, label=f"simulation, {sim['realisations']} real.")
     a.plot(x[on], R0[on], "-", color="0.6", lw=1.6, label="lattice, no disorder")
@@ -155,7 +150,7 @@ def Gwdfig(size: str, out: Path) -> Figure:
     a.set_xlim(-1.3 * C0 * t, 1.3 * C0 * t)
     a.set_xlabel("x (columns)")
     a.set_ylabel(f"R(x, t={t}) per site")
-    a.legend(fontsize=6)
+    a.legend(fontsize=8)
     b = ax[0, 1]
     right = (xi_th > -4) & (xi_th < 4)
     b.plot(xi_th[right], Rth[right], "r-", lw=1, label="eq. Gvw, paper (ℓ_t = 1, t = 200)")
@@ -169,7 +164,7 @@ def Gwdfig(size: str, out: Path) -> Figure:
     b.axhline(0, color="0.6", lw=0.5)
     b.set_xlabel(r"$\xi_-$ (each curve: its own $c_R t$ and width)")
     b.set_ylabel("rescaled right-hand peak")
-    b.legend(fontsize=6)
+    b.legend(fontsize=8)
     c = ax[0, 2]
     c.errorbar(x[on], (avg - R0)[on], yerr=sem[on], fmt="o", ms=2, lw=0.6, label="simulation - no disorder")
     c.plot(x[on], R2[on], "k-", lw=0.8, label="2nd order - no disorder")
@@ -178,8 +173,8 @@ def Gwdfig(size: str, out: Path) -> Figure:
     c.set_xlim(0, 1.3 * C0 * t)
     c.set_xlabel("x (columns)")
     c.set_ylabel("change of R due to disorder")
-    c.legend(fontsize=6)
-    path = save(plt, fig, out / "Gwdfig.png")
+    c.legend(fontsize=8)
+    path = save(fig, out / "Gwdfig.png")
     ratio = (c_b - cRm) / (c_b - c_p)                      # against the second-order values
     wratio = (V_g - V_b) / (V_p - V_b)
     caption = (
@@ -226,9 +221,8 @@ def Gsdfig(size: str, out: Path) -> Figure:
     ``Pvs``'s half-centroid speed at the same t, mapped ℓ_t), ``pvs_x_exp``; ``sim_x``,
     ``sim_R_{t}`` (crit averaged response, site weights), ``c0``.
     """
-    full = size == "full"
     lam, gam1 = lambda_critical(C0SQ), gamma_critical(C0SQ)
-    plt, fig, ax = axes(3)
+    fig, ax = axes(3)
     data = {}
     for t in (100.0, 400.0, 1600.0):
         xi = np.linspace(-4, 4, 801)
@@ -238,21 +232,25 @@ def Gsdfig(size: str, out: Path) -> Figure:
         data[f"xi_{t:g}"], data[f"R_{t:g}"] = xi, R
     ax[0, 0].set_xlabel(r"$\xi = x/(\lambda t^{2/3})$")
     ax[0, 0].set_ylabel(r"$\lambda t^{2/3} R$")
-    ax[0, 0].set_title("eq. Pvs (paper, ℓ_t = 1)", fontsize=8)
-    ax[0, 0].legend(fontsize=7)
-    ts = [100, 200, 400] if full else [20, 40, 80]
-    depths = [t + 1 for t in ts]
-    W = 2 * ts[-1] + 32
+    ax[0, 0].set_title("eq. Pvs (paper, ℓ_t = 1)", fontsize=9)
+    ax[0, 0].legend(fontsize=8)
+    big = {"silo.width": 2 * 400 + 32, "silo.height": 401, "observe.response.depths": [101, 201, 401],
+           "observe.response.source": 400 + 16, "ensemble.realisations": 4000}
+    scenes = {"crit": scene("Gsdfig-critical", size, big), "bound": scene("Gsdfig-bound", size, big)}
+    depths = list(scenes["crit"].observe.response.depths)
+    ts = [d - 1 for d in depths]
+    W = scenes["crit"].silo.width                          # 2 t_max + 32
     s_crit = lt.lattice_sigma(1.0, C0SQ, CORR_ROWS)
     s_bound = 0.38                                 # just inside c0²(1 + √3 σ) <= 1, i.e. σ <= 0.3849
     _, ell_map = lt.paper_disorder(s_crit, CORR_ROWS)
     gamm = gamma_critical(C0SQ, ell_map)
-    R = 4000 if full else 2000
+    R = scenes["crit"].ensemble.realisations
+    assert (scenes["crit"].model.sigma, scenes["bound"].model.sigma) == (s_crit, s_bound)
     b = ax[0, 1]
     wall = 0.0
     tt = np.array(ts, float)
     for name, sig in (("crit", s_crit), ("bound", s_bound)):
-        sim = _response_batches(sig, depths, W, R, seed=31 if name == "crit" else 41)
+        sim = _response_batches(scenes[name])
         wall += sim["wall"]
         x = sim["x"]
         cs, Vs, ce, Ve, cp, Vp = [], [], [], [], [], []
@@ -290,8 +288,8 @@ def Gsdfig(size: str, out: Path) -> Figure:
     b.set_xlim(-12, 12)
     b.set_xlabel(r"$\xi = x/(\lambda t^{2/3})$")
     b.set_ylabel(r"$\lambda t^{2/3} R$")
-    b.set_title(f"lattice at σ/σ_c = 1 (σ = {s_crit:.3f}, {CORR_ROWS}-row blocks); dashed: eq. Pvs", fontsize=7)
-    b.legend(fontsize=6)
+    b.set_title(f"lattice at σ/σ_c = 1 (σ = {s_crit:.3f}, {CORR_ROWS}-row blocks); dashed: eq. Pvs", fontsize=9)
+    b.legend(fontsize=8)
     # eq. Pvs measured with the same estimator, on the same sites
     x = data["sim_x"]
     pvs = []
@@ -317,8 +315,8 @@ def Gsdfig(size: str, out: Path) -> Figure:
     c.set_ylim(0, 1.25)
     c.set_xlabel("t (rows)")
     c.set_ylabel("relative to the disorder-free lattice")
-    c.legend(fontsize=5.5, loc="lower left")
-    path = save(plt, fig, out / "Gsdfig.png")
+    c.legend(fontsize=8, loc="center", frameon=False)          # the empty band between the points and X_+
+    path = save(fig, out / "Gsdfig.png")
     data["sim_t"], data["c0"], data["wall"] = tt, np.array(C0), np.array(wall)
     cc, ce = data["crit_c"] / C0, data["crit_c_sem"] / C0
     cb = data["bound_c"] / C0
@@ -363,25 +361,18 @@ def Cvectfig(size: str, out: Path) -> Figure:
     c = √(1 - p̄) tan ψ and the lattice γ0 = p̄/4), ``sim_peak_{d}``, ``exact_peak_{d}`` (second peak of C,
     :func:`_second_peak`), ``two_ct_{d}``; ``c_lattice``, ``gamma_lattice``.
     """
-    full = size == "full"
     sig = 0.32 * sigma_c(C0SQ)
     cR, _, gamma = renormalised(C0SQ, sig)
     t_th = 100.0
     xth = np.linspace(0, 3 * cR * t_th, 600)
     Bth = B_tensorial_2d(xth, t_th, cR, gamma)
-    p_max, tan_psi = 0.2, 1.0
-    depths = [41, 81, 161] if full else [21, 41, 81]
-    W = 1024 if full else 512
-    lag_max = int(2.6 * np.sqrt(1 - p_max / 2) * (depths[-1] - 1))
-    R = 8000 if full else 1000
+    # the lags reach 2.6 c t at the deepest depth, c = (1 - p_max/2)^1/2 tan ψ: int(2.6 · 0.9487 · 160) = 394
+    s = scene("Cvectfig", size, {"silo.width": 1024, "silo.height": 161, "observe.depths": [41, 81, 161],
+                                 "observe.correlation.max_lag": 394, "ensemble.realisations": 8000})
+    p_max, tan_psi = s.model.p.p_max, s.model.tan_psi
+    depths, W, R = list(s.observe.depths), s.silo.width, s.ensemble.realisations
+    assert s.observe.correlation.max_lag == int(2.6 * np.sqrt(1 - p_max / 2) * (depths[-1] - 1))
     t0 = time.perf_counter()
-    s = Scene.from_dict({
-        "name": "Cvectfig", "silo": {"width": W, "height": depths[-1]},
-        "model": {"kind": "three_leg", "tan_psi": tan_psi, "p": {"kind": "uniform", "p_max": p_max}},
-        "load": {"grain_weight": 0.0, "overload": {"kind": "random", "A0": 1.0}},
-        "ensemble": {"realisations": R, "seed": 3},
-        "observe": {"depths": depths, "correlation": {"max_lag": lag_max}, "profile": False},
-        "run": {"backend": "auto"}})
     ds = run(s).dataset
     wall = time.perf_counter() - t0
     c_lat = float(np.sqrt(1 - p_max / 2) * tan_psi)
@@ -392,13 +383,13 @@ def Cvectfig(size: str, out: Path) -> Figure:
     data = {"x": xth, "B": Bth, "two_cR_t": np.array(2 * cR * t_th), "sim_lag": lag,
             "sim_depths": np.array(depths), "c_lattice": np.array(c_lat), "gamma_lattice": np.array(g_lat),
             "wall": np.array(wall)}
-    plt, fig, ax = axes(2)
+    fig, ax = axes(2)
     a = ax[0, 0]
     a.plot(xth, Bth, "k-", lw=1)
     a.axvline(2 * cR * t_th, color="0.6", lw=0.5, ls="--")
     a.set_xlabel("x")
     a.set_ylabel("B(x,t)")
-    a.set_title(f"eq. Cohv, paper (c_R = {cR:.3f}, γ = {gamma:.3f}, t = {t_th:g})", fontsize=8)
+    a.set_title(f"eq. Cohv, paper (c_R = {cR:.3f}, γ = {gamma:.3f}, t = {t_th:g})", fontsize=9)
     b = ax[0, 1]
     peaks = []
     for d in depths:
@@ -419,9 +410,9 @@ def Cvectfig(size: str, out: Path) -> Figure:
                      f"exact_peak_{d}": np.array(peak_exact), f"two_ct_{d}": np.array(2 * c_lat * t)})
     b.set_xlabel("x (columns)")
     b.set_ylabel("B(x,t) = C(0,t) - C(x,t)")
-    b.set_title("three-leg, p ∈ [0, 0.2]: solid exact lattice, dashed eq. Cohv", fontsize=7)
-    b.legend(fontsize=6)
-    path = save(plt, fig, out / "Cvectfig.png")
+    b.set_title("three-leg, p ∈ [0, 0.2]: solid exact lattice, dashed eq. Cohv", fontsize=9)
+    b.legend(fontsize=8)
+    path = save(fig, out / "Cvectfig.png")
     d_last = depths[-1]
     caption = (
         "Tensorial correlation B(x,t) = C(0,t) - C(x,t) under a random overload. Left: eq. Cohv at the paper's "

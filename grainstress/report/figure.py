@@ -17,17 +17,28 @@ class Figure:
 
 
 def axes(ncols=1, nrows=1, **kw):
-    import matplotlib
+    """A bare matplotlib Figure and its (nrows, ncols) axes, panels of 5.4 x 4 inches.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    The Figure is not pyplot's: no backend is selected or changed (a notebook that builds the report
+    keeps its own), and :func:`save` writes the PNG through the Agg canvas every Figure has.
+    """
+    from matplotlib.figure import Figure as MplFigure
 
-    fig, ax = plt.subplots(nrows, ncols, figsize=(5.2 * ncols, 3.9 * nrows), dpi=110, squeeze=False, **kw)
-    return plt, fig, ax
+    fig = MplFigure(figsize=(5.4 * ncols, 4.0 * nrows), dpi=120, layout="constrained")
+    return fig, fig.subplots(nrows, ncols, squeeze=False, **kw)
 
 
-def save(plt, fig, path: Path) -> Path:
-    fig.tight_layout()
+def save(fig, path: Path) -> Path:
     fig.savefig(path)
-    plt.close(fig)
     return path
+
+
+def scene(name: str, size: str, full: dict | None = None, **overrides):
+    """The built-in scene ``name`` (``grainstress/scene/builtin/NAME.toml``, the CI size of the figure),
+    with the dotted-key ``full`` overrides when ``size == "full"`` and then ``overrides``, e.g.
+    ``scene("green", size, {"ensemble.realisations": 5000})``."""
+    from grainstress.scene import builtin_scene
+
+    changes = {**(full if full and size == "full" else {}), **overrides}
+    s = builtin_scene(name)
+    return s.replace(**changes) if changes else s

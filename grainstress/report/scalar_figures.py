@@ -10,27 +10,20 @@ from pathlib import Path
 
 import numpy as np
 
-from grainstress import Scene, run
+from grainstress import run
 from grainstress.observables.layout import response_x
 from grainstress.theory import B_constant_overload, B_random_overload, lattice_G0
-from grainstress.report.figure import Figure, axes, save
+from grainstress.report.figure import Figure, axes, save, scene
 
 SIGMA2_UNIFORM = 1.0 / 3.0
 A_HALF = 0.5        # the paper's lattice spacing a, in columns (N = 2)
 D0_N2 = 1.0 / 8.0
 
 
-def _scene(d):
-    return Scene.from_dict({**d, "run": {"backend": "auto"}})
-
-
 def repscalar(size: str, out: Path) -> Figure:
     """Averaged and unaveraged response of the Chicago model (paper: 5000 samples)."""
-    R = 5000 if size == "full" else 1000
-    H, W = 128, 128
-    s = _scene({"name": "repscalar", "silo": {"width": W, "height": H},
-                "ensemble": {"realisations": R, "seed": 3},
-                "observe": {"profile": False, "response": {"depths": [H], "samples": 1}}})
+    s = scene("repscalar", size, {"ensemble.realisations": 5000})
+    R, H = s.ensemble.realisations, s.silo.height
     res = run(s)
     ds = res.dataset
     x = response_x(res.plan, H)
@@ -39,7 +32,7 @@ def repscalar(size: str, out: Path) -> Figure:
     avg = ds.response_mean.sel(response_depth=H).values[order]
     one = ds.response_samples.isel(sample=0).sel(response_depth=H).values[order]
     g0 = lattice_G0(2, H - 1, x)
-    plt, fig, ax = axes()
+    fig, ax = axes()
     a = ax[0, 0]
     a.plot(x, one, "-", lw=0.7, color="0.5", label="one realisation")
     a.plot(x, avg, "o", ms=2.5, label=f"average of {R}")
@@ -47,27 +40,21 @@ def repscalar(size: str, out: Path) -> Figure:
     a.set_xlabel("x (columns)")
     a.set_ylabel(f"G(x, t={H})")
     a.set_xlim(-40, 40)
-    a.legend(fontsize=7)
-    path = save(plt, fig, out / "repscalar.png")
+    a.legend(fontsize=8)
+    path = save(fig, out / "repscalar.png")
     return Figure("repscalar", path, f"Averaged (points) and unaveraged (grey) response of the q-model at depth "
                   f"{H}, with the exact lattice kernel G0 (eq. Q2). The single realisation is positive "
                   "everywhere and far from self-averaging.",
                   {"x": x, "average": avg, "single": one, "G0": g0})
 
 
-def _correlation_run(name, overload, size):
-    R = 4096 if size == "full" else 512
-    W, H = 256, 128
-    s = _scene({"name": name, "silo": {"width": W, "height": H},
-                "load": {"grain_weight": 0.0, "overload": overload},
-                "ensemble": {"realisations": R, "seed": 4},
-                "observe": {"depths": [32, 128], "profile": False, "correlation": {"max_lag": 64}}})
-    return run(s).dataset
+def _correlation_run(name, size):
+    return run(scene(name, size, {"ensemble.realisations": 4096})).dataset
 
 
 def CFCfig(size: str, out: Path) -> Figure:
     """B(x,t) = C(0,t) - C(x,t) under a random overload, rescaled by A0²/sqrt(8π D_R t)."""
-    ds = _correlation_run("CFCfig", {"kind": "random", "A0": 1.0, "mean": 0.0}, size)
+    ds = _correlation_run("CFCfig", size)
     return _b_figure(ds, out, "CFCfig",
                      lambda x, t, DR=None: B_random_overload(x, t, D0_N2, np.sqrt(SIGMA2_UNIFORM), a=A_HALF,
                                                              A0=1.0, DR=DR),
@@ -76,7 +63,7 @@ def CFCfig(size: str, out: Path) -> Figure:
 
 def CSCfig(size: str, out: Path) -> Figure:
     """B(x,t) under a constant overload B0, rescaled by its large-x plateau."""
-    ds = _correlation_run("CSCfig", {"kind": "uniform", "B0": 1.0}, size)
+    ds = _correlation_run("CSCfig", size)
     # a physical uniform load W0 = 1 is the paper's B0^2 = 2π W0^2 (theory NOTES)
     return _b_figure(ds, out, "CSCfig",
                      lambda x, t, DR=None: B_constant_overload(x, t, D0_N2, np.sqrt(SIGMA2_UNIFORM), a=A_HALF,
@@ -85,7 +72,7 @@ def CSCfig(size: str, out: Path) -> Figure:
 
 
 def _b_figure(ds, out: Path, name, theory, what) -> Figure:
-    plt, fig, ax = axes()
+    fig, ax = axes()
     a = ax[0, 0]
     data = {}
     for t in ds.corr_depth.values:
@@ -102,8 +89,8 @@ def _b_figure(ds, out: Path, name, theory, what) -> Figure:
         data[f"lag_{t}"], data[f"B_{t}"], data[f"ito_{t}"], data[f"strat_{t}"] = lag, B, ito, strat
     a.set_xlabel("x (columns)")
     a.set_ylabel("B(x,t) / B(x_max,t)")
-    a.legend(fontsize=6)
-    path = save(plt, fig, out / f"{name}.png")
+    a.legend(fontsize=8)
+    path = save(fig, out / f"{name}.png")
     return Figure(name, path, f"B(x,t) = C(0,t) - C(x,t) for a {what}, simulation (points) and theory "
                   "(lines), each normalised by its value at the largest lag. Dashed: the paper's continuum "
                   "(Stratonovich) result; solid: the same formula with D_R -> D0, the Itô reading that fits the "

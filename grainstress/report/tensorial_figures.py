@@ -14,20 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
-from grainstress import Scene, run
+from grainstress import run
 from grainstress.observables.layout import response_x
-from grainstress.report.figure import Figure, axes, save
+from grainstress.report.figure import Figure, axes, save, scene
 
 
 def green(size: str, out: Path) -> Figure:
-    R = 5000 if size == "full" else 1500
-    W, H, src = 128, 41, 64
-    s = Scene.from_dict({"name": "green", "silo": {"width": W, "height": H},
-                         "model": {"kind": "random_symmetric", "c0": 0.6, "sigma": 0.3, "distribution": "uniform",
-                                   "tan_psi": 1.0, "corr_rows": 16},
-                         "ensemble": {"realisations": R, "seed": 7},
-                         "observe": {"profile": False, "response": {"depths": [H], "source": src, "samples": 1}},
-                         "run": {"backend": "auto"}})
+    s = scene("green", size, {"ensemble.realisations": 5000})
+    R, H = s.ensemble.realisations, s.silo.height
     res = run(s)
     ds = res.dataset
     x = response_x(res.plan, H)
@@ -40,7 +34,7 @@ def green(size: str, out: Path) -> Figure:
     sem = ds.response_sem.sel(response_depth=H).values[order]
     one = ds.response_samples.isel(sample=0).sel(response_depth=H).values[order]
     c0t = 0.6 * (H - 1)
-    plt, fig, ax = axes()
+    fig, ax = axes()
     a = ax[0, 0]
     a.plot(x, one, "-", lw=0.6, color="0.55", label="one realisation")
     a.errorbar(x, avg, yerr=sem, fmt="o-", ms=2, lw=0.8, label=f"average of {R}")
@@ -50,8 +44,8 @@ def green(size: str, out: Path) -> Figure:
     a.set_xlabel("x (columns)")
     a.set_ylabel(f"R(x, t={H - 1})")
     a.set_xlim(-1.5 * c0t, 1.5 * c0t)
-    a.legend(fontsize=7, title="dashed: bare cone ±c0 t", title_fontsize=7)
-    path = save(plt, fig, out / "green.png")
+    a.legend(fontsize=8, title="dashed: bare cone ±c0 t", title_fontsize=8)
+    path = save(fig, out / "green.png")
     return Figure("green", path, f"Response of the random symmetric model (c0 = 0.6, σ = 0.3 constant over "
                   f"blocks of 16 rows, i.e. ℓ_t = 11.25 in the paper's units), "
                   f"averaged over {R} realisations (points) and for one realisation (grey). Both take negative "
@@ -62,30 +56,61 @@ def green(size: str, out: Path) -> Figure:
 
 
 def histo3leg(size: str, out: Path) -> Figure:
-    W = 1000 if size == "full" else 256
-    R = 256 if size == "full" else 32
-    plt, fig, ax = axes()
+    """P(σzz/<σzz>) of the three-leg model with the negative forces removed, at p_M = 1 and 0.5.
+
+    Error bars: the between-realisation standard error (``hist_density_sem``, granules of 32
+    realisations) rescaled like P to the sites with w >= 0.  Lines: the paper's tail form
+    exp(-(u/s)^β) (section 5.2: β ≈ 1 at p_M = 1, β > 1 below), fitted by maximum likelihood to the
+    counts above u = 1.5 (:func:`grainstress.observables.tail.fit_tail_counts`).  The fit's Fisher
+    error assumes independent sites, which a silo's are not, so β is given without one.
+    """
+    full = {"silo.width": 1000, "ensemble.realisations": 256}
+    fig, ax = axes()
     a = ax[0, 0]
     data = {}
-    for p_max, H, style in ((1.0, 256, "-"), (1.0, 1024 if size == "full" else 512, "--"), (0.5, 256, ":")):
-        s = Scene.from_dict({"name": "histo3leg", "silo": {"width": W, "height": H},
-                             "model": {"kind": "three_leg", "tan_psi": 1.0, "p": {"kind": "uniform", "p_max": p_max}},
-                             "ensemble": {"realisations": R, "seed": 1},
-                             "observe": {"depths": [H], "histogram": {"bins": 60, "u_max": 6.0}, "profile": False},
-                             "run": {"backend": "auto"}})
-        ds = run(s).dataset.sel(hist_depth=H)
-        n = ds.hist_counts.values.astype(float)
-        u = ds.w_bin.values
-        p = n / (n.sum() * (u[1] - u[0]))          # negatives removed: normalised over w >= 0
-        keep = n > 0
+    deep = 1024 if size == "full" else 512
+    # at least 4 granules of 32 realisations at CI size: the error bars come from their spread
+    ci = {} if size == "full" else {"ensemble.realisations": 128}
+    for name, H in (("three-leg-pM1", 256), ("three-leg-pM1", deep), ("three-leg-pM05", 256)):
+        s = scene(name, size, full, **{"silo.height": H, "observe.depths": [H], **ci})
+        W, p_max, R = s.silo.width, s.model.p.p_max, s.ensemble.realisations
         key = f"pM{p_max:g}_H{H}"
-        a.semilogy(u[keep], p[keep], style, lw=1.2 if p_max == 1 else 0.8, label=f"p_M = {p_max:g}, height {H}")
-        data[f"u_{key}"], data[f"P_{key}"] = u, p
-        data[f"negative_{key}"] = np.array(float(ds.hist_negative_fraction))
-    a.set_xlabel(r"$w/\langle w\rangle$")
-    a.set_ylabel("P (negative forces removed)")
-    a.legend(fontsize=7)
-    path = save(plt, fig, out / "histo3leg.png")
-    return Figure("histo3leg", path, f"Three-leg model, periodic silos of width {W}: histograms of the vertical "
-                  "force with negative values removed. p_M = 1 (maximal disorder): exponential-like tail, broad; "
-                  "p_M = 0.5: narrower, faster than exponential (stretched exponential with β > 1).", data)
+        data.update(_histo3leg_curve(a, run(s).dataset.sel(hist_depth=H), key, f"p_M = {p_max:g}, depth {H}"))
+    a.set_yscale("log")
+    a.set_ylim(1e-5 if size == "full" else 1e-4, 3.0)
+    a.set_xlim(0.0, 6.0)
+    a.set_xlabel(r"$u = \sigma_{zz}/\langle\sigma_{zz}\rangle$")
+    a.set_ylabel("P(u), negative forces removed")
+    a.legend(fontsize=8, frameon=False, title=f"width {W}, {R} realisations; lines: fits of " + r"$e^{-(u/s)^\beta}$",
+             title_fontsize=8)
+    path = save(fig, out / "histo3leg.png")
+    b = [float(data[f"beta_pM{pm}_H{h}"]) for pm, h in (("1", 256), ("1", deep), ("0.5", 256))]
+    return Figure("histo3leg", path, f"Three-leg model, periodic silos of width {W}, {R} realisations: histograms "
+                  "of the vertical force with negative values removed, error bars from the spread between "
+                  "realisations. Lines: the tail form exp(-(u/s)^β) of section 5.2, fitted above u = 1.5 (β without "
+                  f"an error bar: the sites of a silo are correlated). p_M = 1 (maximal disorder): a broad tail, "
+                  f"β = {b[0]:.2f} at depth 256 and {b[1]:.2f} at depth {deep}; p_M = 0.5: narrower and faster "
+                  f"than exponential, β = {b[2]:.2f}. The paper (1000 × 1000 silos) finds β ≈ 1 at p_M = 1 and "
+                  "β > 1 below.", data)
+
+
+def _histo3leg_curve(a, ds, key: str, label: str) -> dict:
+    """Points, error bars and the tail fit of one histogram (``ds`` at its depth); the figure's data."""
+    from grainstress.observables.tail import fit_tail_counts, tail_log_sf
+
+    n = ds.hist_counts.values.astype(float)
+    u = ds.w_bin.values
+    du = float(u[1] - u[0])
+    total = n.sum() + float(ds.hist_under) + float(ds.hist_over)
+    p = n / (n.sum() * du)                          # negatives removed: normalised over 0 <= w < u_max
+    err = ds.hist_density_sem.values * total / n.sum()
+    keep = n > 0
+    bars = a.errorbar(u[keep], p[keep], yerr=err[keep], fmt="o", ms=2.5, lw=0.7)
+    edges = np.concatenate([u - du / 2, [u[-1] + du / 2]])
+    fit = fit_tail_counts(n, edges, 1.5, over=int(ds.hist_over))
+    tail = np.linspace(fit.u_min, edges[-1], 200)
+    n_tail = n[edges[:-1] >= fit.u_min - 1e-12].sum() + float(ds.hist_over)
+    pfit = n_tail / n.sum() * np.exp(-(tail / fit.scale) ** fit.beta - tail_log_sf(fit.u_min, fit.beta, fit.scale))
+    a.plot(tail, pfit, "-", color=bars[0].get_color(), lw=1.1, label=f"{label}: β = {fit.beta:.2f}")
+    return {f"u_{key}": u, f"P_{key}": p, f"P_sem_{key}": err, f"negative_{key}": np.array(float(ds.hist_negative_fraction)),
+            f"beta_{key}": np.array(fit.beta), f"fit_u_{key}": tail, f"fit_P_{key}": pfit}

@@ -1,4 +1,6 @@
-"""Built-in example scenes, shipped as TOML files in ``grainstress/scene/builtin``."""
+"""Built-in scenes, shipped as TOML files in ``grainstress/scene/builtin``: the paper's cases, one per
+report figure and per main case (``grainstress scenes`` lists them with their one-line descriptions;
+the report runs these same files, at its CI size, with overrides for ``--full``)."""
 from __future__ import annotations
 
 from importlib import resources
@@ -24,11 +26,18 @@ def builtin_scenes() -> dict[str, str]:
     return out
 
 
-def builtin_scene(name: str = DEFAULT) -> Scene:
+def builtin_scene_text(name: str = DEFAULT) -> str:
+    """The TOML text of the built-in scene ``name``, as shipped (comments included): what
+    ``grainstress show NAME`` prints, to copy and edit."""
     entry = _folder() / f"{name}.toml"
     if not entry.is_file():
         raise SceneError([f"(scene): no built-in scene {name!r}; built-in: {', '.join(builtin_scenes())}"])
-    return Scene.from_toml_text(entry.read_text())
+    return entry.read_text()
+
+
+def builtin_scene(name: str = DEFAULT) -> Scene:
+    """The built-in scene ``name`` (``grainstress/scene/builtin/NAME.toml``), validated."""
+    return Scene.from_toml_text(builtin_scene_text(name))
 
 
 def load_scene(spec: str | Path | None) -> Scene:
