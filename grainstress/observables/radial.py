@@ -40,11 +40,14 @@ def centred_axial(width: int, shift: float, source: int, periodic: bool) -> np.n
     return np.asarray(_L.centred_x(np.arange(width), shift, source, width, periodic), dtype=np.float64)
 
 
-def layer_xy(lattice: str, width: int, t: int, source: tuple[int, int], periodic: bool):
+def layer_xy(lattice: str, width: int, t: int, source: tuple[int, int], periodic: bool,
+             shift: float | None = None):
     """``(X, Y)``: the horizontal position of every grain of row t relative to the source, each of
-    shape (width (y), width (x)), in in-layer spacings (float64)."""
+    shape (width (y), width (x)), in in-layer spacings (float64).  ``shift``: the row's axial shift
+    s_t, by default the lattice's own stacking (:func:`grainstress.formulae.lattice3d.layer_shift`);
+    0 for layers stacked simply, each grain right above one below (the 2+1-D tensorial model)."""
     code = lattice3d.LATTICE_CODES[lattice]
-    s = float(_L.layer_shift(code, t))
+    s = float(_L.layer_shift(code, t)) if shift is None else float(shift)
     a = centred_axial(width, s, source[0], periodic)[None, :]
     b = centred_axial(width, s, source[1], periodic)[:, None]
     X = np.broadcast_to(_L.physical_x(a, b, code), (width, width)).astype(np.float64)
@@ -58,9 +61,11 @@ def radial_bin(r: np.ndarray, n_bins: int) -> np.ndarray:
     return np.where(k < n_bins, k, -1)
 
 
-def response_bins(lattice: str, width: int, t: int, source: tuple[int, int], periodic: bool) -> np.ndarray:
-    """(width, width) int64: the radial bin of every grain of row t around the source (width // 2 bins)."""
-    X, Y = layer_xy(lattice, width, t, source, periodic)
+def response_bins(lattice: str, width: int, t: int, source: tuple[int, int], periodic: bool,
+                  shift: float | None = None) -> np.ndarray:
+    """(width, width) int64: the radial bin of every grain of row t around the source (width // 2 bins);
+    ``shift`` as in :func:`layer_xy`."""
+    X, Y = layer_xy(lattice, width, t, source, periodic, shift)
     return radial_bin(np.hypot(X, Y), width // 2)
 
 

@@ -51,15 +51,19 @@ class LayerObservers:
         if p.corr_depths:
             self.lags = radial.lag_vectors(p.lattice, p.corr_max_lag)
         self._xy: dict[int, tuple] = {}
+        # rows stacked otherwise than the lattice's own close packing give their shift (and period)
+        self.shift = getattr(plan, "layer_shift", lambda t: None)
+        self.period = getattr(plan, "row_period", ROW_PERIOD[plan.lattice])
 
     def _add(self, key, value):
         self.rows.setdefault(key, []).append(value)
 
     def xy(self, t: int):
         """(X, Y) of row t about the source (cached per row class of the lattice)."""
-        c = t % ROW_PERIOD[self.p.lattice]
+        c = t % self.period
         if c not in self._xy:
-            self._xy[c] = radial.layer_xy(self.p.lattice, self.p.width, t, self.source, self.p.periodic)
+            self._xy[c] = radial.layer_xy(self.p.lattice, self.p.width, t, self.source, self.p.periodic,
+                                          self.shift(t))
         return self._xy[c]
 
     def row(self, t: int, w: np.ndarray, g: np.ndarray | None):
@@ -92,7 +96,7 @@ class LayerObservers:
         if d in p.response_depths:
             j = p.response_depths.index(d)
             self._add("response_xy", granule_moments(g))
-            bins = radial.response_bins(p.lattice, p.width, t, self.source, p.periodic)
+            bins = radial.response_bins(p.lattice, p.width, t, self.source, p.periodic, self.shift(t))
             self._add("response_radial", granule_moments(radial.radial_mean(g, bins, p.width // 2)))
             for r, s in self.samples.items():
                 s[j] = g[r - self.r0]
