@@ -9,10 +9,38 @@ from typing import List, Optional
 import typer
 
 from grainstress.io.hdf5 import ResultsFileError
-from grainstress.scene import SceneError, builtin_scenes, load_scene
+from grainstress.scene import SceneError, builtin_scene_text, builtin_scenes, load_scene
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Stress propagation and force fluctuations in granular packings.")
+
+
+def _version(value: bool):
+    if value:
+        from grainstress.version import __version__, git_revision
+
+        typer.echo(f"grainstress {__version__} (git {git_revision()})")
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                          help="print the version and git revision, and exit"),
+             verbose: bool = typer.Option(False, "-v", "--verbose",
+                                          help="also log INFO messages: grainstress's (batch sizes) and Dask's "
+                                               "(cluster start and stop, workers)")):
+    """Stress propagation and force fluctuations in granular packings."""
+    _log_levels(verbose)
+
+
+def _log_levels(verbose: bool) -> None:
+    """WARNING and above on stderr, INFO too with --verbose; Dask's scheduler and nanny log INFO lines through
+    the same handler (distributed keeps its loggers at INFO and propagates to ours), so the level is the
+    handler's, not a logger's."""
+    level = logging.INFO if verbose else logging.WARNING
+    for handler in logging.getLogger().handlers:
+        handler.setLevel(level)
+    logging.getLogger("grainstress").setLevel(level)
 
 
 def _fail(msg: str, code: int = 2):
@@ -158,6 +186,15 @@ def scenes():
     """List the built-in scenes, one line each."""
     for name, desc in builtin_scenes().items():
         typer.echo(f"{name:24s} {desc}")
+
+
+@app.command()
+def show(name: str = typer.Argument(..., help="built-in scene name (see 'grainstress scenes')")):
+    """Print a built-in scene's TOML, to copy and edit: grainstress show green > my.toml."""
+    try:
+        typer.echo(builtin_scene_text(name), nl=False)
+    except SceneError as err:
+        _fail(str(err))
 
 
 @app.command()
