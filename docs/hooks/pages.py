@@ -30,7 +30,7 @@ DOCS = ROOT / "docs"
 
 # page -> (source, README ## sections or None for the whole file, a title to put first or None)
 IMPORTED = {
-    "index.md": ("README.md", ["", "Quick start", "Python API", "Tests"], None),
+    "index.md": ("README.md", ["", "Quick start", "Python API", "Documentation", "Tests"], None),
     "cli.md": ("README.md", ["Command line", "Many cores, machines and GPUs (Dask)"], "# Command line"),
     "scenes/index.md": ("README.md", ["Scenes"], "# Writing a scene"),
     "results.md": ("README.md", ["Results files"], "# Results files"),
