@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -14,6 +15,7 @@ class Figure:
     caption: str
     data: dict[str, np.ndarray] = field(default_factory=dict)
     simulated: bool = True         # False: theory only (the model is not simulated yet)
+    figure: Any = None             # the matplotlib Figure drawn (tests read its artists), where kept
 
 
 def axes(ncols=1, nrows=1, **kw):

@@ -73,7 +73,8 @@ def pep(size: str, out: Path) -> Figure:
     return Figure("pep", path, "Biased scalar model in a sandpile, V0/c = 0.4: the D0 = 0 profile (eq. eps) and "
                   "its smoothing (eq. epe, D0 = 1 and 0.1). Middle: w(0,t) ∝ 1/V0²; right: w(0,t) is "
                   "independent of t. The local weight has a minimum at x = 0 (the dip). Points: the biased lattice "
-                  "sandpile (mean over realisations), against eq. epe at the lattice's D0 (dotted).", data)
+                  "sandpile (mean over realisations), against eq. epe at the lattice's D0 (dotted).", data,
+                  figure=fig)
 
 
 def _mirrored(x, w):

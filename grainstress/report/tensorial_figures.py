@@ -91,7 +91,7 @@ def histo3leg(size: str, out: Path) -> Figure:
                   f"an error bar: the sites of a silo are correlated). p_M = 1 (maximal disorder): a broad tail, "
                   f"β = {b[0]:.2f} at depth 256 and {b[1]:.2f} at depth {deep}; p_M = 0.5: narrower and faster "
                   f"than exponential, β = {b[2]:.2f}. The paper (1000 × 1000 silos) finds β ≈ 1 at p_M = 1 and "
-                  "β > 1 below.", data)
+                  "β > 1 below.", data, figure=fig)
 
 
 def _histo3leg_curve(a, ds, key: str, label: str) -> dict:
@@ -113,4 +113,5 @@ def _histo3leg_curve(a, ds, key: str, label: str) -> dict:
     pfit = n_tail / n.sum() * np.exp(-(tail / fit.scale) ** fit.beta - tail_log_sf(fit.u_min, fit.beta, fit.scale))
     a.plot(tail, pfit, "-", color=bars[0].get_color(), lw=1.1, label=f"{label}: β = {fit.beta:.2f}")
     return {f"u_{key}": u, f"P_{key}": p, f"P_sem_{key}": err, f"negative_{key}": np.array(float(ds.hist_negative_fraction)),
-            f"beta_{key}": np.array(fit.beta), f"fit_u_{key}": tail, f"fit_P_{key}": pfit}
+            f"beta_{key}": np.array(fit.beta), f"fit_scale_{key}": np.array(fit.scale), f"fit_u_{key}": tail,
+            f"fit_P_{key}": pfit}
