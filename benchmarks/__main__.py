@@ -26,6 +26,10 @@ def main(argv=None):
     a.add_argument("--out", default="benchmarks/results")
     a.add_argument("--backend", default="auto")
     a.add_argument("--studies", default=None, help="comma-separated subset of the studies")
+    a.add_argument("--replot", default=None, metavar="JSON",
+                   help="redraw the figure of a stored accuracy.json instead of running the studies")
+    a.add_argument("--png", default=None, help="with --replot: the figure's path (default: beside the JSON)")
+    a.add_argument("--label", default=None, help="with --replot: the machine, shown in the title (e.g. H100)")
     r = sub.add_parser("runner", help="runner overhead per batch and Dask worker scaling")
     r.add_argument("--columns", type=int, default=64)
     r.add_argument("--rows", type=int, default=256)
@@ -55,6 +59,9 @@ def main(argv=None):
     elif args.what == "effects":
         from .effects import run_effects
         run_effects(args)
+    elif args.what == "accuracy" and args.replot:
+        from .accuracy_plot import replot
+        print(replot(args.replot, args.png, args.label))
     elif args.what == "accuracy":
         from .accuracy import run_accuracy
         run_accuracy(args)

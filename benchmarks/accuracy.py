@@ -31,6 +31,8 @@ import numpy as np
 
 from grainstress.observables.layout import response_x
 
+from .accuracy_plot import plot_rows
+
 SIZES = {
     "ci": dict(R=[32, 128, 512], W=128, H=128, bins=[20, 40, 80], cons_rows=2000, res_n=[8, 16, 32]),
     "cpu": dict(R=[64, 256, 1024, 4096], W=256, H=256, bins=[20, 40, 80, 160, 320], cons_rows=100_000,
@@ -211,7 +213,7 @@ def _write(out, size, backend, rows):
     (out / "accuracy.json").write_text(json.dumps({"size": size, "backend": backend, "rows": rows},
                                                   indent=1, default=str))
     (out / "accuracy.md").write_text(_markdown(size, backend, rows))
-    _plot(rows, out / "accuracy.png", size)
+    plot_rows(rows, out / "accuracy.png", f"What accuracy costs in time ({size} sizes, backend {backend})")
 
 
 def _markdown(size, backend, rows):
@@ -222,33 +224,3 @@ def _markdown(size, backend, rows):
         lines.append(f"| {r['study']} | {r['knob']} | {r['value']} | {r['error']:.3g} | {r['error_bar']:.2g} | "
                      f"{r['wall_s']:.2f} | {'yes' if r.get('pareto') else ''} |")
     return "\n".join(lines) + "\n"
-
-
-def _plot(rows, path, size):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    studies = [s for s in STUDIES if any(r["study"] == s and np.isfinite(r["error"]) for r in rows)]
-    fig, axes = plt.subplots(1, len(studies), figsize=(3.6 * len(studies), 3.4), dpi=110, squeeze=False)
-    for ax, s in zip(axes[0], studies):
-        rs = [r for r in rows if r["study"] == s and np.isfinite(r["error"])]
-        for knob in dict.fromkeys(r["knob"] for r in rs):
-            k = [r for r in rs if r["knob"] == knob]
-            ax.errorbar([r["wall_s"] for r in k], [max(r["error"], 1e-17) for r in k],
-                        yerr=[r["error_bar"] for r in k], fmt="o-", ms=3, lw=0.8, label=knob)
-            for r in k:
-                ax.annotate(str(r["value"]), (r["wall_s"], max(r["error"], 1e-17)), fontsize=5)
-        f = sorted([r for r in rs if r.get("pareto")], key=lambda r: r["wall_s"])
-        ax.plot([r["wall_s"] for r in f], [max(r["error"], 1e-17) for r in f], "k--", lw=0.8, label="frontier")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_title(s, fontsize=8)
-        ax.set_xlabel("wall time (s)", fontsize=7)
-        ax.set_ylabel("relative error", fontsize=7)
-        ax.legend(fontsize=5)
-    fig.suptitle(f"what accuracy costs in time ({size})", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
