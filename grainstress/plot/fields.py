@@ -1,4 +1,4 @@
-"""Figures of the averaged fields: the response G(x,t), the profile <w>(d), the pressure profile
+"""Figures of the averaged fields: the response G(x,t), the profile ⟨w⟩(d), the pressure profile
 w(x) and the correlation C(x,t), each beside the model's theory curves where they exist.
 
 Error bars are standard errors over realisations (``response_sem``, ``pressure_sem``,
@@ -72,10 +72,10 @@ def response(results, ax=None, depths=None, theory: bool = True):
 
 
 def profile(results, ax=None, theory: bool = True):
-    """Draw the mean vertical force <w>(d) at every depth, with its spread ±1 s.d.; returns the Axes.
+    """Draw the mean vertical force ⟨w⟩(d) at every depth, with its spread ±1 s.d.; returns the Axes.
 
     The band is sqrt(``profile_var``), the spread of w over the sites and realisations of a row
-    (a property of the packing, not an error of the mean).  Line: <w> = d·w_g + mean overload,
+    (a property of the packing, not an error of the mean).  Line: ⟨w⟩ = d·w_g + mean overload,
     exact on periodic sides (conservation of the vertical force).
     """
     res = results_of(results)
@@ -84,7 +84,7 @@ def profile(results, ax=None, theory: bool = True):
     ax = axes_for(ax)
     d = ds.depth.values
     m, sd = ds.profile_mean.values, np.sqrt(ds.profile_var.values)
-    line, = ax.plot(d, m, "-", lw=1.6, label="<w>(d), simulation")
+    line, = ax.plot(d, m, "-", lw=1.6, label="⟨w⟩(d), simulation")
     ax.fill_between(d, m - sd, m + sd, color=line.get_color(), alpha=0.25, lw=0, label="±1 s.d. of w")
     for c in theory_curves(res, "profile") if theory else []:
         ax.plot(c.x, c.y, "k--", lw=1.0, label=c.label, gid="theory")
@@ -122,19 +122,19 @@ def pressure(results, ax=None, depths=None, theory: bool = True):
     _zoom(ax, np.concatenate(xs), np.concatenate(ms))
     ax.set_ylim(None, 1.3 * float(np.nanmax(np.concatenate(ms))))      # room for the legend
     ax.set_xlabel("x (columns from the pile axis)")
-    ax.set_ylabel("<w>(x) (grain weight per site)")
+    ax.set_ylabel("⟨w⟩(x) (grain weight per site)")
     ax.legend(**LEGEND)
     title(ax, res, "pressure profile")
     return ax
 
 
 def correlation(results, ax=None, depths=None, theory: bool = True):
-    """Draw the connected correlation C(x,d)/<w>_d² against the lag x; returns the Axes.
+    """Draw the connected correlation C(x,d)/⟨w⟩_d² against the lag x; returns the Axes.
 
-    C = <w(i)w(i+x)> - <w>² (``correlation``), normalised by the exact mean of the row
+    C = ⟨w(i)w(i+x)⟩ - ⟨w⟩² (``correlation``), normalised by the exact mean of the row
     (``plan.nominal_means``).  Error bars: sqrt(sem(a)² + (2 m̄ sem(m))²), the standard errors over
     realisations of a(x) = mean_i δw_i δw_{i+x} and of m = mean_i δw_i propagated to first order
-    (C = <a> - <m>²; their covariance is neglected).
+    (C = ⟨a⟩ - ⟨m⟩²; their covariance is neglected).
     """
     res = results_of(results)
     ds = res.dataset

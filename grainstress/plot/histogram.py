@@ -1,4 +1,4 @@
-"""P(u), u = w/<w>_d, at the histogram depths, with its between-realisation error bars and theory.
+"""P(u), u = w/⟨w⟩_d, at the histogram depths, with its between-realisation error bars and theory.
 
 The error bar of each bin is ``hist_density_sem``: the spread of the bin's fraction of sites
 between granules of 32 realisations (:mod:`grainstress.observables.histogram`), not √n of the

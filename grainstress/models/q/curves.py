@@ -4,7 +4,7 @@
   (eq. ``exptail`` for N = 2): the deep-silo law; at finite depth the simulation approaches it
   (~1/√d).
 * ``response``: the averaged response is the bare lattice kernel G0 (eq. ``Q2``, Itô), exact for
-  every q family with <q_k> = 1/N on periodic sides (so not under Edwards' bias); periodic images
+  every q family with ⟨q_k⟩ = 1/N on periodic sides (so not under Edwards' bias); periodic images
   are summed.
 * ``pressure``: Edwards' biased sandpile (N = 2, no cap, no overload): the mean profile is the
   lattice form of eq. ``epe`` with V0 and D0 = (1 - V0²)/2 in lattice units a = half a column,
