@@ -19,8 +19,8 @@ Fields of a :class:`ModelEntry`:
   derived from the merged statistics (or ``None``);
 * ``compare``: ``comparisons(results) -> list[Comparison]``, the closed forms of the theory that
   apply to a results file of this model (or ``None``: only the model-independent ones);
-* ``curves``: ``curves(results, what) -> list[Curve]``, the theory curves that the figures of
-  :mod:`grainstress.plot` draw beside observable ``what`` (or ``None``);
+* ``curves``: ``curves(results, what) -> list[Curve]`` (:class:`grainstress.theory.curve.Curve`), the
+  theory curves that the figures of :mod:`grainstress.plot` draw beside observable ``what`` (or ``None``);
 * ``layers``: the model's rows are W × W layers (a 2+1-D model: ``observe.response.source_y``
   applies, and its plan's ``row_sites`` is W²); False for the 2D models.
 

@@ -7,26 +7,14 @@ model's kind.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
+
+from grainstress.theory.curve import Curve
 
 WHATS = ("histogram", "response", "profile", "pressure", "correlation")
 """The observables a figure can show (``grainstress plot --what``)."""
 
-
-@dataclass(frozen=True)
-class Curve:
-    """One theory curve: ``y`` at ``x`` in the units of the plotted observable.
-
-    ``label`` names the theory (equation label and conditions); ``depth`` is the depth it belongs
-    to, or ``None`` when one curve holds at every depth (a stationary law).
-    """
-
-    label: str
-    x: np.ndarray
-    y: np.ndarray
-    depth: int | None = None
+__all__ = ["Curve", "WHATS", "theory_curves"]
 
 
 def theory_curves(res, what: str) -> list[Curve]:

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from grainstress.plot.theory import Curve
+from grainstress.theory.curve import Curve
 
 
 def curves(res, what: str) -> list[Curve]:
