@@ -12,38 +12,38 @@ over ``PATH`` (atomic on POSIX), so a run killed at any moment leaves either
 the previous complete file or the new one, never a torn one; a reader that
 holds ``PATH`` open keeps the old file and neither blocks the writer nor sees
 a half-written update.  (No fsync: this protects against a killed process,
-not against losing power.)
+not against losing power.)  Every dataset and the covered attributes carry
+checksums (:mod:`grainstress.io.integrity`), written in that same rename.
+
+Full disk, size limit.  HDF5 never writes to the disk itself: the file is
+built in memory (HDF5's core driver, :meth:`h5py.File.in_memory`) and its
+image written to ``PATH.partial`` by plain Python I/O, after checking that the
+free space and the file-size limit (``ulimit -f``) leave room for it.  When
+HDF5's own sec2 driver met ENOSPC or EFBIG, its metadata cache kept dirty
+entries it could not flush; closing each dataset retried the flush and failed
+("Can't decrement id ref count", ignored in h5py's ``__dealloc__``), and
+``H5Fclose`` then ran on half-closed objects and crashed the process
+(SIGSEGV, exit 139, leaving ``PATH.partial``).  Built in memory, HDF5 cannot
+meet a write error; a failed write of the image is an ordinary ``OSError``:
+the partial file is removed, the previous ``PATH`` is untouched and the error
+becomes a :class:`ResultsFileError`.  The cost is the file's size in memory
+while it is written, twice for an update (the previous image and the new one).
 
 Cost per batch.  :class:`ResultsWriter` keeps the atomic rename but writes
 the constant parts (coordinates and dimension scales, variable attributes,
 scene, provenance, samples and fields) only in a *full* write: the first one
 of a run, the final one, and any whose layout differs from the previous one
 (a sample or field arrives, the merge tree needs more rows than the file
-has).  Every other batch copies the previous file to ``PATH.partial`` (an
-in-kernel copy), overwrites in place the datasets that change (the moments,
+has).  Every other batch reads the previous file's image into memory, overwrites in
+place the datasets that change (the moments,
 counts and derived variables, and the merge-tree rows from the first node
-that changed), updates the numeric attributes and renames.  Measured inside
-runs on a 2-core machine (64 x 256 silo, batches of 256):
-
-* benchmark scene (one histogram depth; 9 variables, 20 kB): a full rewrite
-  per batch took 7.7-8.9 ms; an update took 2.4-4.0 ms while it still built an
-  xarray Dataset (0.8 ms of it; the first Dataset of a process also imports
-  dask.array, 0.3-0.5 s), and takes ~1.9 ms from :func:`grainstress.results.variables`
-  (:class:`_Plain`): 0.2 ms comparing layouts, 0.14 ms copying, 1.0 ms for the
-  14 in-place writes, 0.3 ms renaming, the rest opening and closing the file;
-* with profile, two histogram depths, response, samples and correlation (41
-  variables, 124-336 kB): 26.5 ms against 6.7 ms.  The full rewrite's cost
-  was mostly HDF5 object creation, about 60 us a dataset plus 50 us an
-  attribute and 40 us a dimension scale: some 200 datasets, 170 of them the
-  former one-group-per-node merge tree, whose size also grew with the number
-  of tree nodes.
-
-Updating ``PATH`` itself in place (no copy, no rename) measured only 0.5 ms
-cheaper, and would leave a torn file whenever the writer is killed
-mid-update (needing two copies of the state and a commit marker to get back
-the previous batch) and fail whenever a reader holds the file (xarray keeps
-files open; HDF5 locks them): the copy keeps the guarantees above for that
-0.5 ms.
+that changed), updates the numeric attributes and renames: the full
+rewrite's cost is HDF5 object creation, which an update avoids.  The writer
+takes :func:`grainstress.results.variables` (:class:`_Plain`), not an xarray
+Dataset.  Updating ``PATH`` itself in place (no copy, no rename) would leave a
+torn file whenever the writer is killed mid-update and fail whenever a reader
+holds the file (xarray keeps files open; HDF5 locks them), for a small saving.
+The measured costs: benchmarks/RESULTS.md.
 
 Datasets updated in place are contiguous (no compression): rewriting a
 compressed chunk in place reallocates it, and the freed space would stay in
@@ -61,6 +61,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import resource
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -68,6 +69,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from grainstress.io import integrity
 from grainstress.observables.layout import LAYOUT_VERSION, MOMENT_DIMS, READ_LAYOUTS
 from grainstress.observables.moments import GRANULE, Moments
 
@@ -93,26 +95,58 @@ class ResultsFileError(RuntimeError):
 def write(res, path: str | Path) -> None:
     """Write ``res`` to ``path`` as one complete file (atomically, through ``PATH.partial``)."""
     path = Path(path)
-
-    def fill(tmp):
-        with h5py.File(tmp, "w") as f:
-            _write_all(f, res, _Plain(res), compress_all=True)
-
-    _commit(path, fill)
+    ds = _Plain(res)
+    _commit(path, lambda: _image(lambda f: _write_all(f, res, ds, compress_all=True, digests=_RowDigests())))
 
 
-def _commit(path: Path, fill) -> None:
-    """``fill(PATH.partial)``, then rename it over ``path`` (atomic on POSIX); on any error the partial
-    file is removed, and an OSError (full disk, unwritable folder) becomes a ResultsFileError."""
+def _commit(path: Path, build) -> None:
+    """``build()`` the file's image, write it to ``PATH.partial`` and rename that over ``path`` (atomic on
+    POSIX); on any error the partial file is removed, and an OSError (full disk, size limit, unwritable
+    folder) becomes a ResultsFileError."""
     tmp = _partial(path)
     try:
-        fill(tmp)
+        image = build()
+        _check_room(path, len(image))
+        _write_bytes(tmp, image)
         os.replace(tmp, path)
     except BaseException as err:
         _cleanup(tmp)
         if isinstance(err, OSError):
             raise ResultsFileError(f"cannot write results to {path}: {err.strerror or err}") from None
         raise
+
+
+def _write_bytes(tmp: Path, image: bytes) -> None:
+    """Write the image to ``tmp`` (plain buffered I/O: ENOSPC or EFBIG is an OSError, nothing worse)."""
+    with open(tmp, "wb") as fh:
+        fh.write(image)
+
+
+def _image(fill, base: bytes | None = None) -> bytes:
+    """The bytes of an HDF5 file built in memory by ``fill(f)``, starting from the image ``base`` (an
+    existing file, opened read-write) or from an empty file."""
+    f = h5py.File.in_memory(file_image=base) if base is not None else h5py.File.in_memory()
+    try:
+        fill(f)
+        f.flush()
+        return f.id.get_file_image()
+    finally:
+        f.close()
+
+
+def _check_room(path: Path, size: int) -> None:
+    """Refuse, before writing, an image that the free space or the file-size limit cannot hold."""
+    soft, _ = resource.getrlimit(resource.RLIMIT_FSIZE)
+    if soft != resource.RLIM_INFINITY and size > soft:
+        raise ResultsFileError(f"cannot write results to {path}: the file needs {size} bytes, beyond the "
+                               f"file-size limit of {soft} bytes (ulimit -f)")
+    try:
+        free = shutil.disk_usage(path.resolve().parent).free
+    except OSError:
+        return                       # the write itself will say what is wrong
+    if size > free:
+        raise ResultsFileError(f"cannot write results to {path}: the file needs {size} bytes and its file "
+                               f"system has {free} free (No space left on device)")
 
 
 @dataclass
@@ -139,6 +173,7 @@ class ResultsWriter:
         self.path = Path(path)
         self._last: _Committed | None = None
         self._scene = self._toml = None
+        self._digests = _RowDigests()
         self.full_writes = 0
         self.updates = 0
 
@@ -153,29 +188,54 @@ class ResultsWriter:
         kind = "full"
         rows = _tree_capacity(res, nodes, final)
 
-        def fill(tmp):
+        def build():
             nonlocal kind, rows
             if not final and last is not None and last.layout == layout and len(nodes) <= last.rows \
                     and last.stat is not None and _stat(self.path) == last.stat:
+                base = self.path.read_bytes()
                 try:
-                    shutil.copyfile(self.path, tmp)
-                    with h5py.File(tmp, "r+") as f:
-                        _update(f, res, ds, nodes, last)
+                    image = _image(lambda f: _update(f, res, ds, nodes, last, self._digests), base)
                     kind, rows = "update", last.rows
+                    return image
                 except (KeyError, ValueError, TypeError) as err:
                     # the file is not laid out as this writer left it: write it whole instead
                     log.debug("in-place update of %s failed (%s); writing it whole", self.path, err)
-            if kind == "full":
-                with h5py.File(tmp, "w") as f:
-                    _write_all(f, res, ds, compress_all=final, rows=rows)
+            return _image(lambda f: _write_all(f, res, ds, compress_all=final, rows=rows, digests=self._digests))
 
-        _commit(self.path, fill)
+        _commit(self.path, build)
         self._last = _Committed(layout, rows, nodes, _numbers(ds.attrs), _stat(self.path))
         if kind == "full":
             self.full_writes += 1
         else:
             self.updates += 1
         return kind
+
+
+class _RowDigests:
+    """Digests of the stacked merge-tree datasets (:func:`grainstress.io.integrity.tree_digest`) from
+    per-row digests cached by node: a node's rows never change while it is in the tree, so each row
+    is hashed once however many batches the file is rewritten."""
+
+    def __init__(self):
+        self._by_node: dict[int, tuple] = {}     # id(node) -> (node, {dataset: row digest})
+
+    def digests(self, nodes: list) -> dict[str, str]:
+        fields = _tree_fields(nodes)
+        cache, per = {}, {f"{key}/{field}": [] for key, field, _, _ in fields}
+        for i, node in enumerate(nodes):
+            hit = self._by_node.get(id(node))
+            if hit is None or hit[0] is not node:
+                hit = (node, {f"{key}/{field}": integrity.row_digest(
+                    _tree_rows(nodes, key, field, shape, dtype, i, i + 1)[0]) for key, field, shape, dtype in fields})
+            cache[id(node)] = hit
+            for name in per:
+                per[name].append(hit[1][name])
+        self._by_node = cache
+        out = {f"merge_tree/{key}/{field}": integrity.tree_digest(np.dtype(dtype).str, tuple(shape), per[f"{key}/{field}"])
+               for key, field, shape, dtype in fields}
+        levels = _levels(nodes, 0, len(nodes))
+        out["merge_tree/levels"] = integrity.tree_digest(levels.dtype.str, (), [integrity.row_digest(v) for v in levels])
+        return out
 
 
 class _V:
@@ -197,7 +257,7 @@ class _Plain:
 
         data, coords, attrs = variables(res)
         self.data = [(k, _V(*v)) for k, v in data.items()]
-        self.coords = [(k, _V((k,), v, {})) for k, v in coords.items()]
+        self.coords = [(k, _V(*v)) for k, v in coords.items()]     # dimension coordinates first, then positions
         self.attrs = attrs
 
 
@@ -251,39 +311,85 @@ def _tree_capacity(res, nodes: list, final: bool) -> int:
     return max(len(nodes), most) if most * row_bytes <= TREE_ROOM_BYTES else len(nodes)
 
 
-def _write_all(f, res, ds, compress_all: bool, rows: int | None = None) -> None:
+def _write_all(f, res, ds, compress_all: bool, rows: int | None = None, digests: "_RowDigests | None" = None) -> None:
+    aux = []                                     # CF auxiliary coordinates: positions beside the indices
     for name, coord in ds.coords:
-        d = f.create_dataset(name, data=np.asarray(coord.values))
-        d.make_scale(name)
+        values = np.asarray(coord.values)
+        d = f.create_dataset(name, data=values)
+        if coord.dims == (name,):
+            d.make_scale(name)
+        else:
+            for i, dim in enumerate(coord.dims):
+                d.dims[i].attach_scale(f[dim])
+            aux.append((name, set(coord.dims)))
+        for k, v in coord.attrs.items():
+            d.attrs[k] = v
+        d.attrs[integrity.ATTR] = integrity.encode(integrity.array_digest(values))
     for name, var in ds.data:
         # in-place updates need contiguous data (see the module docstring); write-once data and
         # a file that will not be updated again (the final one) are compressed as before
         compression = _compress(var) if compress_all or name in WRITE_ONCE else None
-        d = f.create_dataset(name, data=np.asarray(var.values), compression=compression)
+        values = np.asarray(var.values)
+        d = f.create_dataset(name, data=values, compression=compression)
         for i, dim in enumerate(var.dims):
             d.dims[i].attach_scale(f[dim])
         for k, v in var.attrs.items():
             d.attrs[k] = v
-    f.create_dataset("scene_toml", data=res.scene.to_toml(), dtype=h5py.string_dtype())
+        on = [a for a, dims in aux if dims <= set(var.dims)]
+        if on:
+            d.attrs["coordinates"] = " ".join(on)    # CF: read back as coordinates of this variable
+        d.attrs[integrity.ATTR] = integrity.encode(integrity.array_digest(values))
+    toml = res.scene.to_toml()
+    d = f.create_dataset("scene_toml", data=toml, dtype=h5py.string_dtype())
+    d.attrs[integrity.ATTR] = integrity.encode(integrity.text_digest(toml))
+    tree_attrs = None
     if res.tree is not None:
-        _write_tree(f.create_group("merge_tree"), res.tree, rows)
+        g = f.create_group("merge_tree")
+        _write_tree(g, res.tree, rows)
+        _set_tree_digests(f, list(res.tree.nodes), digests or _RowDigests())
+        tree_attrs = _tree_attrs(res.tree)
     for k, v in ds.attrs.items():
         f.attrs[k] = _attr_value(v)
     f.attrs["format"] = FORMAT
     f.attrs["layout_version"] = LAYOUT_VERSION
+    f.attrs[integrity.ROOT_ATTR] = integrity.encode(_root_digest(ds.attrs, tree_attrs))
 
 
-def _update(f, res, ds, nodes: list, last: _Committed) -> None:
+def _root_digest(attrs: dict, tree_attrs: dict | None) -> str:
+    return integrity.attrs_digest({**attrs, "format": FORMAT, "layout_version": LAYOUT_VERSION}, tree_attrs)
+
+
+def _tree_attrs(tree) -> dict:
+    return {"encoding": TREE_ENCODING, "granules": tree.count, "nodes": len(tree.nodes)}
+
+
+def _set_tree_digests(f, nodes: list, digests: "_RowDigests") -> None:
+    for name, hexdigest in digests.digests(nodes).items():
+        _set_digest(f, name, hexdigest)
+
+
+def _set_digest(f, name: str, hexdigest: str) -> None:
+    """Set (or rewrite in place: same fixed-length type) the checksum attribute of dataset ``name``."""
+    f[name].attrs.modify(integrity.ATTR, integrity.encode(hexdigest))
+
+
+def _update(f, res, ds, nodes: list, last: _Committed, digests: "_RowDigests | None" = None) -> None:
     """Overwrite, in a copy of the last file, what changes from batch to batch."""
     fid = f.id
     for name, var in ds.data:
         if name not in WRITE_ONCE:
-            _overwrite(fid, name, np.asarray(var.values))
+            values = np.asarray(var.values)
+            _overwrite(fid, name, values)
+            _set_digest(f, name, integrity.array_digest(values))
+    tree_attrs = None
     if res.tree is not None:
         _update_tree(f, fid, res.tree, nodes, last)
+        _set_tree_digests(f, nodes, digests or _RowDigests())
+        tree_attrs = _tree_attrs(res.tree)
     for k, v in _numbers(ds.attrs).items():
         if k not in last.numbers or v != last.numbers[k] or v != v:
             f.attrs.modify(k, v)      # same type and shape (the layout says so): rewritten in place
+    f.attrs.modify(integrity.ROOT_ATTR, integrity.encode(_root_digest(ds.attrs, tree_attrs)))
 
 
 def _overwrite(fid, name: str, values: np.ndarray, start: int | None = None) -> None:
@@ -414,8 +520,13 @@ def _read_tree_per_node(g) -> list:
     return nodes
 
 
-def read_raw(path: str | Path) -> dict:
-    """The scene text, provenance, merged state, samples and fields stored in ``path``."""
+def read_raw(path: str | Path, verify: bool = True) -> dict:
+    """The scene text, provenance, merged state, samples and fields stored in ``path``.
+
+    With ``verify`` every checksum is recomputed (:func:`grainstress.io.integrity.check_file`): the
+    result's ``checksums`` is how many were verified (None: the file has none) and
+    ``checksum_problems`` lists those that failed; :func:`grainstress.io.verify.check` refuses them.
+    """
     path = Path(path)
     if not path.is_file():
         raise ResultsFileError(f"no results file at {path}")
@@ -426,7 +537,8 @@ def read_raw(path: str | Path) -> dict:
     with f:
         if f.attrs.get("format") != FORMAT:
             raise ResultsFileError(f"{path} is not a grainstress results file")
-        version = int(f.attrs.get("layout_version", -1))
+        version = _attr(f.attrs.get("layout_version", -1))
+        version = version if isinstance(version, int) and not isinstance(version, bool) else repr(version)
         if version not in READ_LAYOUTS:
             raise ResultsFileError(f"{path} has output layout version {version}; this grainstress "
                                    f"reads layouts {', '.join(map(str, READ_LAYOUTS))} (written by another "
@@ -455,19 +567,31 @@ def read_raw(path: str | Path) -> dict:
                 for j, r in enumerate(idx):
                     fields[int(r)] = np.stack([w[j]] + ([g[j]] if g is not None else []))
             tree_nodes = _read_tree(f["merge_tree"]) if "merge_tree" in f else []
-        except (KeyError, OSError, ValueError) as err:
-            raise ResultsFileError(f"{path} is incomplete or corrupt: {err}") from None
+            tree_granules = _attr(f["merge_tree"].attrs.get("granules")) if "merge_tree" in f else None
+            checked, problems = integrity.check_file(f) if verify else (None, [])
+        except _READ_ERRORS as err:
+            raise ResultsFileError(f"{path} is incomplete or corrupt: {_short(err)}") from None
     return {"attrs": attrs, "scene_toml": scene_toml, "state": state, "samples": samples, "fields": fields,
-            "tree_nodes": tree_nodes}
+            "tree_nodes": tree_nodes, "tree_granules": tree_granules, "checksums": checked,
+            "checksum_problems": problems}
+
+
+# what h5py and NumPy raise on a file whose objects are missing, of the wrong kind or shape, or garbled
+_READ_ERRORS = (KeyError, OSError, ValueError, TypeError, AttributeError, IndexError, RuntimeError, RecursionError)
+
+
+def _short(err, limit: int = 300) -> str:
+    text = str(err)
+    return text if len(text) <= limit else text[:limit - 1] + "…"
 
 
 def _attr(v):
     if isinstance(v, bytes):
-        v = v.decode()
+        v = v.decode("utf-8", "replace")
     if isinstance(v, str) and v[:1] in "[{":
         try:
             return json.loads(v)
-        except ValueError:
+        except (ValueError, RecursionError):
             return v
     if isinstance(v, np.generic):
         return v.item()

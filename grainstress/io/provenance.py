@@ -37,5 +37,6 @@ def provenance(scene, backend: str, device: str, effects: list[str]) -> dict:
         "scene_sha256": scene_hash(toml),
         "effects": effects,
         "python": platform.python_version(),
-        "host": platform.node(),
+        # no "host": a results file is shared and archived, and the machine's name says nothing
+        # about its numbers (backend, device and versions do)
     }

@@ -15,9 +15,14 @@ import logging
 import sys
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
+
+import numpy as np
 
 from grainstress.io import hdf5
+from grainstress.io.integrity import ROOT_ATTR
+from grainstress.io.lock import writer_lock
+from grainstress.io.verify import check as check_file
 from grainstress.io.provenance import provenance, scene_hash
 from grainstress.models.registry import make_kernel, resolve
 from grainstress.models.registry import plan_from_scene
@@ -32,11 +37,13 @@ from grainstress.runners.batching import auto_batch
 log = logging.getLogger("grainstress")
 
 
-def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, overwrite: bool = False,
-        progress: bool | None = None, on_batch: Callable[[Results], None] | None = None,
-        workers: int | None = None, scheduler: str | None = None, gpus: bool = False, security=None,
-        client=None, **overrides: Any) -> Results:
+def run(scene: Scene, out: str | Path | None = None, **options: Any) -> Results:
     """Run the ensemble of ``scene`` and return its :class:`~grainstress.results.Results`.
+
+    Keywords: ``resume``, ``overwrite``, ``progress``, ``on_batch``, ``workers``, ``scheduler``,
+    ``gpus``, ``security``, ``client``, ``dashboard``, ``quiet`` and dotted scene keys.  While it
+    runs, ``out`` is locked (``OUT.lock``, :mod:`grainstress.io.lock`): a second run on the same
+    path is refused at once and changes nothing.
 
     ``overrides`` are dotted scene keys (``**{"ensemble.realisations": 100}``;
     ``ensemble__realisations=100`` also works).  With ``out`` the results are
@@ -49,8 +56,18 @@ def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, ov
     processes, ``gpus=True`` a LocalCUDACluster (one worker per GPU),
     ``scheduler="tls://host:port"`` joins a running cluster (with
     ``security``), and ``client`` uses a Client you made.  Results are the
-    same bits for any number of workers.
+    same bits for any number of workers.  ``dashboard`` starts the Dask
+    dashboard of a cluster the run makes (on 127.0.0.1:8787; off by default);
+    ``quiet`` keeps its logs to errors.
     """
+    with writer_lock(out):
+        return _run(scene, out, **options)
+
+
+def _run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, overwrite: bool = False,
+         progress: bool | None = None, on_batch: Callable[[Results], None] | None = None,
+         workers: int | None = None, scheduler: str | None = None, gpus: bool = False, security=None,
+         client=None, dashboard: bool = False, quiet: bool = False, **overrides: Any) -> Results:
     if overrides:
         scene = scene.replace(**overrides)
     plan = plan_from_scene(scene)
@@ -86,17 +103,18 @@ def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, ov
                   str(out) if out else None, tree)
     t0 = time.perf_counter()
     bar = _Progress(R, done, enabled=sys.stderr.isatty() if progress is None else progress)
-    ranges = [(r0, min(R, r0 + batch)) for r0 in range(done, R, batch)]
+    ranges = batch_ranges(done, R, batch)        # lazily: 2^32 realisations are 2^27 batches of 32
     own_client = distributed and client is None
     if own_client:
         from grainstress.runners.distributed import make_client
-        client = make_client(workers=workers, scheduler=scheduler, gpus=gpus, security=security)
+        client = make_client(workers=workers, scheduler=scheduler, gpus=gpus, security=security,
+                             dashboard=dashboard, quiet=quiet)
     if distributed:
         from grainstress.runners.distributed import ordered_batches
         source = ordered_batches(client, scene.to_toml(), ranges)
         prov["workers"] = len(client.scheduler_info().get("workers", {}))
     else:
-        source = (kernel.run_batch(r0, r1) for r0, r1 in ranges)
+        source = (_quietly(kernel.run_batch, r0, r1) for r0, r1 in ranges)
     try:
         with bar:
             for b in source:
@@ -134,6 +152,20 @@ def run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, ov
     return res
 
 
+def batch_ranges(start: int, total: int, batch: int) -> Iterator[tuple[int, int]]:
+    """The batches [r0, r1) of realisations start..total, generated one at a time."""
+    for r0 in range(start, total, batch):
+        yield r0, min(total, r0 + batch)
+
+
+def _quietly(run_batch, r0: int, r1: int):
+    """One batch with NumPy's floating-point warnings off: an overflow to inf or NaN is not a warning
+    that scrolls past but an error, raised by the guard (:func:`grainstress.runners.guard.check_batch`)
+    that every batch passes before it is merged."""
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+        return run_batch(r0, r1)
+
+
 def _summary(res: Results, elapsed: float, done_before: int, backend: str, device: str) -> str:
     n = res.completed - done_before
     rate = n / elapsed if elapsed > 0 else float("inf")
@@ -156,34 +188,26 @@ def _check_writable(out: Path) -> None:
 
 
 def _resume_from(out: Path, scene: Scene):
+    """The state to continue from, once the file passes every invariant and checksum
+    (:func:`grainstress.io.verify.check`) and holds this very scene."""
     raw = hdf5.read_raw(out)
+    stored = check_file(raw, out, plan_from_scene)
     if scene_hash(raw["scene_toml"]) != scene_hash(scene.to_toml()):
-        raise hdf5.ResultsFileError(f"{out} holds another scene ({Scene.from_toml_text(raw['scene_toml']).name!r}"
-                                    f"); refusing to resume it with {scene.name!r}")
-    done = int(raw["attrs"].get("realisations_completed", 0))
-    if done % GRANULE and done != scene.ensemble.realisations:
-        raise hdf5.ResultsFileError(f"{out}: {done} completed realisations is not a whole number of "
-                                    f"granules ({GRANULE}); the file is inconsistent")
-    granules = -(-done // GRANULE)
-    nodes = raw["tree_nodes"]
-    # the merge tree is a binary counter of the granules done: block sizes 2^level must add up to
-    # them, or the file's count and its state disagree and continuing would count granules twice
-    # (or never); a scene that observes nothing has neither state nor tree
-    if (nodes or raw["state"]) and sum(1 << level for level, _ in nodes) != granules:
-        raise hdf5.ResultsFileError(
-            f"{out}: its merge tree holds {sum(1 << level for level, _ in nodes)} granules but the file "
-            f"records {done} completed realisations ({granules} granules); the file is inconsistent and "
-            f"cannot be resumed (rerun with --overwrite)")
-    tree = MergeTree(nodes, granules)
-    return tree, raw["samples"], raw["fields"], done, float(raw["attrs"].get("wall_time_s", 0.0))
+        raise hdf5.ResultsFileError(f"{out} holds another scene ({stored.name!r}); refusing to resume it with "
+                                    f"{scene.name!r}")
+    done = raw["attrs"]["realisations_completed"]
+    tree = MergeTree(raw["tree_nodes"], -(-done // GRANULE))
+    wall = raw["attrs"].get("wall_time_s", 0.0)
+    return tree, raw["samples"], raw["fields"], done, float(wall) if isinstance(wall, (int, float)) else 0.0
 
 
 def open_results(path: str | Path) -> Results:
-    """Read a results file back into a :class:`~grainstress.results.Results`."""
+    """Read a results file back into a :class:`~grainstress.results.Results`, once it passes every invariant
+    and checksum (:func:`grainstress.io.verify.check`; a ResultsFileError names what failed)."""
     raw = hdf5.read_raw(path)
-    scene = Scene.from_toml_text(raw["scene_toml"])
+    scene = check_file(raw, path, plan_from_scene)
     attrs = raw["attrs"]
-    prov = {k: v for k, v in attrs.items() if k not in ("format", "layout_version")}
+    prov = {k: v for k, v in attrs.items() if k not in ("format", "layout_version", ROOT_ATTR)}
     done = int(attrs.get("realisations_completed", 0))
     return Results(scene, plan_from_scene(scene), raw["state"], done, raw["samples"], raw["fields"], prov,
                    str(path), MergeTree(raw["tree_nodes"], -(-done // GRANULE)))

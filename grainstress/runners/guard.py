@@ -22,7 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from grainstress.observables.moments import Moments
+from grainstress.io.verify import MAY_BE_UNDEFINED
+from grainstress.observables.moments import GRANULE, Moments
 
 EPS = {"float32": float(np.finfo(np.float32).eps), "float64": float(np.finfo(np.float64).eps)}
 
@@ -37,24 +38,26 @@ def check_batch(plan, granules, r0: int, r1: int) -> None:
     ``granules``: the kernel's summaries, stacked (a dict of arrays with a leading granule axis)
     or one dict per granule.
     """
-    for g in granules if isinstance(granules, (list, tuple)) else [granules]:
-        _check(plan, g, r0, r1)
+    if isinstance(granules, (list, tuple)):         # one dict per granule: give each its granule index
+        for i, g in enumerate(granules):
+            _check(plan, g, r0, r1, first=r0 // GRANULE + i)
+    else:                                           # stacked: the leading axis is the granule
+        _check(plan, granules, r0, r1, first=None)
 
 
-# estimators that are undefined (NaN) by construction in some realisations: the response peaks
-# divide by the mass of one half of the response, which vanishes once its rays wrap round the silo
-MAY_BE_UNDEFINED = ("peak_",)
-
-
-def _check(plan, granules: dict, r0: int, r1: int) -> None:
+def _check(plan, granules: dict, r0: int, r1: int, first: int | None) -> None:
     for key, m in granules.items():
         if not isinstance(m, Moments) or key.startswith(MAY_BE_UNDEFINED):
             continue
-        bad = ~(np.isfinite(m.mean) & np.isfinite(m.m2))
+        with np.errstate(invalid="ignore"):
+            bad = ~(np.isfinite(m.mean) & np.isfinite(m.m2))
         if bad.any():
-            where = np.argwhere(bad)[0]
-            raise NumericalError(f"{key}: non-finite values in realisations {r0}..{r1 - 1} (first at granule "
-                                 f"{int(where[0])}, index {tuple(int(i) for i in where[1:])}); {plan.instability_hint()}")
+            where = [int(i) for i in np.argwhere(bad)[0]]
+            granule = first if first is not None else r0 // GRANULE + where.pop(0)
+            lo, hi = granule * GRANULE, min(r1, (granule + 1) * GRANULE) - 1
+            at = f" at index {tuple(where)} of {key}" if where else ""
+            raise NumericalError(f"{key}: non-finite values (NaN or infinity) in realisations {lo}..{hi} "
+                                 f"(granule {granule}{at}); {plan.instability_hint()}")
     limit = EPS[plan.precision] ** -0.5
     nominal = np.abs(np.asarray(plan.nominal_means, dtype=np.float64))
     # (observable, the <w>_d it is relative to or None when already normalised, its depth axis)

@@ -195,9 +195,11 @@ def test_kill_during_an_in_place_update_loses_only_that_batch(tmp_path):
     r = subprocess.run([sys.executable, str(killer), str(scene_file), str(out)], capture_output=True, text=True,
                        timeout=300, env=env)
     assert r.returncode == -signal.SIGKILL, r.stderr[-2000:]
-    # the third batch died half-written in the copy; the file is the second batch's, intact: it holds
-    # what a run of those 64 realisations holds (granules make a prefix of a run a run of its own)
-    assert (tmp_path / "part.h5.partial").exists()
+    # the third batch died half-written in the in-memory copy (grainstress.io.hdf5 builds the image in
+    # memory), so nothing of it reached the disk; the file is the second batch's, intact: it holds
+    # what a run of those 64 realisations holds (granules make a prefix of a run a run of its own).
+    # A kill while the image is being written to OUT.partial: tests/hostile/test_fault_injection.py
+    assert not (tmp_path / "part.h5.partial").exists()
     kept = grainstress.open(out)
     assert kept.completed == 64
     first64 = grainstress.run(grainstress.Scene.from_toml_text(KILL_SCENE), **{"ensemble.realisations": 64}).dataset
@@ -249,6 +251,8 @@ def test_a_file_with_the_per_node_merge_tree_still_resumes(scene_factory, tmp_pa
         g = f.create_group("merge_tree")
         g.attrs["granules"] = granules
         f.attrs["layout_version"] = 2          # as the earlier code stamped it
+        del f.attrs["attrs_sha256"]            # nor did it store checksums (grainstress.io.integrity)
+        f.visititems(lambda name, obj: obj.attrs.__delitem__("sha256") if "sha256" in obj.attrs else None)
         for i, (level, node) in enumerate(nodes):
             ng = g.create_group(f"node_{i:03d}")
             ng.attrs["level"] = level

@@ -1,48 +1,39 @@
 """A full disk or an unwritable path gives a clear error; the previous file survives."""
 import errno
-import shutil
 
-import h5py
 import pytest
 
 import grainstress
-from grainstress.io import ResultsFileError
+from grainstress.io import ResultsFileError, hdf5
 
 
-# (realisations, where the second batch's write fails): with 64 realisations the second batch is
-# the last, a full write ("w"); with 96 it is an in-place update of a copy, which can fail in the
-# copy or in opening the copy for writing ("r+")
-@pytest.mark.parametrize("realisations, fail", [(64, "w"), (96, "r+"), (96, "copy")])
+# (realisations, which write fails): the first batch's (nothing to keep), with 64 realisations the
+# second batch's, the last, a full write, and with 96 the second batch's, an in-place update of the
+# previous file's image.  The disk fills half-way through writing OUT.partial.
+@pytest.mark.parametrize("realisations, fail", [(64, 1), (64, 2), (96, 2)])
 def test_full_disk_gives_clear_error_and_keeps_previous_file(scene_factory, tmp_path, monkeypatch,
                                                             realisations, fail):
     s = scene_factory(ensemble={"realisations": realisations, "batch": 32})
     out = tmp_path / "r.h5"
-    real_file, real_copy = h5py.File, shutil.copyfile
+    real = hdf5._write_bytes
     calls = {"n": 0}
 
-    def full_disk(what):
-        if what == fail:
-            calls["n"] += 1
-            if calls["n"] == (2 if fail == "w" else 1):   # the second batch's write hits a full disk
-                raise OSError(errno.ENOSPC, "No space left on device")
+    def full_disk(tmp, image):
+        calls["n"] += 1
+        if calls["n"] == fail:
+            real(tmp, image[: len(image) // 2])
+            raise OSError(errno.ENOSPC, "No space left on device")
+        real(tmp, image)
 
-    def flaky_file(name, mode="r", *a, **k):
-        full_disk(mode)
-        return real_file(name, mode, *a, **k)
-
-    def flaky_copy(*a, **k):
-        full_disk("copy")
-        return real_copy(*a, **k)
-
-    monkeypatch.setattr(h5py, "File", flaky_file)
-    monkeypatch.setattr(shutil, "copyfile", flaky_copy)
+    monkeypatch.setattr(hdf5, "_write_bytes", full_disk)
     with pytest.raises(ResultsFileError, match="No space left on device"):
         grainstress.run(s, out)
-    monkeypatch.setattr(h5py, "File", real_file)
-    monkeypatch.setattr(shutil, "copyfile", real_copy)
-    assert calls["n"] >= 1                             # the failure was injected where intended
-    assert grainstress.open(out).completed == 32       # the first batch is intact
-    assert not (tmp_path / "r.h5.partial").exists()
+    assert calls["n"] == fail                          # the failure was injected where intended
+    if fail == 1:
+        assert not out.exists()                        # nothing was completed: no file at all
+    else:
+        assert grainstress.open(out).completed == 32   # the first batch is intact
+    assert sorted(p.name for p in tmp_path.iterdir()) == (["r.h5"] if fail > 1 else [])   # no partial, no lock
 
 
 def test_unwritable_path_gives_clear_error(scene_factory, tmp_path):
