@@ -21,7 +21,9 @@ import xarray as xr
 
 from grainstress.models import registry
 from grainstress.observables.histogram import HIST_FRAC, density_sem
-from grainstress.observables.layout import COUNT_DIMS, DESCRIPTIONS, MOMENT_DIMS, UNITS, coords
+from grainstress.observables.layout import (COUNT_DIMS, DESCRIPTIONS, MOMENT_DIMS, UNITS, coord_attrs, coords,
+                                            physical_coords)
+from grainstress.observables.units import DEFINITIONS, GRAIN_WEIGHT, NOTE, squared
 from grainstress.scene import Scene
 
 
@@ -65,7 +67,8 @@ def to_dataset(res: Results) -> xr.Dataset:
 
 def variables(res: Results) -> tuple[dict, dict, dict]:
     """``(data, coords, attrs)`` of the results as plain NumPy: data name -> (dims, values, attrs),
-    coordinate name -> 1-D values, file attributes.  The HDF5 writer uses these directly: building
+    coordinate name -> (dims, values, attrs) (the dimension coordinates first, then the positions of
+    :func:`grainstress.observables.layout.physical_coords`), file attributes (CF: :func:`cf_attributes`).  The HDF5 writer uses these directly: building
     an xarray Dataset costs ~0.8 ms per batch, and the first one in a process imports dask.array
     (0.3-0.5 s), which the runner's per-batch file update need not pay."""
     plan = res.plan
@@ -76,9 +79,9 @@ def variables(res: Results) -> tuple[dict, dict, dict]:
         if key in COUNT_DIMS:
             counts = np.asarray(m)
             dims = ("hist_depth", "w_bin")
-            data["hist_counts"] = (dims, counts[:, 1:-1], {"long_name": "counts of u = w/<w>_d per bin"})
-            data["hist_under"] = (("hist_depth",), counts[:, 0], {"long_name": "counts with u < 0"})
-            data["hist_over"] = (("hist_depth",), counts[:, -1], {"long_name": "counts with u >= u_max"})
+            data["hist_counts"] = (dims, counts[:, 1:-1], {"long_name": "counts of u = w/<w>_d per bin", "units": "1"})
+            data["hist_under"] = (("hist_depth",), counts[:, 0], {"long_name": "counts with u < 0", "units": "1"})
+            data["hist_over"] = (("hist_depth",), counts[:, -1], {"long_name": "counts with u >= u_max", "units": "1"})
             du = plan.hist_umax / plan.hist_bins
             total = counts.sum(axis=1, keepdims=True)
             with np.errstate(invalid="ignore", divide="ignore"):
@@ -89,10 +92,11 @@ def variables(res: Results) -> tuple[dict, dict, dict]:
         dims = MOMENT_DIMS[key]
         used_dims.update(dims)
         attrs = {"long_name": DESCRIPTIONS[key], "units": UNITS[key]}
-        data[f"{key}_n"] = (dims, np.broadcast_to(m.n, m.mean.shape).copy(), {"long_name": "count"})
+        data[f"{key}_n"] = (dims, np.broadcast_to(m.n, m.mean.shape).copy(), {"long_name": "count", "units": "1"})
         data[f"{key}_mean"] = (dims, m.mean, attrs)
-        data[f"{key}_m2"] = (dims, m.m2, {"long_name": "sum of squared deviations (Chan)"})
-        data[f"{key}_var"] = (dims, m.var, {"long_name": "sample variance", "units": f"({UNITS[key]})^2"})
+        data[f"{key}_m2"] = (dims, m.m2, {"long_name": "sum of squared deviations (Chan)",
+                                          "units": squared(UNITS[key])})
+        data[f"{key}_var"] = (dims, m.var, {"long_name": "sample variance", "units": squared(UNITS[key])})
         data[f"{key}_sem"] = (dims, m.sem, {"long_name": "standard error of the mean", "units": UNITS[key]})
     if HIST_FRAC in res.state:      # P(u)'s error bar from the spread between granules of realisations
         data["hist_density_sem"] = (("hist_depth", "w_bin"),
@@ -103,7 +107,7 @@ def variables(res: Results) -> tuple[dict, dict, dict]:
         corr = res.state["corr"].mean - res.state["corr_mean"].mean[:, None] ** 2
         data["correlation"] = (("corr_depth", "lag"), corr,
                                {"long_name": "connected correlation C(x,t) = <w(i)w(i+x)> - <w>^2",
-                                "units": "grain weight^2"})
+                                "units": squared(GRAIN_WEIGHT)})
     # the model's own derived variables (its registry entry's ``variables``)
     for name, (dims, values, attrs) in registry.derived_variables(res.scene.model.kind, res.state, plan).items():
         data[name] = (dims, values, attrs)
@@ -111,16 +115,32 @@ def variables(res: Results) -> tuple[dict, dict, dict]:
     if res.samples:
         idx = sorted(res.samples)
         data["response_samples"] = (plan.sample_dims, np.stack([res.samples[i] for i in idx]),
-                                    {"long_name": "unaveraged response of single realisations"})
+                                    {"long_name": "unaveraged response of single realisations", "units": "1"})
         used_dims.update(plan.sample_dims)
     if res.fields:
         idx = sorted(res.fields)
         f = np.stack([res.fields[i] for i in idx])
-        data["field_w"] = (("field_realisation", "depth", "x"), f[:, 0], {"units": "grain weight"})
+        data["field_w"] = (("field_realisation", "depth", "x"), f[:, 0],
+                           {"long_name": "w (sigma_zz) at every site of one realisation", "units": GRAIN_WEIGHT})
         if f.shape[1] > 1:
-            data["field_g"] = (("field_realisation", "depth", "x"), f[:, 1], {"units": "1"})
+            data["field_g"] = (("field_realisation", "depth", "x"), f[:, 1],
+                               {"long_name": "response g at every site of one realisation", "units": "1"})
         c["field_realisation"] = np.asarray(idx)
         used_dims.update(("field_realisation", "depth", "x"))
-    attrs = dict(res.provenance)
-    attrs["realisations_completed"] = res.completed
-    return data, {k: v for k, v in c.items() if k in used_dims}, attrs
+    attrs = {**cf_attributes(res.scene), **res.provenance, "realisations_completed": res.completed}
+    out = {k: ((k,), v, coord_attrs(k, v)) for k, v in c.items() if k in used_dims}
+    out.update({k: v for k, v in physical_coords(plan).items() if set(v[0]) <= used_dims})
+    return data, out, attrs
+
+
+def cf_attributes(scene: Scene) -> dict[str, str]:
+    """The CF root attributes of a results file: ``Conventions``, ``title``, ``source``, ``references``,
+    ``comment`` (the scene's description) and the named units (``units_definitions``: pint definitions,
+    one per line; ``units_note``)."""
+    from grainstress.version import __version__
+
+    return {"Conventions": "CF-1.10", "title": f"grainstress results: scene {scene.name}",
+            "source": f"grainstress {__version__} simulation",
+            "references": "Claudin, Bouchaud, Cates & Wittmer, Models of stress fluctuations in granular media, "
+                          "Phys. Rev. E 57, 4441 (1998), doi:10.1103/PhysRevE.57.4441",
+            "comment": scene.description or "", "units_definitions": "\n".join(DEFINITIONS), "units_note": NOTE}

@@ -80,6 +80,12 @@ class ObservedPlan:
         """Coordinates of the dims only this model's outputs have (:func:`grainstress.observables.layout.coords`)."""
         return {}
 
+    @property
+    def row_depth(self) -> tuple[float, str]:
+        """(depth from one row to the next, its unit): one ``row_spacing`` (the paper's τ) on the lattices.  The
+        ``t`` coordinate of results files is (d - 1) times it (:func:`grainstress.observables.layout.physical_coords`)."""
+        return 1.0, "row_spacing"
+
     def instability_hint(self) -> str:
         """What to change when a batch's results are not finite or lost to rounding (the guard)."""
         return "lower the disorder or silo.height, or run in float64 (run.precision)"

@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from grainstress.formulae import lattice
+from grainstress.observables.units import COLUMN, DIMENSIONLESS, GRAIN_WEIGHT
+from grainstress.theory.equations import cite
 
 
 LAYOUT_VERSION = 3   # 2: the merge tree (resume state) is stored in /merge_tree, a group per node;
@@ -30,27 +32,29 @@ MOMENT_DIMS = {
 }
 COUNT_DIMS = {"hist_counts": ("hist_depth", "hist_bin_ext")}
 
+# units in UDUNITS-2 syntax, with the named lattice units of grainstress.observables.units ("1": a ratio,
+# a fraction or a response per unit force)
 UNITS = {
-    "profile": "grain weight",
-    "hist_u": "1 (w/<w>)",
-    "response": "1 (per unit point force)",
-    "centroid": "column spacing",
-    "centroid2": "column spacing^2",
-    "corr": "grain weight^2",
-    "corr_mean": "grain weight",
-    "outflow": "grain weight per row",
-    "pressure": "grain weight",
+    "profile": GRAIN_WEIGHT,
+    "hist_u": DIMENSIONLESS,
+    "response": DIMENSIONLESS,
+    "centroid": COLUMN,
+    "centroid2": f"{COLUMN}^2",
+    "corr": f"{GRAIN_WEIGHT}^2",
+    "corr_mean": GRAIN_WEIGHT,
+    "outflow": GRAIN_WEIGHT,
+    "pressure": GRAIN_WEIGHT,
 }
 
 DESCRIPTIONS = {
     "profile": "w over sites and realisations at each depth",
     "hist_u": "u = w/<w>_d over sites and realisations at each histogram depth",
-    "response": "point-source response G(x,t) over realisations (eq. Q1)",
+    "response": f"point-source response G(x,t) to a unit force over realisations ({cite('Q1')})",
     "centroid": "centroid [x](t) of the response in one realisation",
     "centroid2": "[x](t)^2 (its mean is <[x]^2>)",
     "corr": "a(x) = mean_i dw_i dw_{i+x}, dw = w - <w>_d, per realisation",
     "corr_mean": "mean_i dw_i per realisation",
-    "outflow": "weight leaving through the open sides below each depth (side 0 left, 1 right)",
+    "outflow": "weight leaving through the open sides from the row of each depth (side 0 left, 1 right)",
     "pressure": "w(x) over realisations at the pressure depths (pressure profile, e.g. under a pile)",
 }
 
@@ -73,32 +77,32 @@ MOMENT_DIMS.update({
     "outflow_shear": ("outflow_depth", "side"),
 })
 UNITS.update({
-    "profile_shear": "grain weight",
-    "hist_sxz": "1 (fraction of sites)",
-    "hist_sxz_u": "1 (sigma_xz/<sigma_zz>)",
-    "response_shear": "1 (per unit point force)",
-    "peak_mass": "1 (per unit point force)",
-    "peak_x": "column spacing",
-    "peak_var": "column spacing^2",
-    "peak_sep": "column spacing",
-    "outflow_shear": "grain weight per row",
+    "profile_shear": GRAIN_WEIGHT,
+    "hist_sxz": DIMENSIONLESS,
+    "hist_sxz_u": DIMENSIONLESS,
+    "response_shear": DIMENSIONLESS,
+    "peak_mass": DIMENSIONLESS,
+    "peak_x": COLUMN,
+    "peak_var": f"{COLUMN}^2",
+    "peak_sep": COLUMN,
+    "outflow_shear": GRAIN_WEIGHT,
 })
 DESCRIPTIONS.update({
     "profile_shear": "F_x = sigma_xz over sites and realisations at each depth",
     "hist_sxz": "fraction of a realisation's sites per bin of v = sigma_xz/<sigma_zz>_d on [-u_max, u_max) "
                 "(first: under, last: over)",
     "hist_sxz_u": "v = sigma_xz/<sigma_zz>_d over sites and realisations at each histogram depth",
-    "response_shear": "shear response R_s(x,t): g_x to a unit vertical point force (eq. R')",
+    "response_shear": "shear response R_s(x,t): g_x to a unit vertical point force (" + cite("R'") + ")",
     "peak_mass": "response mass m_h of each half (x<0, x>0; x=0 counts 1/2 in each) per realisation",
     "peak_x": "centroid X_h of the response in each half per realisation (peak position)",
     "peak_var": "variance V_h of the response about X_h in each half per realisation (peak width^2)",
     "peak_sep": "X_+ - X_- per realisation (2 c_R t in columns)",
-    "outflow_shear": "F_x leaving through the open sides below each depth (side 0 left, 1 right)",
+    "outflow_shear": "F_x leaving through the open sides from the row of each depth (side 0 left, 1 right)",
 })
 
 # -- the characteristics network (grainstress/models/characteristics/plan.py): depth = generation + 1 ----
 MOMENT_DIMS.update({"gen_depth": ("depth",), "arch_fraction": ("depth",)})
-UNITS.update({"gen_depth": "lattice spacing a", "arch_fraction": "1 (fraction of points)"})
+UNITS.update({"gen_depth": COLUMN, "arch_fraction": DIMENSIONLESS})     # the network's a is its column spacing
 DESCRIPTIONS.update({
     "gen_depth": "depth t of the points of each generation over points and realisations (nominal: n a/(2 c0))",
     "arch_fraction": "fraction of a generation's points born by the arching rule (cones that do not meet), "
@@ -116,16 +120,16 @@ MOMENT_DIMS.update({
     "corr_radial": ("corr_depth", "corr_radius"),
 })
 UNITS.update({
-    "centroid_xy": "in-layer spacing",
-    "centroid_r2": "in-layer spacing^2",
-    "response_xy": "1 (per unit point force)",
-    "response_radial": "1 (per unit point force and grain)",
-    "corr_radial": "grain weight^2",
+    "centroid_xy": COLUMN,                 # the in-layer spacing, along x and y
+    "centroid_r2": f"{COLUMN}^2",
+    "response_xy": DIMENSIONLESS,          # per unit point force
+    "response_radial": DIMENSIONLESS,      # per unit point force and grain
+    "corr_radial": f"{GRAIN_WEIGHT}^2",
 })
 DESCRIPTIONS.update({
     "centroid_xy": "centroid ([x], [y])(t) of the response in one realisation, about the source",
     "centroid_r2": "[x]^2 + [y]^2 of the response's centroid (its mean is the centroid wandering <[r]^2>)",
-    "response_xy": "point-source response G(x, y, t) over realisations (eq. Q1), [y][x]",
+    "response_xy": f"point-source response G(x, y, t) over realisations ({cite('Q1')}), [y][x]",
     "response_radial": "mean of the response over the grains of each unit annulus r <= |(x, y)| < r + 1 per "
                        "realisation",
     "corr_radial": "c(r) = mean of a(D) = mean_i dw_i dw_{i+D} over the lag vectors D with r <= |D| < r + 1, "
@@ -160,3 +164,60 @@ def coords(plan) -> dict[str, np.ndarray]:
 def response_x(plan, depth: int) -> np.ndarray:
     """Physical x of every column at ``depth`` relative to the source (no wrapping)."""
     return np.arange(plan.width) + lattice.row_shift(plan.legs, depth - 1) - plan.response_source
+
+
+def _axis_x(plan, depth: int, origin: float) -> np.ndarray:
+    """x of every column of the row at ``depth`` from ``origin``, in column spacings: i + s_t - origin, with the
+    half-column stagger s_t of even N (:func:`grainstress.formulae.lattice.row_shift`)."""
+    return np.arange(plan.width) + lattice.row_shift(plan.legs, depth - 1) - origin
+
+
+# long_name and units of every dimension coordinate (a model's own dims, from plan.extra_coords(), get
+# their name as long_name); indices and depths d are counts, units "1"
+COORD_ATTRS = {
+    "depth": ("depth d: row 1 (top) ... silo.height; t = d - 1 rows below the top row", DIMENSIONLESS),
+    "x": ("column index i (0 ... silo.width - 1); positions: x_source, x_apex", DIMENSIONLESS),
+    "hist_depth": ("depth d of the histograms (observe.depths)", DIMENSIONLESS),
+    "w_bin": ("bin centre of u = w/<w>_d", DIMENSIONLESS),
+    "response_depth": ("depth d of the response (observe.response.depths)", DIMENSIONLESS),
+    "corr_depth": ("depth d of the correlations (observe.depths)", DIMENSIONLESS),
+    "lag": ("horizontal lag between two columns", COLUMN),
+    "outflow_depth": ("depth d of the row the outflow leaves from", DIMENSIONLESS),
+    "side": ("open side: 0 left, 1 right", DIMENSIONLESS),
+    "sample": ("realisation index of an unaveraged response", DIMENSIONLESS),
+    "field_realisation": ("realisation index of a stored field", DIMENSIONLESS),
+    "pressure_depth": ("depth d of the pressure profiles (observe.depths)", DIMENSIONLESS),
+    "half": ("half of the response: -1 for x < 0, +1 for x > 0", DIMENSIONLESS),
+    "sxz_bin": ("bin centre of v = sigma_xz/<sigma_zz>_d", DIMENSIONLESS),
+    "sxz_bin_ext": ("bin centre of v = sigma_xz/<sigma_zz>_d, with the under- and over-flow bins at -inf, +inf",
+                    DIMENSIONLESS),
+}
+
+
+def coord_attrs(name: str, values: np.ndarray) -> dict:
+    """CF attributes of the dimension coordinate ``name``: long_name, and units unless it holds strings."""
+    long_name, units = COORD_ATTRS.get(name, (name, DIMENSIONLESS))
+    return {"long_name": long_name} if np.asarray(values).dtype.kind in "USO" else \
+        {"long_name": long_name, "units": units}
+
+
+def physical_coords(plan) -> dict[str, tuple[tuple[str, ...], np.ndarray, dict]]:
+    """Positions beside the indices (CF auxiliary coordinates), name -> (dims, values, attrs):
+
+    * ``t`` (depth): the depth of each row below the top row, (d - 1) x the plan's ``row_depth``
+      (one row_spacing on the lattices; a/(2 c0) in column spacings for the characteristics network);
+    * ``x_source`` (response_depth, x): x of each column relative to the response's source column, in
+      column spacings (:func:`response_x`; 2D lattices);
+    * ``x_apex`` (pressure_depth, x): x relative to the pile's axis (the apex), in column spacings.
+    """
+    step, unit = plan.row_depth
+    out = {"t": (("depth",), np.arange(plan.height) * step,
+                 {"long_name": "depth below the top row, t = (d - 1) x one row's depth", "units": unit})}
+    if plan.response_depths and tuple(plan.sample_dims) == ("sample", "response_depth", "x"):
+        out["x_source"] = (("response_depth", "x"), np.stack([response_x(plan, d) for d in plan.response_depths]),
+                           {"long_name": "x relative to the source column (the point force)", "units": COLUMN})
+    pressure = getattr(plan, "pressure_depths", ())
+    if pressure and hasattr(plan, "pile_center"):
+        out["x_apex"] = (("pressure_depth", "x"), np.stack([_axis_x(plan, d, plan.pile_center) for d in pressure]),
+                         {"long_name": "x relative to the pile's axis (below the apex)", "units": COLUMN})
+    return out

@@ -124,6 +124,11 @@ class CPlan(ObservedPlan):
         return 0.5 / self.c0
 
     @property
+    def row_depth(self) -> tuple[float, str]:
+        """One generation lies τ0 = a/(2c0) below the previous one without disorder; a is the column spacing."""
+        return self.tau0, "column_spacing"
+
+    @property
     def random(self) -> bool:
         return self.delta > 0.0
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from grainstress.theory.equations import cite
+
 
 def derived_variables(state: dict, plan) -> dict[str, tuple]:
     """Variables derived from the tensorial observables (``grainstress.models.tensorial.numpy_observe``).
@@ -36,7 +38,7 @@ def derived_variables(state: dict, plan) -> dict[str, tuple]:
         with np.errstate(invalid="ignore", divide="ignore"):
             k = np.where(t > 0, plan.tan_psi / (2.0 * t), np.nan)
         out["cone_speed"] = (("depth",), sep.mean * k,
-                             {"long_name": "c_R estimate tan(psi) <X_+ - X_->/(2t) (eq. Pa)", "units": "1"})
+                             {"long_name": f"c_R estimate tan(psi) <X_+ - X_->/(2t) ({cite('Pa')})", "units": "1"})
         out["cone_speed_sem"] = (("depth",), sep.sem * k, {"long_name": "standard error of cone_speed", "units": "1"})
     if "peak_var" in state and "peak_x" in state:
         V, X = state["peak_var"], state["peak_x"]
@@ -49,7 +51,7 @@ def derived_variables(state: dict, plan) -> dict[str, tuple]:
             # finite for a width that is zero to rounding (no disorder), where ds/(2w) would be 0/0
             sem = np.where(ds > 0, ds / (np.sqrt(w * w + ds) + w), 0.0)
         out["peak_width"] = (("depth", "half"), w, {"long_name": "width of each averaged response peak",
-                                                    "units": "column spacing"})
+                                                    "units": "column_spacing"})
         out["peak_width_sem"] = (("depth", "half"), sem, {"long_name": "standard error of peak_width",
-                                                          "units": "column spacing"})
+                                                          "units": "column_spacing"})
     return out
