@@ -225,8 +225,11 @@ def plot(results: Path = typer.Argument(..., help="results file written by 'grai
 
 @app.command()
 def compare(results: Path = typer.Argument(..., help="results file written by 'grainstress run'"),
-            out: Optional[Path] = typer.Option(None, "-o", "--out", help="figure path (default: NAME.compare.png)")):
-    """Overlay simulation and theory wherever the scene matches a known result; residuals in σ."""
+            out: Optional[Path] = typer.Option(None, "-o", "--out", help="figure path (default: NAME.compare.png)"),
+            check: bool = typer.Option(False, "--check", help="exit 1 if a comparison fails or none is checked")):
+    """Overlay simulation and theory wherever the scene matches a known result: residuals in units of
+    the error from the spread between realisations, and a pass/fail verdict per comparison."""
+    from grainstress import compare as cmp
     from grainstress.compare import comparisons, plot_comparisons
     from grainstress.runners.ensemble import open_results
 
@@ -237,11 +240,15 @@ def compare(results: Path = typer.Argument(..., help="results file written by 'g
     comps = comparisons(res)
     if not comps:
         _fail(f"{results}: no theory matches this scene (model {res.scene.model.kind})", 1)
+    typer.echo(cmp.TOLERANCE)
     for c in comps:
         typer.echo(c.summary())
     png = plot_comparisons(comps, out or results.with_suffix(".compare.png"),
                            title=f"{res.scene.name}: {res.completed} realisations")
     typer.echo(f"wrote {png}")
+    typer.echo(cmp.tally(comps))
+    if check and not cmp.check(comps):
+        raise typer.Exit(1)
 
 
 @app.command()
