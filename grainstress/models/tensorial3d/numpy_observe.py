@@ -133,10 +133,10 @@ def row_granules(plan, obs: Tensor3Observers, B: int, layer_mean=None, layer_m2=
         out["hist_counts"] = granule_counts(np.asarray(counts).transpose(1, 0, 2))
     if p.response:
         cen = granule_moments(resp.transpose(1, 0, 2))                                         # (G, H, 3)
-        out["centroid_xy"] = Moments(cen.n, cen.mean[..., :2], cen.m2[..., :2])
+        out["centroid_xy"] = Moments(cen.n[..., :2], cen.mean[..., :2], cen.m2[..., :2])
         c2 = resp[..., 0] ** 2 + resp[..., 1] ** 2
         out["centroid_r2"] = granule_moments(c2.T)
-        out["response_r2"] = Moments(cen.n, cen.mean[..., 2], cen.m2[..., 2])
+        out["response_r2"] = Moments(cen.n[..., 2], cen.mean[..., 2], cen.m2[..., 2])
     granules = obs.granules()
     nG = n_granules(B)
     for i in range(nG):

@@ -1,0 +1,1 @@
+"""The 2+1-D tensorial model on Taichi (CPU and CUDA)."""
