@@ -38,6 +38,7 @@ from grainstress.models.characteristics.scene import Characteristics
 from grainstress.models.q.scene import QModel
 from grainstress.models.q3d.scene import Q3Model
 from grainstress.models.tensorial.scene import DeGennes, DoubleScalar, MuModel, RandomSymmetric, ThreeLeg
+from grainstress.models.tensorial3d.scene import RandomSymmetric3D, ThreeLeg3D
 
 
 def load(path: str) -> Any:
@@ -114,10 +115,20 @@ _Q3D = ModelEntry(
     variables="grainstress.models.q3d.variables:derived_variables",
 )
 
+_TENSORIAL3D = ModelEntry(
+    name="tensorial3d", sections=(ThreeLeg3D, RandomSymmetric3D), layers=True,
+    checks="grainstress.models.tensorial3d.scene:tensorial3d_checks",
+    planner="grainstress.models.tensorial3d.plan:plan_from_scene",
+    kernels={"numpy": "grainstress.models.tensorial3d.numpy:T3Kernel",
+             "warp": "grainstress.models.tensorial3d.warp.kernel:T3Kernel",
+             "taichi": "grainstress.models.tensorial3d.taichi.kernel:T3Kernel"},
+    variables="grainstress.models.tensorial3d.variables:derived_variables",
+)
+
 DEFAULT_KIND = "q"
 """The kind of a `[model]` table that names none (and of a scene without one)."""
 
-ENTRIES: tuple[ModelEntry, ...] = (_Q, _TENSORIAL, _CHARACTERISTICS, _Q3D)
+ENTRIES: tuple[ModelEntry, ...] = (_Q, _TENSORIAL, _CHARACTERISTICS, _Q3D, _TENSORIAL3D)
 MODELS: dict[str, ModelEntry] = {kind: e for e in ENTRIES for kind in e.kinds}
 """``model.kind`` -> its :class:`ModelEntry`."""
 LAYERED: tuple[str, ...] = tuple(kind for kind, e in MODELS.items() if e.layers)
