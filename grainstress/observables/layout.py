@@ -136,6 +136,24 @@ DESCRIPTIONS.update({
                    "per realisation",
 })
 
+# -- the 2+1-D tensorial model (grainstress/models/tensorial3d/plan.py): w is sigma_zz = F_t in the keys above ----
+MOMENT_DIMS.update({
+    "profile_shear_xy": ("depth", "axis"),
+    "response_r2": ("depth",),
+    "response_shear_radial": ("response_depth", "radius"),
+})
+UNITS.update({
+    "profile_shear_xy": "grain weight",
+    "response_r2": "in-layer spacing^2 (per unit point force)",
+    "response_shear_radial": "1 (per unit point force and grain)",
+})
+DESCRIPTIONS.update({
+    "profile_shear_xy": "F_x, F_y = sigma_xz, sigma_yz over sites and realisations at each depth",
+    "response_r2": "S(t) = sum over the layer of |r|^2 g_t per realisation (the ring's second moment)",
+    "response_shear_radial": "mean over each unit annulus of the radial horizontal response (g_x x + g_y y)/|r| "
+                             "per realisation",
+})
+
 
 def coords(plan) -> dict[str, np.ndarray]:
     """Coordinate values of every dimension used under ``plan``."""
