@@ -143,9 +143,9 @@ MOMENT_DIMS.update({
     "response_shear_radial": ("response_depth", "radius"),
 })
 UNITS.update({
-    "profile_shear_xy": "grain weight",
-    "response_r2": "in-layer spacing^2 (per unit point force)",
-    "response_shear_radial": "1 (per unit point force and grain)",
+    "profile_shear_xy": GRAIN_WEIGHT,
+    "response_r2": f"{COLUMN}^2",             # per unit point force
+    "response_shear_radial": DIMENSIONLESS,   # per unit point force and grain
 })
 DESCRIPTIONS.update({
     "profile_shear_xy": "F_x, F_y = sigma_xz, sigma_yz over sites and realisations at each depth",
