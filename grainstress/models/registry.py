@@ -97,6 +97,7 @@ _TENSORIAL = ModelEntry(
              "warp": "grainstress.models.tensorial.warp.kernel:TKernel",
              "taichi": "grainstress.models.tensorial.taichi.kernel:TKernel"},
     variables="grainstress.models.tensorial.variables:derived_variables",
+    compare="grainstress.models.tensorial.compare:comparisons",
 )
 _CHARACTERISTICS = ModelEntry(
     name="characteristics", sections=(Characteristics,),
@@ -105,6 +106,7 @@ _CHARACTERISTICS = ModelEntry(
     kernels={"numpy": "grainstress.models.characteristics.numpy:CKernel",
              "warp": "grainstress.models.characteristics.warp.kernel:CKernel"},
     variables="grainstress.models.characteristics.variables:derived_variables",
+    compare="grainstress.models.characteristics.compare:comparisons",
 )
 
 _Q3D = ModelEntry(
