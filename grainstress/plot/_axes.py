@@ -7,6 +7,7 @@ own axes, and files are written by :func:`grainstress.plot.save` from a bare
 """
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 FIGSIZE = (6.0, 4.2)       # inches: one panel, readable at 100 % with the default 10 pt fonts
@@ -34,7 +35,7 @@ def axes_for(ax):
 
 def title(ax, res, what: str) -> None:
     """``what`` of the scene, its realisations and the model line of its plan."""
-    model = res.plan.effects()[0]
+    model = textwrap.shorten(res.plan.effects()[0], width=56, placeholder=" ...")
     ax.set_title(f"{res.scene.name}: {what}\n{res.completed} realisations, {model}", fontsize=9)
 
 

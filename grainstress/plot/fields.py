@@ -42,7 +42,8 @@ def response(results, ax=None, depths=None, theory: bool = True):
 
     x: columns from the source (:func:`grainstress.observables.layout.response_x`); points: the
     mean over realisations, error bars ``response_sem``; sites the response never reaches (zero
-    in every realisation, e.g. the other sub-lattice) are left out.  Lines: the model's theory
+    in every realisation up to rounding, below 1e-12 of the peak: e.g. the other sub-lattice) are
+    left out.  Lines: the model's theory
     (e.g. the bare lattice kernel G0 of eq. ``Q2`` for the q-model).
     """
     res = results_of(results)
@@ -57,7 +58,8 @@ def response(results, ax=None, depths=None, theory: bool = True):
         order = np.argsort(x)
         g = ds.response_mean.sel(response_depth=d).values[order]
         s = ds.response_sem.sel(response_depth=d).values[order]
-        reach = (g != 0) | (s != 0)
+        tiny = 1e-12 * np.abs(g).max()              # exact zeros up to the rounding of cancelling legs
+        reach = (np.abs(g) > tiny) | (s > tiny)
         bars = ax.errorbar(x[order][reach], g[reach], yerr=s[reach], fmt="o", ms=2.5, lw=0.8, label=f"depth {int(d)}")
         _with_theory(ax, curves, d, bars[0].get_color(), labelled)
         xs.append(x[order][reach])

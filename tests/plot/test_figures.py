@@ -89,7 +89,7 @@ def test_response_error_bars_are_the_sem_and_G0_is_drawn_at_each_depth(uniform):
         order = np.argsort(xs)
         g = ds.response_mean.sel(response_depth=d).values[order]
         s = ds.response_sem.sel(response_depth=d).values[order]
-        reach = (g != 0) | (s != 0)
+        reach = (np.abs(g) > 1e-12 * np.abs(g).max()) | (s > 1e-12 * np.abs(g).max())
         np.testing.assert_allclose(x, xs[order][reach], rtol=1e-12)
         np.testing.assert_allclose(y, g[reach], rtol=1e-12)
         np.testing.assert_allclose(half, s[reach], rtol=1e-12)
