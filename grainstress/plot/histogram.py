@@ -2,8 +2,8 @@
 
 The error bar of each bin is ``hist_density_sem``: the spread of the bin's fraction of sites
 between granules of 32 realisations (:mod:`grainstress.observables.histogram`), not √n of the
-counts pooled over the correlated sites of a silo.  A file written before that variable existed
-gets no error bars (the legend says so).
+counts pooled over the correlated sites of a silo.  A file written before that variable existed,
+or a run of a single granule, gets no error bars (the legend says so).
 """
 from __future__ import annotations
 
@@ -44,7 +44,12 @@ def histogram(results, ax=None, depths=None, theory: bool = True):
     ax.set_xlim(0.0, float(u[-1] + (u[1] - u[0] if u.size > 1 else 0.0) / 2))
     ax.set_xlabel(r"$u = w/\langle w\rangle_d$")
     ax.set_ylabel(r"$P(u)$")
-    ax.legend(title="error bars: s.e. between realisations" if sem is not None else
-              "no error bars (file predates the between-realisation error)", title_fontsize=8, **LEGEND)
+    if sem is None:
+        note = "no error bars (file predates the between-realisation error)"
+    elif not np.isfinite(sem.values).any():
+        note = "no error bars (they need 2 granules of 32 realisations)"
+    else:
+        note = "error bars: s.e. between realisations"
+    ax.legend(title=note, title_fontsize=8, **LEGEND)
     title(ax, res, "P(u) at the histogram depths")
     return ax

@@ -79,6 +79,13 @@ def test_no_gamma_law_where_it_does_not_apply():
     assert _lines(ax, "Gamma") == [] and len(_bars(ax)) == 2
 
 
+def test_one_granule_draws_no_error_bars_and_says_why():
+    res = grainstress.run(_scene(ensemble={"realisations": 32, "seed": 1}))
+    ax = gp.histogram(res)
+    assert np.isnan(res.dataset.hist_density_sem.values).all()        # one granule: no spread to measure
+    assert "need 2 granules" in ax.get_legend().get_title().get_text()
+
+
 def test_response_error_bars_are_the_sem_and_G0_is_drawn_at_each_depth(uniform):
     ds = uniform.dataset
     ax = gp.response(uniform)
