@@ -33,6 +33,7 @@ from grainstress.runners.guard import check_batch
 from grainstress.results import Results
 from grainstress.scene import Scene
 from grainstress.runners.batching import auto_batch
+from grainstress.runners.pacing import paced_ranges
 
 log = logging.getLogger("grainstress")
 
@@ -77,9 +78,11 @@ def _run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, o
     kernel = None if distributed else make_kernel(scene, plan)
     R = scene.ensemble.realisations
     batch = scene.ensemble.batch
+    paced = batch == "auto" and not distributed     # one process: batches of ~2 s, so the progress moves
     if batch == "auto":
         batch = auto_batch(plan, kernel, R)
-        log.info("ensemble.batch = auto -> %d realisations per batch", batch)
+        log.info("ensemble.batch = auto -> %d realisations per batch%s", batch,
+                 " at most, each sized to take ~2 s" if paced else "")
     batch = max(GRANULE, (batch // GRANULE) * GRANULE)  # whole granules: batch-size invariance
 
     tree, samples, fields, done, wall0 = MergeTree(), {}, {}, 0, 0.0
@@ -103,7 +106,8 @@ def _run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, o
                   str(out) if out else None, tree)
     t0 = time.perf_counter()
     bar = _Progress(R, done, enabled=sys.stderr.isatty() if progress is None else progress)
-    ranges = batch_ranges(done, R, batch)        # lazily: 2^32 realisations are 2^27 batches of 32
+    # lazily: 2^32 realisations are 2^27 batches of 32; paced: at most ``batch`` each (runners/pacing.py)
+    ranges = paced_ranges(done, R, batch) if paced else batch_ranges(done, R, batch)
     own_client = distributed and client is None
     if own_client:
         from grainstress.runners.distributed import make_client
