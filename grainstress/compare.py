@@ -199,15 +199,18 @@ def comparisons(res) -> list[Comparison]:
 def conservation_profile(ds, plan) -> list[Comparison]:
     """<w>(d) = ``plan.nominal_means`` (d·w_g + mean overload), for a model whose row total is
     conserved (periodic sides; the model decides when it applies).  <w>(d) then differs from it
-    only by the top row's mean over the realisations, whose columns are independent: the top
-    row's pooled standard error is the honest error bar of every depth."""
+    only by the mean over the realisations of the top row's random overload, A0·ξ per column with
+    ξ independent of unit variance (``load.overload``): its standard error A0/√(W·R) is exact, the
+    same at every depth, and zero without a random overload."""
     if "profile_mean" not in ds:
         return []
     d = ds.depth.values
-    err = np.full(d.shape, float(ds.profile_sem.values[0]))
+    ov = plan.overload
+    sites = float(ds.profile_n.values[0])                 # W·R: the top row's columns, all realisations
+    err = np.full(d.shape, ov.value / np.sqrt(sites) if ov.random else 0.0)
     return [Comparison("profile <w>(d)", "weight conservation: d·w_g + mean overload", d, "depth",
                        ds.profile_mean.values, err, np.asarray(plan.nominal_means), exact=True,
-                       err_source="the top row's independent columns (the row total is conserved)")]
+                       err_source="the random overload's known variance (the row total is conserved)")]
 
 
 TOLERANCE = (f"verdict: every point within z·err + allowance + rounding, z the Bonferroni quantile at "
