@@ -38,6 +38,28 @@ def write_dataset(ds: xr.Dataset, path: str | Path) -> None:
         raise
 
 
+def read_header(path: str | Path) -> tuple[dict, dict]:
+    """``(root attributes, {dimension: coordinate values as a list})`` of a file, read with h5py
+    without building a Dataset (what resuming checks; reading the whole file through xarray
+    costs far more)."""
+    with h5py.File(path, "r") as f:
+        attrs = {k: _plain(v) for k, v in f.attrs.items()}
+        coords = {name: _plain(d[()]) for name, d in f.items()
+                  if isinstance(d, h5py.Dataset) and d.attrs.get("CLASS") == b"DIMENSION_SCALE"}
+    return attrs, coords
+
+
+def _plain(v):
+    """An HDF5 value as plain Python: str for bytes, lists for arrays, numbers for NumPy scalars."""
+    if isinstance(v, bytes):
+        return v.decode()
+    if isinstance(v, np.ndarray):
+        return [_plain(x) for x in v.tolist()] if v.ndim else _plain(v.item())
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
 def _fill(f: h5py.File, ds: xr.Dataset) -> None:
     scales = {}
     for dim, size in ds.sizes.items():

@@ -24,7 +24,8 @@ variables:
 
 Resume.  While it runs, each point's ensemble lives in its own results file
 ``OUT.parts/point-NNNN.h5``, written after every batch by the runner, and
-``OUT`` is rewritten (atomically, through ``OUT.partial``) after every point.
+``OUT`` is rewritten (atomically, through ``OUT.partial``) after a point, at most
+every ``WRITE_EVERY_S`` = 2 s, and when the sweep stops (Ctrl-C, an error).
 An interrupted sweep (Ctrl-C, ``kill -9``) loses at most the batch in flight:
 ``resume=True`` (``--resume``) skips the finished points, continues the
 interrupted one from its file, and ends with the same bits as an
@@ -38,6 +39,7 @@ from __future__ import annotations
 import json
 import logging
 import shutil
+import time
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping
 
@@ -45,7 +47,7 @@ import numpy as np
 import xarray as xr
 
 from grainstress.io.provenance import scene_hash
-from grainstress.io.sweep_file import write_dataset
+from grainstress.io.sweep_file import read_header, write_dataset
 from grainstress.runners.ensemble import open_results, run
 from grainstress.runners.sweep_grid import Axis, SweepError, grid, make_axes
 from grainstress.scene import Scene
@@ -54,6 +56,7 @@ log = logging.getLogger("grainstress")
 
 FORMAT = "grainstress-sweep"
 SWEEP_VERSION = 1
+WRITE_EVERY_S = 2.0                        # OUT is rewritten after a point at most this often (and on exit)
 PARTS_MARKER = "grainstress-sweep-parts"   # the file that marks OUT.parts as this module's to delete
 _PER_RUN_ATTRS = ("run_summary",)          # in memory only, never in a results file: dropped alike
 
@@ -92,6 +95,7 @@ def sweep(scene: Scene, vary: Mapping[str, Any] | Iterable[Axis], out: str | Pat
         from grainstress.runners.distributed import make_client
         client = make_client(workers=workers, scheduler=scheduler, gpus=gpus, security=security)
     done: list[xr.Dataset | None] = [None] * len(points)
+    scenes = [s for _, s in points]
     try:
         for i, (values, sc) in enumerate(points):
             where = dict(zip((a.key for a in axes), values))
@@ -101,27 +105,35 @@ def sweep(scene: Scene, vary: Mapping[str, Any] | Iterable[Axis], out: str | Pat
             if store is None:
                 done[i] = run(sc, progress=progress, client=client, on_batch=on_batch).dataset
                 continue
-            part = store.part(i)
-            if not _complete(part, sc):
-                run(sc, part, resume=True, progress=progress, client=client, on_batch=on_batch)
-            done[i] = open_results(part).dataset
-            if i + 1 < len(points):
-                store.write(stack(done, axes, [s for _, s in points], scene))
+            done[i] = _point(sc, store.part(i), progress, client, on_batch)
+            store.dirty = True
+            if i + 1 < len(points) and time.monotonic() - store.written >= WRITE_EVERY_S:
+                store.write(stack(done, axes, scenes, scene))
+    except BaseException:
+        if store is not None and store.dirty:     # OUT shows every finished point (the parts keep them anyway)
+            store.write(stack(done, axes, scenes, scene))
+        raise
     finally:
         if own:
             cluster = getattr(client, "cluster", None)
             client.close()
             if cluster is not None:
                 cluster.close()
-    ds = stack(done, axes, [s for _, s in points], scene)
+    ds = stack(done, axes, scenes, scene)
     if store is not None:
         store.write(ds)
         store.remove_parts()
     return ds
 
 
-def _complete(part: Path, scene: Scene) -> bool:
-    return part.is_file() and open_results(part).completed >= scene.ensemble.realisations
+def _point(sc: Scene, part: Path, progress, client, on_batch) -> xr.Dataset:
+    """The dataset of one point, from its results file: run (or continued) unless it is complete."""
+    if part.is_file():
+        res = open_results(part)
+        if res.completed >= sc.ensemble.realisations:
+            return res.dataset
+    run(sc, part, resume=True, progress=progress, client=client, on_batch=on_batch)
+    return open_results(part).dataset
 
 
 def stack(datasets: list[xr.Dataset | None], axes: list[Axis], scenes: list[Scene], base: Scene) -> xr.Dataset:
@@ -240,6 +252,8 @@ class _Store:
     def __init__(self, out: Path, scene: Scene, axes: list[Axis]):
         self.out, self.scene, self.axes = out, scene, axes
         self.parts = out.with_name(out.name + ".parts")
+        self.dirty = False                  # finished points not yet in OUT
+        self.written = -float("inf")        # time.monotonic() of the last write
 
     def part(self, i: int) -> Path:
         return self.parts / f"point-{i:04d}.h5"
@@ -255,11 +269,10 @@ class _Store:
         if exists and not resume:
             self.remove_parts(force=True)
         elif self.out.exists():
-            ds = open_sweep(self.out)
-            self._check_same(ds)
-            if int(ds.attrs.get("points_completed", -1)) == int(ds.attrs.get("points", 0)):
+            attrs = self._check_same()
+            if int(attrs.get("points_completed", -1)) == int(attrs.get("points", 0)):
                 self.remove_parts()
-                return ds
+                return open_sweep(self.out)
         marker = self.parts / PARTS_MARKER
         if resume and marker.is_file() and marker.read_text() != self._identity():
             raise SweepError(f"{self.parts} holds the points of another sweep; refusing to resume it "
@@ -273,19 +286,28 @@ class _Store:
         return json.dumps({"base_scene_sha256": scene_hash(self.scene.to_toml()),
                            "axes": [[a.key, list(a.values)] for a in self.axes]}) + "\n"
 
-    def _check_same(self, ds: xr.Dataset) -> None:
-        keys = [a.key for a in self.axes]
-        if ds.attrs.get("base_scene_sha256") != scene_hash(self.scene.to_toml()):
+    def _check_same(self) -> dict:
+        """OUT's root attributes, once they and its swept coordinates match this sweep."""
+        try:
+            attrs, coords = read_header(self.out)
+        except OSError as err:
+            raise SweepError(f"{self.out} is not a readable sweep file (corrupt or truncated?): {err}") from None
+        if attrs.get("format") != FORMAT:
+            raise SweepError(f"{self.out} is not a grainstress sweep file (format {attrs.get('format')!r})")
+        if attrs.get("base_scene_sha256") != scene_hash(self.scene.to_toml()):
             raise SweepError(f"{self.out} holds a sweep of another scene; refusing to resume it with "
                              f"{self.scene.name!r} (pass --overwrite to replace it)")
-        if list(ds.attrs.get("sweep_keys", [])) != keys or any(
-                ds[a.key].values.tolist() != list(a.values) for a in self.axes):
+        keys = attrs.get("sweep_keys", [])
+        keys = [keys] if isinstance(keys, str) else keys
+        if keys != [a.key for a in self.axes] or any(coords.get(a.key) != list(a.values) for a in self.axes):
             raise SweepError(f"{self.out} holds a sweep over other values "
-                             f"({', '.join(f'{k}={ds[k].values.tolist()}' for k in ds.attrs.get('sweep_keys', []))}); "
+                             f"({', '.join(f'{k}={coords.get(k)}' for k in keys)}); "
                              f"refusing to resume it (pass --overwrite to replace it)")
+        return attrs
 
     def write(self, ds: xr.Dataset) -> None:
         write_dataset(ds, self.out)
+        self.dirty, self.written = False, time.monotonic()
 
     def remove_parts(self, force: bool = False) -> None:
         """Delete OUT.parts (only a folder this module made: it holds the marker file)."""

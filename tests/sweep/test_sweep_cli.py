@@ -11,7 +11,7 @@ runner = CliRunner()
 
 
 def test_cli_sweep_writes_the_python_sweep(tmp_path):
-    sc = scene().replace(**{"ensemble.realisations": 32})
+    sc = scene()
     toml = tmp_path / "three_leg.toml"
     toml.write_text(sc.to_toml())
     out = tmp_path / "cli.h5"

@@ -9,7 +9,7 @@ pytest.importorskip("distributed")
 
 
 def test_sweep_with_two_workers_equals_the_serial_sweep():
-    sc = scene()
+    sc = scene(64)          # two batches per point: both workers get one
     vary = {"model.p.p_max": [0.5, 1.0]}
     serial = grainstress.sweep(sc, vary)
     on_cluster = grainstress.sweep(sc, vary, workers=2)

@@ -23,11 +23,11 @@ def interrupt_after(batches: int):
 
 @pytest.fixture(scope="module")
 def uninterrupted(tmp_path_factory):
-    return grainstress.sweep(scene(), VARY, tmp_path_factory.mktemp("whole") / "s.h5")
+    return grainstress.sweep(scene(64), VARY, tmp_path_factory.mktemp("whole") / "s.h5")
 
 
 def test_resume_mid_point_gives_the_uninterrupted_bits(tmp_path, uninterrupted):
-    out, sc = tmp_path / "s.h5", scene()
+    out, sc = tmp_path / "s.h5", scene(64)
     parts = out.with_name(out.name + ".parts")
     # 2 batches per point: the 3rd batch is the first half of point 1 (grid order, last key fastest)
     with pytest.raises(KeyboardInterrupt):
@@ -60,7 +60,7 @@ def test_resume_of_a_finished_sweep_runs_nothing(tmp_path):
 
 
 def test_resume_refuses_another_sweep(tmp_path):
-    out, sc = tmp_path / "s.h5", scene()
+    out, sc = tmp_path / "s.h5", scene(64)
     with pytest.raises(KeyboardInterrupt):
         grainstress.sweep(sc, VARY, out, on_batch=interrupt_after(3))
     with pytest.raises(SweepError, match="other values"):
