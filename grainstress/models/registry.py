@@ -113,8 +113,13 @@ _Q3D = ModelEntry(
     name="q3d", sections=(Q3Model,), layers=True,
     checks="grainstress.models.q3d.scene:q3_checks",
     planner="grainstress.models.q3d.plan:plan_from_scene",
-    kernels={"numpy": "grainstress.models.q3d.numpy:Q3Kernel"},
+    kernels={"numpy": "grainstress.models.q3d.numpy:Q3Kernel",
+             "warp": "grainstress.models.q3d.warp.kernel:Q3Kernel"},
     variables="grainstress.models.q3d.variables:derived_variables",
+    # the Warp kernel keeps every Philox block inside one strip: a layer width that splits a block
+    # (models/q3d/warp/kernels.py) runs on the others
+    feature_keys={"ragged Philox blocks": "silo.width not a multiple of 4 (float32) or 2 (float64)"},
+    features={"numpy": {"ragged Philox blocks"}, "warp": set(), "taichi": {"ragged Philox blocks"}},
 )
 
 _TENSORIAL3D = ModelEntry(

@@ -209,6 +209,11 @@ COORD_ATTRS = {
     "sxz_bin": ("bin centre of v = sigma_xz/<sigma_zz>_d", DIMENSIONLESS),
     "sxz_bin_ext": ("bin centre of v = sigma_xz/<sigma_zz>_d, with the under- and over-flow bins at -inf, +inf",
                     DIMENSIONLESS),
+    # 2+1-D models (grainstress/models/q3d/plan.py extra_coords)
+    "y": ("line index j of a layer (0 ... silo.width - 1)", DIMENSIONLESS),
+    "axis": ("horizontal axis of a 2+1-D layer: 0 x, 1 y", DIMENSIONLESS),
+    "radius": ("inner radius r of the unit annulus r <= |(x, y)| < r + 1 about the source", COLUMN),
+    "corr_radius": ("inner radius r of the unit annulus r <= |lag| < r + 1 of the lag vectors", COLUMN),
 }
 
 

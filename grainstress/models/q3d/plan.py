@@ -76,7 +76,7 @@ class Q3Plan(ObservedPlan):
 
     def extra_coords(self) -> dict:
         """The coordinates of the 2+1-D dims: y, the centroid's axis, the radial bins (inner radii)."""
-        return {"y": np.arange(self.width), "axis": np.array(["x", "y"]),
+        return {"y": np.arange(self.width), "axis": np.array([0, 1]),   # 0: x, 1: y
                 "radius": np.arange(self.response_radii), "corr_radius": np.arange(self.corr_max_lag + 1)}
 
     @property
@@ -84,8 +84,9 @@ class Q3Plan(ObservedPlan):
         return self.family.draws > 0 or self.overload.random
 
     def features(self) -> set[str]:
-        """Optional effects a backend must implement (none: the 2+1-D model has only its core)."""
-        return set()
+        """What a backend must implement to run this plan: the 2+1-D model has only its core, but a width
+        that is not a whole number of Philox blocks (``ragged Philox blocks``) is not run by Warp."""
+        return {"ragged Philox blocks"} if self.width % self.precision.columns_per_call else set()
 
     def effects(self) -> list[str]:
         """The effects compiled into the kernels, for ``validate`` and provenance."""

@@ -1,0 +1,51 @@
+"""The Warp backend (CPU device) of the 2+1-D q-model reproduces the NumPy reference, observable by observable.
+
+Tolerances: :mod:`tests.models.q3d.equivalence`.  Each case compiles one Warp module (~20 s on
+CPU), so two cases cover both lattices, both sides, both precisions, the families with and without
+logarithms, the random overload, every observer, several strips and line segments per layer (a
+partial last segment) and short last granules; the thread geometry is shrunk (one Philox block per
+strip) so that every halo and wrap occurs on a small layer.  Batch size and run-to-run: the same bits.
+"""
+import os
+
+import pytest
+
+warp = pytest.importorskip("warp")
+
+import grainstress  # noqa: E402
+from grainstress.models.q3d.warp import kernel as wk  # noqa: E402
+from grainstress.models.registry import make_kernel  # noqa: E402
+from grainstress.testing.equivalence import assert_equivalent  # noqa: E402
+from tests.models.q3d.equivalence import check, rtol_f32  # noqa: E402
+from tests.models.q3d.helpers import scene  # noqa: E402
+
+DEVICE = os.environ.get("GRAINSTRESS_WARP_TEST_DEVICE", "cpu")
+
+
+def run_both(sc, monkeypatch, strip_calls=1, segment=3, chunk=None):
+    monkeypatch.setattr(wk.Q3Kernel, "strip_calls", strip_calls)
+    monkeypatch.setattr(wk.Q3Kernel, "segment", segment)
+    if chunk:
+        monkeypatch.setattr(wk.Q3Kernel, "max_rows_per_chunk", chunk)
+    ref = grainstress.run(sc).dataset
+    wsc = sc.replace(**{"run.backend": "warp", "run.device": DEVICE})
+    k = make_kernel(wsc)
+    assert k.spec.nstrips > 1 and k.spec.nsegments > 1
+    out = grainstress.run(wsc).dataset
+    assert (ref.attrs["backend"], out.attrs["backend"]) == ("numpy", "warp")
+    return ref, out, wsc
+
+
+def test_warp_f64_square_periodic_uniform_matches_numpy(monkeypatch):
+    sc = scene(width=8, height=7, lattice="square", realisations=70, batch=32)
+    ref, out, wsc = run_both(sc, monkeypatch, chunk=3)
+    check(ref, out, 8, 1e-12)
+    again = grainstress.run(wsc.replace(**{"ensemble.batch": 64})).dataset
+    assert_equivalent(out, again, rtol=0.0, atol=0.0)
+
+
+def test_warp_f32_triangular_open_power_random_overload_matches_numpy(monkeypatch):
+    sc = scene(width=8, height=9, lattice="triangular", q={"family": "power", "gamma": 0.5}, boundary="open",
+               precision="float32", realisations=40, overload={"kind": "random", "A0": 0.5, "mean": 1.0})
+    ref, out, _ = run_both(sc, monkeypatch)
+    check(ref, out, 8, rtol_f32(3, 9), moved=8, exact_samples=False)
