@@ -131,7 +131,7 @@ def _run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, o
                 wall = wall0 + time.perf_counter() - t0
                 res = Results(scene, plan, state, r1, samples, fields,
                               {**prov, "wall_time_s": wall, "realisations_completed": r1,
-                               "batch_size": batch, "site_updates": r1 * plan.width * plan.height},
+                               "batch_size": batch, "site_updates": r1 * plan.row_sites * plan.height},
                               str(out) if out else None, tree)
                 if writer is not None:
                     writer.write(res)
@@ -173,7 +173,7 @@ def _quietly(run_batch, r0: int, r1: int):
 def _summary(res: Results, elapsed: float, done_before: int, backend: str, device: str) -> str:
     n = res.completed - done_before
     rate = n / elapsed if elapsed > 0 else float("inf")
-    sites = rate * res.plan.width * res.plan.height
+    sites = rate * res.plan.row_sites * res.plan.height
     return (f"{n} realisations (batches of {res.provenance.get('batch_size', '?')}) in {elapsed:.2f} s: {rate:.3g} realisations/s, {sites:.3g} site-updates/s "
             f"(backend {backend}, device {device})")
 
