@@ -114,7 +114,8 @@ _Q3D = ModelEntry(
     checks="grainstress.models.q3d.scene:q3_checks",
     planner="grainstress.models.q3d.plan:plan_from_scene",
     kernels={"numpy": "grainstress.models.q3d.numpy:Q3Kernel",
-             "warp": "grainstress.models.q3d.warp.kernel:Q3Kernel"},
+             "warp": "grainstress.models.q3d.warp.kernel:Q3Kernel",
+             "taichi": "grainstress.models.q3d.taichi.kernel:Q3Kernel"},
     variables="grainstress.models.q3d.variables:derived_variables",
     # the Warp kernel keeps every Philox block inside one strip: a layer width that splits a block
     # (models/q3d/warp/kernels.py) runs on the others
