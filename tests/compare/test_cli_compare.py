@@ -1,6 +1,6 @@
 """``grainstress compare OUT.h5 [--check]``: a verdict line per comparison and the figure; ``--check``
 exits 1 when a comparison fails (here: a results file rewritten with every realisation's response
-scaled by 1.15, ~10 standard errors at the peak) and 0 when all pass (tolerances: grainstress/compare.py)."""
+scaled by 1.15, ~10 standard errors at the peak) and 0 when all pass (tolerances: grainstress/comparison.py)."""
 import dataclasses
 
 from typer.testing import CliRunner

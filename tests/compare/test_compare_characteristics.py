@@ -1,7 +1,7 @@
 """``compare`` on the characteristics network (grainstress/models/characteristics/compare.py).
 
 * Δ = 0: the response is two δ peaks at x = ±c0·t and R_s = ±c0/2 (eq. G0vectreal), exactly
-  (zero error bars: the rounding allowance of grainstress/compare.py only); the generations lie
+  (zero error bars: the rounding allowance of grainstress/comparison.py only); the generations lie
   at t = n·a/(2c0).  Read with c0 = 0.7 instead of 0.6 the depths fail (7/6 off).
 * Δ = 0.2 (figure green): the averaged response is even and R_s odd (the network's mirror symmetry);
   the antisymmetric part is zero within √(sem(x)² + sem(-x)²), Bonferroni at α = 1e-3; a response

@@ -1,7 +1,7 @@
 """``compare`` on the q-model: CI-sized scenes pass every comparison that applies, and a tampered result
 or a deliberately wrong theory fails.
 
-Tolerances are the verdict's (grainstress/compare.py): Bonferroni at α = 1e-3 per comparison, so a
+Tolerances are the verdict's (grainstress/comparison.py): Bonferroni at α = 1e-3 per comparison, so a
 correct theory fails one of the ~25 comparisons below by chance with probability < 2.5 %·(a few
 seeds tried: none did); allowances as stated in grainstress/models/q/compare_laws.py.  The tampered
 results move the simulation by 10-50 %, i.e. many standard errors at these sizes ([x]² has

@@ -10,7 +10,7 @@
   the bare response (second order set to zero) fails (measured: 8σ on R, 10σ on c_R);
 * μ-model with open sides: the mean outflow is the averaged equation; scaled by 1.2 it fails.
 
-Tolerances: the verdict's (Bonferroni at α = 1e-3 per comparison, grainstress/compare.py).
+Tolerances: the verdict's (Bonferroni at α = 1e-3 per comparison, grainstress/comparison.py).
 """
 import numpy as np
 import pytest

@@ -1,10 +1,11 @@
-"""The verdict of a comparison (grainstress/compare.py): Bonferroni over the points, Student t with the
+"""The verdict of a comparison (grainstress/comparison.py): Bonferroni over the points, Student t with the
 error's degrees of freedom, allowances and rounding; ``check`` fails on any fail or when nothing was checked."""
 import numpy as np
 import pytest
 from scipy import stats
 
-from grainstress.compare import ALPHA, MIN_DOF, Comparison, check, threshold
+from grainstress.compare import check
+from grainstress.comparison import ALPHA, MIN_DOF, Comparison, threshold
 
 
 def comp(sim, err, theory, **kw):

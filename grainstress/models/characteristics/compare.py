@@ -13,7 +13,7 @@ What applies (section ``numerics``; the paper gives no closed form of the disord
   assumed; the two columns are positively correlated, which makes it conservative).
 
 The weight conservation of the periodic silo, <F_t>(d) = d·w_g + mean overload
-(:func:`grainstress.compare.conservation_profile`), holds but in a disordered sandpile, where the
+(:func:`grainstress.comparison.conservation_profile`), holds but in a disordered sandpile, where the
 number of grains of a generation fluctuates at the pile's surface (``CPlan.nominal_means``).  The paper's tail exponent β ≈ 1.6 (t_D = 10a, Δ = 0.1) is not a
 closed form and is not confirmed by this scheme (β = 2.02 ± 0.01 at its protocol,
 tests/models/characteristics/test_tail_exponent_td10.py): it is not compared.
@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from grainstress.compare import Comparison, conservation_profile, moments_dof
+from grainstress.comparison import Comparison, conservation_profile, moments_dof
 
 
 def comparisons(res) -> list[Comparison]:

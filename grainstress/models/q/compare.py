@@ -1,9 +1,9 @@
 """The q-model's closed forms of the theory, compared with a results file (its registry ``compare``).
 
-Exact on the lattice (no allowance; the verdict of :mod:`grainstress.compare`):
+Exact on the lattice (no allowance; the verdict of :mod:`grainstress.comparison`):
 
 * ``profile`` (periodic sides): <w>(d) = d·w_g + mean overload (a sandpile: its grains so far),
-  the weight being conserved row by row (:func:`grainstress.compare.conservation_profile`);
+  the weight being conserved row by row (:func:`grainstress.comparison.conservation_profile`);
 * ``response``: the averaged response is the bare lattice kernel G0 (eq. ``Q2``, Itô) for every
   q family (all have <q_k> = 1/N); on periodic sides without bias it is propagated here from the
   lattice geometry alone, otherwise (walls, Edwards' bias) it is the averaged equation below;
@@ -30,7 +30,7 @@ import dataclasses
 
 import numpy as np
 
-from grainstress.compare import Comparison, conservation_profile, moments_dof, reference_state
+from grainstress.comparison import Comparison, conservation_profile, moments_dof, reference_state
 
 
 def comparisons(res) -> list[Comparison]:

@@ -34,7 +34,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from grainstress.compare import Comparison, moments_dof
+from grainstress.comparison import Comparison, moments_dof
 
 SHORTFALL = {2: 2.2, 3: 1.5}
 """R_N: bound on √d·Δ(d)/v∞, the relative variance shortfall of P(u) at depth d (module docstring)."""

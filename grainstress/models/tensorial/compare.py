@@ -3,7 +3,7 @@
 Exact on the lattice:
 
 * ``profile`` (periodic sides): <F_t>(d) = d·w_g + mean overload, F_t being conserved row by row
-  (:func:`grainstress.compare.conservation_profile`);
+  (:func:`grainstress.comparison.conservation_profile`);
 * the **averaged equation**: with the noise redrawn every row (ℓ_t = ``corr_rows`` = 1; the
   three-leg model's p is drawn per grain) a row's coefficients are independent of the forces
   they act on, and the emission rule is linear in each coefficient, so the mean forces obey the
@@ -29,7 +29,7 @@ import dataclasses
 
 import numpy as np
 
-from grainstress.compare import Comparison, conservation_profile, moments_dof, reference_state
+from grainstress.comparison import Comparison, conservation_profile, moments_dof, reference_state
 
 
 def comparisons(res) -> list[Comparison]:

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from grainstress.compare import Comparison, moments_dof
+from grainstress.comparison import Comparison, moments_dof
 
 
 def comparisons(res, mean) -> list[Comparison]:
