@@ -181,7 +181,7 @@ def coords(plan) -> dict[str, np.ndarray]:
 
 def response_x(plan, depth: int) -> np.ndarray:
     """Physical x of every column at ``depth`` relative to the source (no wrapping)."""
-    return np.arange(plan.width) + lattice.row_shift(plan.legs, depth - 1) - plan.response_source
+    return _axis_x(plan, depth, plan.response_source)
 
 
 def _axis_x(plan, depth: int, origin: float) -> np.ndarray:
