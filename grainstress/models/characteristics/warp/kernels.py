@@ -73,24 +73,34 @@ F = {p: bind_modules([philox, uniform, chf, observe, pile], _namespace(p), wrap=
      for p in REAL}
 
 
+def _types(precision: str):
+    """(real, Fp, O, f64): the state type, the formulae in it and in float64 (geometry, statistics)."""
+    return REAL[precision], F[precision], F["float64"], wp.float64
+
+
 @lru_cache(maxsize=16)
 def build(precision: str, random: bool, response: bool, overload: str, pile: bool = False) -> types.SimpleNamespace:
     """The kernels of one specialisation, compiled together as one Warp module.
 
     ``pile``: the sandpile body is compiled in; its numbers (``pile_c``, cap, axis) are arguments.
     """
-    real, Fp, O = REAL[precision], F[precision], F["float64"]
-    K = COLUMNS_PER_CALL[precision]
     name = "grainstress_warp_characteristics_" + hashlib.sha1(
         repr((precision, random, response, overload, pile)).encode()).hexdigest()[:16]
     wp.set_module_options(MODULE_OPTIONS, module=name)
     kernel = wp.kernel(enable_backward=False, module=name)
-    A = wp.array2d(dtype=real)
-    I2 = wp.array2d(dtype=wp.int32)
-    D3 = wp.array3d(dtype=wp.float64)
-    C3 = wp.array3d(dtype=wp.int32)
-    f64 = wp.float64
+    u_of = _uniform(precision)
+    grain = _grain(precision)
+    top, speeds = _top_and_speeds(kernel, precision, response, overload, pile, u_of, grain)
+    step = _step(kernel, precision, random, response, pile, grain)
+    cells, window, deposit = _restart(kernel, precision, response)
+    observe = _observe(kernel, precision, response)
+    return types.SimpleNamespace(module=name, top=top, speeds=speeds, step=step, cells=cells, window=window,
+                                 deposit=deposit, observe=observe, K=COLUMNS_PER_CALL[precision])
 
+
+def _uniform(precision: str):
+    """``u_of(w0, w1, w2, w3, s)``: uniform s of one Philox call (the word allocation of formulae.uniform)."""
+    Fp = F[precision]
     if precision == "float32":
         @wp.func
         def u_of(w0: wp.uint32, w1: wp.uint32, w2: wp.uint32, w3: wp.uint32, s: int):
@@ -109,6 +119,12 @@ def build(precision: str, random: bool, response: bool, overload: str, pile: boo
             if s == 1:
                 u = Fp.u01_f64(w2, w3)
             return u
+    return u_of
+
+
+def _grain(precision: str):
+    """``grain(...)``: the sandpile body of one point (w_g inside the pile, else 0)."""
+    real, Fp, O, f64 = _types(precision)
 
     @wp.func
     def grain(i: int, xi: real, eta: real, wg: real, n: int, half: int, h: f64, W: int, tau0: f64,
@@ -117,6 +133,15 @@ def build(precision: str, random: bool, response: bool, overload: str, pile: boo
         x = O.centred_x(f64((i + half) % W) + f64(xi), h, centre, W, 1)
         t = O.generation_depth(n, f64(eta), tau0)
         return Fp.pile_body(O.inside_pile(x, pc, t, cap), wg)
+
+    return grain
+
+
+def _top_and_speeds(kernel, precision: str, response: bool, overload: str, pile: bool, u_of, grain):
+    """``top`` (generation 0, with the overload and the response source) and ``speeds`` (the random c)."""
+    real, Fp, O, f64 = _types(precision)
+    K = COLUMNS_PER_CALL[precision]
+    A = wp.array2d(dtype=real)
 
     @kernel
     def top(xi: A, eta: A, fx: A, ft: A, gx: A, gt: A, seed: wp.uint32, r0: int, wg: real, ov_add: real,
@@ -152,6 +177,15 @@ def build(precision: str, random: bool, response: bool, overload: str, pile: boo
             i = blk * K + s
             if i < W:
                 c[i, b] = Fp.speed(u_of(w0, w1, w2, w3, s), c0, delta)
+
+    return top, speeds
+
+
+def _step(kernel, precision: str, random: bool, response: bool, pile: bool, grain):
+    """``step``: the children of one generation from their two parents (gather form)."""
+    real, Fp, O, f64 = _types(precision)
+    A = wp.array2d(dtype=real)
+    I2 = wp.array2d(dtype=wp.int32)
 
     @wp.func
     def emit(fx_l: real, ft_l: real, c_l: real, fx_r: real, ft_r: real, c_r: real, body: real):
@@ -194,6 +228,15 @@ def build(precision: str, random: bool, response: bool, overload: str, pile: boo
             mx, mt = emit(gx[i, b], gt[i, b], c_l, gx[r, b], gt[r, b], c_r, real(0.0))
             gx2[i, b] = mx
             gt2[i, b] = mt
+
+    return step
+
+
+def _restart(kernel, precision: str, response: bool):
+    """``cells``, ``window`` and ``deposit``: the restart's cloud-in-cell deposit in gather form."""
+    real, Fp, O, f64 = _types(precision)
+    A = wp.array2d(dtype=real)
+    I2 = wp.array2d(dtype=wp.int32)
 
     @kernel
     def cells(xi: A, d: I2, f: A):
@@ -247,6 +290,17 @@ def build(precision: str, random: bool, response: bool, overload: str, pile: boo
         if wp.static(response):
             gx2[j, b] = bx
             gt2[j, b] = bt
+
+    return cells, window, deposit
+
+
+def _observe(kernel, precision: str, response: bool):
+    """``observe``: the per-realisation statistics of one generation."""
+    real, Fp, O, f64 = _types(precision)
+    A = wp.array2d(dtype=real)
+    I2 = wp.array2d(dtype=wp.int32)
+    D3 = wp.array3d(dtype=wp.float64)
+    C3 = wp.array3d(dtype=wp.int32)
 
     @wp.func
     def bin_columns(buf: D3, k: int, b: int, xi: A, v: A, half: int, W: int):
@@ -320,5 +374,4 @@ def build(precision: str, random: bool, response: bool, overload: str, pile: boo
         if pd >= 0:
             bin_columns(pbuf, pd, b, xi, ft, half, W)
 
-    return types.SimpleNamespace(module=name, top=top, speeds=speeds, step=step, cells=cells, window=window,
-                                 deposit=deposit, observe=observe, K=K)
+    return observe
