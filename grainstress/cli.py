@@ -120,7 +120,8 @@ def _tls_security(tls_ca: Optional[Path], tls_cert: Optional[Path], tls_key: Opt
 
 @app.command()
 def sweep(scene: str = typer.Argument(..., help="scene TOML file or built-in name"),
-          vary: List[str] = typer.Option(..., "--vary", help="KEY=START:STOP:N or KEY=[a, b, ...]; repeat for a grid, "
+          # "\\[" : a literal "[" in rich markup, which typer renders the help with
+          vary: List[str] = typer.Option(..., "--vary", help="KEY=START:STOP:N or KEY=\\[a, b, ...]; repeat for a grid, "
                                          "e.g. --vary model.p.p_max=0.1:1.0:10"),
           out: Optional[Path] = typer.Option(None, "-o", "--out", help="sweep file (default: NAME.sweep.h5)"),
           resume: bool = typer.Option(False, "--resume", help="continue an interrupted sweep in OUT"),
