@@ -4,7 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
-from grainstress.report import disorder_figures, pile_figures, scalar_figures, tensorial_figures
+from grainstress.report import disorder_figures, layer_figures, pile_figures, scalar_figures, tensorial_figures
 from grainstress.report.figure import Figure
 
 # The paper's figures, in the paper's order.  A figure whose model is not
@@ -17,6 +17,7 @@ FIGURES: dict[str, Callable[[str, Path], Figure]] = {
     "Gwdfig": disorder_figures.Gwdfig,
     "Gsdfig": disorder_figures.Gsdfig,
     "Cvectfig": disorder_figures.Cvectfig,
+    "corr3D": layer_figures.corr3D,
     "green": tensorial_figures.green,
     "histo3leg": tensorial_figures.histo3leg,
 }

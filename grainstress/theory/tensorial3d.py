@@ -21,24 +21,29 @@ and from one fact: a grain's p (or η) is independent of the forces it acts on.
   eq. ``C2vect`` on the lattice (first term from the mean coefficients, second the noise source
   ∝ C(0, t); ``noise=False`` drops it).  :func:`radial_average` bins it as the ``corr_radial``
   observable does (:func:`grainstress.observables.radial.lag_vectors`).
-* :func:`corr3d_continuum`: the paper's figure ``corr3D``, the first term of eq. ``C2vect`` in
-  two horizontal dimensions, C(r, t) = (A0² s/2π)∫_0^∞ k J0(kr) cos²(ckt) e^{-2γk²t} dk (s the area
-  per site); its second part is the cosine propagator of the 2+1-D wave equation at time 2t,
-  peaked at r = 2ct (the two points at the bottom of the cone share its apex) over a negative
-  dip inside.  :func:`bare_gamma` is the lattice's own γ.
+* the paper's figure ``corr3D`` is :func:`grainstress.theory.correlation.C_tensorial_3d`, the first
+  term of eq. ``C2vect`` in two horizontal dimensions, (A0²/2π)∫_0^∞ k J0(kr) cos²(ckt) e^{-2γk²t} dk
+  (A0² per unit area: a lattice site of area s carries A0²·s); its cos(2ckt) half is the cosine
+  propagator of the 2+1-D wave equation at time 2t, whose front at r = 2ct (the two points at the
+  bottom of a cone share its apex) smoothed by e^{-2γk²t} puts the peak at
+  r ≈ 2ct + 0.78·√(2γt) over a negative trough at 2ct - 2.47·√(2γt) (:data:`FRONT_PEAK`,
+  :data:`FRONT_TROUGH`: the extrema of ∫ q^½ cos(qz - π/4) e^{-q²} dq, J0's large-argument form).
+  :func:`bare_gamma` is the lattice's own γ.
 
 Units: in-layer spacings a across, rows τ down; speeds physical (c moves c/tan ψ spacings per row).
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
-from scipy.special import j0
 
 from grainstress.formulae.layer_stars import STARS
 from grainstress.observables import radial
-from grainstress.theory._quad import gauss_legendre
+
+FRONT_PEAK = 0.779
+"""(r - 2ct)/√(2γt) at the peak of the smoothed front (module docstring; to 3 digits)."""
+FRONT_TROUGH = -2.470
+"""(r - 2ct)/√(2γt) at the trough inside the front."""
 
 
 def amplification(lattice: str, kappa: np.ndarray, spread_t: float, spread_h: float, eta: float,
@@ -160,17 +165,6 @@ def bare_gamma(lattice: str, spread_t: float, spread_h: float, eta: float, tan_p
     star = STARS[lattice]
     q = 0.375 if theta is None else star.quartic(theta)
     return 0.5 * (0.25 * spread_t + spread_h * q - eta / (tan_psi * tan_psi))
-
-
-def corr3d_continuum(r: np.ndarray, t: float, c: float, gamma: float, A0: float = 1.0, site_area: float = 1.0,
-                     nodes: int = 4000) -> np.ndarray:
-    """The paper's ``corr3D`` curve: C(r, t) = (A0² s/2π)∫_0^∞ k J0(kr) cos²(ckt) e^{-2γk²t} dk (the first term
-    of eq. ``C2vect``, κ now two-dimensional), c and r in lattice units (spacings per row, spacings)."""
-    r = np.atleast_1d(np.asarray(r, dtype=np.float64))
-    kmax = 9.0 / math.sqrt(2.0 * gamma * t)
-    k, w = gauss_legendre(0.0, kmax, nodes)
-    f = k * np.cos(c * k * t) ** 2 * np.exp(-2.0 * gamma * k * k * t)
-    return A0 * A0 * site_area / (2.0 * math.pi) * (j0(np.outer(r, k)) @ (w * f))
 
 
 def peak_position(r: np.ndarray, C: np.ndarray, r_min: float) -> float:

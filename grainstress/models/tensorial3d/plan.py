@@ -117,7 +117,9 @@ class T3Plan(ObservedPlan):
         return 0.0
 
     def extra_coords(self) -> dict:
-        return {"y": np.arange(self.width), "axis": np.array(["x", "y"]),
+        """The coordinates of the 2+1-D dims: y, the axis of centroid_xy and profile_shear_xy (0 = x, 1 = y:
+        numbers, as every coordinate of a results file), the radial bins (inner radii)."""
+        return {"y": np.arange(self.width), "axis": np.array([0, 1]),
                 "radius": np.arange(self.response_radii), "corr_radius": np.arange(self.corr_max_lag + 1)}
 
     def features(self) -> set[str]:

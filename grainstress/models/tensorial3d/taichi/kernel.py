@@ -86,6 +86,14 @@ class T3Kernel:
             k.lines(g, B, 2, b["mean"], *b["geom"], b["lines"])
             k.fold(b["lines"], B, 1.0, t, b["resp"], b["scratch"])
 
+    def _read(self, b: dict, f, n: int) -> np.ndarray:
+        """The first n components of layer ``f`` on the host, (n, B, W, W) (one copy of what is read)."""
+        if "read" not in b:
+            b["read"] = ti.ndarray(dtype=real_type(self.plan.precision), shape=(3, b["B"], self.plan.width,
+                                                                               self.plan.width))
+        self.k.take(f, b["B"], n, b["read"])
+        return b["read"].to_numpy()[:n]
+
     def run_batch(self, r0: int, r1: int) -> BatchResult:
         p, k, s, n = self.plan, self.k, self.spec, self.num
         B, W, H = r1 - r0, p.width, p.height
@@ -104,8 +112,8 @@ class T3Kernel:
             self._reduce(b, t, f, g)
             d = t + 1
             if d in p.corr_depths or (p.response and d in p.response_depths):
-                ft = f.to_numpy()[0] if d in p.corr_depths else None
-                gh = g.to_numpy()[:3] if p.response and d in p.response_depths else None
+                ft = self._read(b, f, 1)[0] if d in p.corr_depths else None
+                gh = self._read(b, g, 3) if p.response and d in p.response_depths else None
                 obs.at_depth(t, ft, gh)
             if t == H - 1:
                 break

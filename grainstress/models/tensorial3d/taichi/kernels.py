@@ -3,7 +3,7 @@
 The same kernels as :mod:`grainstress.models.tensorial3d.warp.kernels` (read its docstring for the
 state layout and the gather order): ``top`` and ``step`` parallel over (realisation, line, block
 of K grains), ``lines``/``fold`` the per-row reductions in float64, ``hist`` the histogram counts
-(integer atomics).  The formulae of :mod:`grainstress.models.tensorial3d.formulae.emission` are
+(integer atomics), ``take`` the first components of a layer (what the host reads back).  The formulae of :mod:`grainstress.models.tensorial3d.formulae.emission` are
 inlined as ``ti.func``; Taichi runs with ``fast_math=False`` (:mod:`grainstress.backends.taichi.runtime`),
 so the state is the NumPy reference's arithmetic operation by operation.
 """
@@ -255,4 +255,9 @@ def build(spec: T3Spec) -> types.SimpleNamespace:
                 k = O.hist_bin(u, bpu, bins) + 1
                 ti.atomic_add(counts[hd, b, k], 1)
 
-    return types.SimpleNamespace(spec=spec, top=top, step=step, lines=lines, fold=fold, hist=hist)
+    @ti.kernel
+    def take(f: S, B: ti.i32, n: ti.i32, out: S):
+        for c, b, j, i in ti.ndrange(n, B, W, W):
+            out[c, b, j, i] = f[c, b, j, i]
+
+    return types.SimpleNamespace(spec=spec, top=top, step=step, lines=lines, fold=fold, hist=hist, take=take)

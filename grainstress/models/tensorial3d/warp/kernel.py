@@ -108,7 +108,7 @@ class T3Kernel:
             self._reduce(b, t, f, g)
             d = t + 1
             if d in p.corr_depths or (p.response and d in p.response_depths):
-                ft = f.numpy()[0] if d in p.corr_depths else None
+                ft = f[0].numpy() if d in p.corr_depths else None
                 gh = g.numpy()[:3] if p.response and d in p.response_depths else None
                 obs.at_depth(t, ft, gh)
             if t == H - 1:
