@@ -166,6 +166,9 @@ def run_kernels(args):
     if "tensorial" in models:
         from .tensorial import tensorial_rows   # the tensorial models' rows (model = "tensorial")
         rows_out += tensorial_rows(shapes, wanted, args.repeat, MAX_SLOW_SITES, devices, _row, _fmt)
+    if "q3d" in models:
+        from .layers import layer_rows          # the 2+1-D q-model's rows (model = "q3d", its own shapes)
+        rows_out += layer_rows(size, wanted, args.repeat, MAX_SLOW_SITES, devices, _row, _fmt, cuda_present())
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     meta = {"size": size, "host": platform.node(), "cpu": platform.processor() or platform.machine(),
@@ -210,8 +213,8 @@ def _markdown(meta, rows):
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         dims = f"{r['silos']} x {r['columns']} x {r['rows']}"
-        if r.get("model") == "tensorial":
-            r = {**r, "backend": f"{r['backend']} (tensorial)"}
+        if r.get("model") in ("tensorial", "q3d"):
+            r = {**r, "backend": f"{r['backend']} ({r['model']})"}
         if r.get("error"):
             lines.append(f"| {r['shape']} | {dims} | {r['backend']} | {r['device']} | {r['precision']} | – | "
                          f"error: {r['error'][:60]} | – |")

@@ -65,3 +65,45 @@ def cupy_loop(silos, columns, rows, precision, repeat=3):
 
     once()
     return best_of(once, repeat)
+
+
+def jax_scan_layers(silos, width, rows, precision, repeat=3):
+    """The 2+1-D q-model of ``benchmarks/layers.py`` in JAX: ``lax.scan`` over pairs of rows of W × W layers.
+
+    Square lattice, N = 4 (each grain on the 2 × 2 below: legs (dx, dy) = (-1|0, -1|0) on even rows,
+    (0|1, 0|1) on odd ones), uniform q (q_k = e_k/Σe, e_k = -ln u_k), periodic sides, the histogram of
+    w/<w> at the bottom; ``jax.random`` draws, so its numbers are not grainstress's.  Compiled once, then
+    timed.  JAX is imported here only (it is not a dependency of grainstress).
+    """
+    import jax
+
+    if precision == "float64":
+        jax.config.update("jax_enable_x64", True)
+    import jax.numpy as jnp
+
+    dt = jnp.float32 if precision == "float32" else jnp.float64
+    tiny = float(jnp.finfo(dt).tiny)
+    even = ((-1, -1), (0, -1), (-1, 0), (0, 0))
+    odd = ((0, 0), (1, 0), (0, 1), (1, 1))
+
+    def row(w, k, offsets):
+        e = -jnp.log(jax.random.uniform(k, (4,) + w.shape, dtype=dt, minval=tiny, maxval=1.0))
+        T = (e / e.sum(axis=0)) * w
+        return 1 + sum(jnp.roll(T[n], (dy, dx), axis=(1, 2)) for n, (dx, dy) in enumerate(offsets))
+
+    @jax.jit
+    def simulate(key):
+        def pair(w, k):
+            k0, k1 = jax.random.split(k)
+            return row(row(w, k0, even), k1, odd), None
+
+        w = jnp.ones((silos, width, width), dt)
+        n_pairs, extra = divmod(rows - 1, 2)
+        w, _ = jax.lax.scan(pair, w, jax.random.split(key, n_pairs))
+        if extra:
+            w = row(w, jax.random.fold_in(key, rows), even)
+        return jnp.histogram(w / rows, bins=64, range=(0, 8))[0]
+
+    key = jax.random.PRNGKey(0)
+    simulate(key).block_until_ready()
+    return best_of(lambda: simulate(key).block_until_ready(), repeat)

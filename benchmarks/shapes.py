@@ -21,6 +21,14 @@ def bench_scene(silos, columns, rows, precision, backend, device, q="uniform", l
         "run": {"backend": backend, "device": device, "precision": precision, "rng": rng}})
 
 
+# the 2+1-D q-model rows (benchmarks/layers.py): size -> {shape name: (silos, layer width W, rows)},
+# W² grains per row; "layers" of the gpu size is the 1024 x 1024 x 1024 with 64 realisations
+LAYER_SHAPES = {
+    "ci": {"layers": (32, 16, 16)},
+    "cpu": {"layers": (64, 64, 64)},
+    "gpu": {"layers": (64, 1024, 1024), "layers256": (1024, 256, 256)},
+}
+
 # the tensorial rows of ``python -m benchmarks kernels`` (benchmarks/tensorial.py) run on these shapes
 TENSORIAL_SHAPES = ("narrow", "narrow32", "wide")
 
