@@ -24,6 +24,15 @@ for P(u)); never from counts pooled over the correlated sites of one silo.
 A comparison with fewer than :data:`MIN_DOF` degrees of freedom behind its error is not checked
 (its t quantile is too wide to test anything).
 
+The t quantile assumes near-Gaussian sample means.  A quantity whose per-realisation values are
+strongly skewed (one site of a response: rare large values) has a heavier negative tail of its t
+statistic with a few hundred realisations, the mean and its estimated error being low together:
+measured on the 2D q-model's response (64 × 48, 640 realisations, 12 seeds) the worst pull of
+28 sites ranged over -1.1 .. -3.9 against +1.2 .. +2.9 (Bonferroni 4.29); on a 32² layer of the
+2+1-D model with 256 realisations a site reached -4.70 against 4.67 (1 of 16 seeds), while its
+annulus averages stayed below 2.1.  Compare such quantities averaged over sites, or with more
+realisations.
+
 This module imports no model and no registry, so that every model's ``compare.py`` can build its
 comparisons from it (:mod:`grainstress.compare` collects them through the registry); the pieces
 the models share are here too: :func:`conservation_profile` and :func:`reference_state`.
