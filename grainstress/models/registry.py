@@ -118,6 +118,7 @@ _Q3D = ModelEntry(
              "taichi": "grainstress.models.q3d.taichi.kernel:Q3Kernel"},
     variables="grainstress.models.q3d.variables:derived_variables",
     compare="grainstress.models.q3d.compare:comparisons",
+    curves="grainstress.models.q3d.curves:curves",
     # the Warp kernel keeps every Philox block inside one strip: a layer width that splits a block
     # (models/q3d/warp/kernels.py) runs on the others
     feature_keys={"ragged Philox blocks": "silo.width not a multiple of 4 (float32) or 2 (float64)"},
