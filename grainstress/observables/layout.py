@@ -11,7 +11,7 @@ import numpy as np
 
 from grainstress.formulae import lattice
 from grainstress.observables.units import COLUMN, DIMENSIONLESS, GRAIN_WEIGHT
-from grainstress.theory.equations import cite
+from grainstress.paper.equations import cite
 
 
 LAYOUT_VERSION = 3   # 2: the merge tree (resume state) is stored in /merge_tree, a group per node;

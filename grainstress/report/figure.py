@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from grainstress.theory.equations import cite, table
+from grainstress.paper.equations import cite, table
 
 _EQ = re.compile(r"\beqs?\. ")
 _LABEL = re.compile(r"[A-Za-z][A-Za-z0-9_']*")
@@ -29,7 +29,7 @@ class Figure:
 
 def with_numbers(text: str) -> str:
     """``eq. Gvw`` -> ``eq. (55) [Gvw]``, ``eqs. coeff1 and ctes2`` -> ``eqs. (49), (52) [coeff1, ctes2]``: the
-    published number beside every LaTeX label cited (:mod:`grainstress.theory.equations`); a word after
+    published number beside every LaTeX label cited (:mod:`grainstress.paper.equations`); a word after
     "eq." that is not a label is left as it is.
 
     >>> with_numbers("dashed: eq. Pvs; solid: eq. C2vect on the lattice, eq. 5")

@@ -2,7 +2,7 @@
 stress fluctuations in granular media", for checking the simulations.
 
 Modules (equation labels refer to the paper's LaTeX source; :mod:`.equations` maps them to
-the published numbers, table in ``EQUATIONS.md``):
+the published numbers, table in ``grainstress/paper/EQUATIONS.md``):
 
 * :mod:`.equations`   -- label -> equation number in Phys. Rev. E 57, 4441; ``cite``.
 * :mod:`.scalar`      -- section 2: ``exptail``, tail exponents, ``realG0``,

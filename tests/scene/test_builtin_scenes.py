@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 from grainstress import Scene, run
 from grainstress.cli import app
 from grainstress.scene import builtin_scene, builtin_scene_text, builtin_scenes
-from grainstress.theory.equations import number
+from grainstress.paper.equations import number
 
 NAMES = sorted(builtin_scenes())
 # the paper's cases that must be there (the report's figures and the main cases of the issue)

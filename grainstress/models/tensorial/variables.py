@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from grainstress.theory.equations import cite
+from grainstress.paper.equations import cite
 
 
 def derived_variables(state: dict, plan) -> dict[str, tuple]:

@@ -18,7 +18,7 @@ of an ``eqnarray`` gets the next number, except starred environments and rows wi
 counter is stepped when the environment opens).  The paper has no appendix, so every number is
 plain (no ``(A1)``).  To derive it again::
 
-    python -m grainstress.theory.equations path/to/claudin-bouchaud-cates-wittmer-1998.tex
+    python -m grainstress.paper.equations path/to/claudin-bouchaud-cates-wittmer-1998.tex
 """
 from __future__ import annotations
 
@@ -99,7 +99,7 @@ def derive(tex: str) -> list[Equation]:
 @lru_cache(maxsize=1)
 def table() -> dict[str, int]:
     """The stored table: label -> published equation number (from ``equations.toml``)."""
-    data = tomllib.loads((resources.files("grainstress.theory") / TABLE).read_text())
+    data = tomllib.loads((resources.files("grainstress.paper") / TABLE).read_text())
     return {label: int(n) for label, n in data["label"].items()}
 
 
@@ -109,7 +109,7 @@ def number(label: str) -> int:
         return table()[label]
     except KeyError:
         raise KeyError(f"equation label: {label!r} is not a label of the paper's equations "
-                       f"(see grainstress/theory/EQUATIONS.md)") from None
+                       f"(see grainstress/paper/EQUATIONS.md)") from None
 
 
 def cite(*labels: str) -> str:
@@ -120,7 +120,7 @@ def cite(*labels: str) -> str:
 
 def _toml(eqs: list[Equation], source: str) -> str:
     lines = ["# LaTeX label -> equation number of Claudin, Bouchaud, Cates & Wittmer, Phys. Rev. E 57, 4441",
-             f"# (1998), derived from {source} by `python -m grainstress.theory.equations` (do not edit).",
+             f"# (1998), derived from {source} by `python -m grainstress.paper.equations` (do not edit).",
              f"equations = {len(eqs)}", "", "[label]"]
     lines += [f'"{label}" = {e.number}' for e in eqs for label in e.labels]
     return "\n".join(lines) + "\n"
@@ -132,8 +132,8 @@ def _markdown(eqs: list[Equation], source: str) -> str:
              "Phys. Rev. E **57**, 4441 (1998), doi [10.1103/PhysRevE.57.4441]"
              "(https://doi.org/10.1103/PhysRevE.57.4441).  grainstress cites equations by the labels of "
              "the paper's LaTeX source; this table gives the number each has in the paper "
-             "(`grainstress.theory.equations.cite(label)` writes both, e.g. `eq. (3) [exptail]`).", "",
-             f"Derived from `{source}` by `python -m grainstress.theory.equations` (LaTeX's numbering: "
+             "(`grainstress.paper.equations.cite(label)` writes both, e.g. `eq. (3) [exptail]`).", "",
+             f"Derived from `{source}` by `python -m grainstress.paper.equations` (LaTeX's numbering: "
              "every `equation` and every `eqnarray` row without `\\nonumber`, in order; no appendix).  "
              "Equations without a label have a number but no name in the code.", "",
              "| eq. | label(s) | source line | LaTeX (start) |", "| ---: | --- | ---: | --- |"]
@@ -149,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     """Derive the table from the .tex and write ``equations.toml`` and ``EQUATIONS.md`` beside this module."""
     argv = sys.argv[1:] if argv is None else argv
     if len(argv) != 1:
-        print("usage: python -m grainstress.theory.equations PAPER.tex", file=sys.stderr)
+        print("usage: python -m grainstress.paper.equations PAPER.tex", file=sys.stderr)
         return 2
     tex = Path(argv[0])
     eqs = derive(tex.read_text())

@@ -1,4 +1,4 @@
-"""The table label -> published equation number (grainstress/theory/equations.toml) is the one the
+"""The table label -> published equation number (grainstress/paper/equations.toml) is the one the
 paper's LaTeX source gives, and a few numbers are the equations they should be.  Exact: numbering
 is counting."""
 from __future__ import annotations
@@ -7,11 +7,11 @@ from pathlib import Path
 
 import pytest
 
-from grainstress.theory import equations
+from grainstress.paper import equations
 
 PAPER = "claudin-bouchaud-cates-wittmer-1998.tex"
 # the source lies in shared/paper/, beside the checkout (CI: beside the fresh clone)
-TEX = Path(__file__).resolve().parents[3] / "shared" / "paper" / PAPER
+TEX = Path(__file__).resolve().parents[2] / "shared" / "paper" / PAPER
 needs_tex = pytest.mark.skipif(not TEX.is_file(), reason=f"the paper's source {TEX} is not beside the checkout")
 
 
