@@ -64,6 +64,7 @@ nav:
       - A sweep of the disorder: tutorials/sweep-disorder.md
   - The paper's figures: report/report.md
   - Theory notes: theory.md
+  - Equation numbers: equations.md
   - Backends and performance: performance.md
   - Code layout and contributing: contributing.md
   - API reference:

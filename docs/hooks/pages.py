@@ -5,7 +5,8 @@ So that the site cannot drift from its sources, these pages are not copies:
 * ``scenes/schema.md`` from the pydantic models (:func:`grainstress.scene.schema.schema_markdown`);
 * ``index.md``, ``cli.md``, ``scenes/index.md``, ``results.md``, ``performance.md`` from
   sections of ``README.md`` (by their ``##`` headings);
-* ``theory.md`` from ``grainstress/theory/NOTES.md``; ``contributing.md`` (the code layout,
+* ``theory.md`` from ``grainstress/theory/NOTES.md``, ``equations.md`` (LaTeX label -> published
+  equation number) from ``grainstress/paper/EQUATIONS.md``; ``contributing.md`` (the code layout,
   the import rules, how to add a model) from ``CONTRIBUTING.md``;
 * ``tutorials/NAME.md`` from each notebook ``docs/tutorials/NAME.ipynb`` (its
   Markdown cells and code cells, no outputs; the notebook itself is copied
@@ -36,6 +37,7 @@ IMPORTED = {
     "results.md": ("README.md", ["Results files"], "# Results files"),
     "performance.md": ("README.md", ["Backends", "Benchmarks"], "# Backends and performance"),
     "theory.md": ("grainstress/theory/NOTES.md", None, None),
+    "equations.md": ("grainstress/paper/EQUATIONS.md", None, None),
     "contributing.md": ("CONTRIBUTING.md", None, None),
 }
 _LINK = re.compile(r"(!?)\[([^\]]*)\]\(([^)\s]+)\)")
