@@ -63,7 +63,28 @@ def _overrides(items: List[str]) -> dict:
             out[key.strip()] = tomllib.loads(f"v = {value}")["v"]
         except tomllib.TOMLDecodeError:
             out[key.strip()] = value
+        except RecursionError:
+            _fail(f"--set {key.strip()}: the value is nested too deeply")
     return out
+
+
+def _figure_path(path: Path) -> Path:
+    """``path`` if a figure may be written there: never over a results file (a name ending in .h5, or
+    any file that holds HDF5)."""
+    import h5py
+
+    if path.suffix.lower() in (".h5", ".hdf5", ".nc") or (path.is_file() and h5py.is_hdf5(path)):
+        _fail(f"-o/--out: {path} is a results file name or holds HDF5; a figure is never written over it "
+              f"(give a .png, .pdf or .svg path)")
+    return path
+
+
+def _save(save, *args) -> Optional[Path]:
+    """Write a figure, or fail with one line (an unwritable folder, a format matplotlib does not know)."""
+    try:
+        return save(*args)
+    except (OSError, ValueError) as err:
+        _fail(f"error: cannot write the figure {args[1]}: {getattr(err, 'strerror', None) or err}", 1)
 
 
 @app.command()
@@ -78,7 +99,9 @@ def run(scene: Optional[str] = typer.Argument(None, help="scene TOML file or bui
         gpus: bool = typer.Option(False, "--gpus", help="dask-cuda LocalCUDACluster, one worker per GPU"),
         tls_ca: Optional[Path] = typer.Option(None, "--tls-ca-file", help="CA certificate for a TLS scheduler"),
         tls_cert: Optional[Path] = typer.Option(None, "--tls-cert", help="client certificate (PEM)"),
-        tls_key: Optional[Path] = typer.Option(None, "--tls-key", help="client private key (PEM)")):
+        tls_key: Optional[Path] = typer.Option(None, "--tls-key", help="client private key (PEM)"),
+        dashboard: bool = typer.Option(False, "--dashboard", help="serve the Dask dashboard of the cluster "
+                                       "--workers/--gpus start, on 127.0.0.1:8787")):
     """Run a scene and write OUT.h5 and OUT.png, the figure that fits it (a pile's pressure profile, P(w/<w>), ...)."""
     from grainstress.plot import save as save_figure
     from grainstress.runners.ensemble import run as run_scene
@@ -90,6 +113,9 @@ def run(scene: Optional[str] = typer.Argument(None, help="scene TOML file or bui
     except SceneError as err:
         _fail(str(err))
     out = out or Path(f"{sc.name}.h5")
+    if out.suffix != ".h5" or out.is_dir():
+        _fail(f"-o/--out: must be a file name ending in .h5 (the results file; the figure goes beside it as "
+              f".png), got {str(out)!r}")
     try:
         security = None
         if tls_ca or tls_cert or tls_key:
@@ -98,12 +124,13 @@ def run(scene: Optional[str] = typer.Argument(None, help="scene TOML file or bui
                                 tls_client_cert=str(tls_cert) if tls_cert else None,
                                 tls_client_key=str(tls_key) if tls_key else None, require_encryption=True)
         res = run_scene(sc, out, resume=resume, overwrite=overwrite, progress=None if not quiet else False,
-                        workers=workers, scheduler=scheduler, gpus=gpus, security=security)
-    except (FileExistsError, ResultsFileError, ValueError, RuntimeError, OSError) as err:
+                        workers=workers, scheduler=scheduler, gpus=gpus, security=security, dashboard=dashboard,
+                        quiet=quiet)
+    except (FileExistsError, ResultsFileError, ValueError, RuntimeError, OSError, MemoryError) as err:
         _fail(f"error: {err}")
     except KeyboardInterrupt:
         _fail(f"interrupted; completed batches are in {out} (continue with --resume)", 130)
-    png = save_figure(res, out.with_suffix(".png"))
+    png = _save(save_figure, res, _figure_path(out.with_suffix(".png")))
     if not quiet:
         typer.echo(res.provenance["run_summary"])
         typer.echo(f"wrote {out}" + (f" and {png}" if png else ""))
@@ -220,7 +247,7 @@ def plot(results: Path = typer.Argument(..., help="results file written by 'grai
         check_what(res, what)
     except ValueError as err:
         _fail(f"{results}: {err}")
-    png = save_figure(res, out or results.with_suffix(".png"), what)
+    png = _save(save_figure, res, _figure_path(out or results.with_suffix(".png")), what)
     typer.echo(f"wrote {png}")
 
 
@@ -244,12 +271,25 @@ def compare(results: Path = typer.Argument(..., help="results file written by 'g
     typer.echo(cmp.TOLERANCE)
     for c in comps:
         typer.echo(c.summary())
-    png = plot_comparisons(comps, out or results.with_suffix(".compare.png"),
-                           title=f"{res.scene.name}: {res.completed} realisations")
+    png = _save(lambda c, p: plot_comparisons(c, p, title=f"{res.scene.name}: {res.completed} realisations"),
+                comps, _figure_path(out or results.with_suffix(".compare.png")))
     typer.echo(f"wrote {png}")
     typer.echo(cmp.tally(comps))
     if check and not cmp.check(comps):
         raise typer.Exit(1)
+
+
+@app.command()
+def verify(results: Path = typer.Argument(..., help="results file written by 'grainstress run'")):
+    """Check a results file's checksums and invariants (what --resume, plot and compare check); exit 1 if
+    any fails, naming it."""
+    from grainstress.io.verify import verify as verify_file
+    from grainstress.models.registry import plan_from_scene
+
+    try:
+        typer.echo(verify_file(results, plan_from_scene).summary())
+    except ResultsFileError as err:
+        _fail(f"FAILED: {err}", 1)
 
 
 @app.command()

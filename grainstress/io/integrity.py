@@ -117,22 +117,35 @@ def check_file(f: h5py.File) -> tuple[int | None, list[str]]:
     if want != got:
         problems.append(f"root attributes ({', '.join(COVERED)}"
                         f"{', merge_tree attributes' if tree is not None else ''}): checksum mismatch")
-    names = []
-    f.visititems(lambda name, obj: names.append(name) if isinstance(obj, h5py.Dataset) else None)
-    for name in names:
-        d = f[name]
-        if ATTR not in d.attrs:
+    datasets = []                     # one pass over the file: h5py lookups cost ~0.5 ms each
+    f.visititems(lambda name, obj: datasets.append((name, obj)) if isinstance(obj, h5py.Dataset) else None)
+    for name, d in datasets:
+        stored = _read_digest(d)
+        if stored is None:
             problems.append(f"{name}: no checksum (every dataset of this file should have one)")
             continue
         checked += 1
         try:
-            ok = _decode(d.attrs[ATTR]) == dataset_digest(name, d, nodes)
+            ok = _decode(stored) == dataset_digest(name, d, nodes)
         except (OSError, ValueError, TypeError) as err:
             problems.append(f"{name}: unreadable ({err})")
             continue
         if not ok:
             problems.append(f"{name}: checksum mismatch (the stored values were altered or corrupted)")
     return checked, problems
+
+
+def _read_digest(d: h5py.Dataset):
+    """The ``sha256`` attribute of ``d`` (None if it has none), read through the low-level API: twice as
+    fast as ``d.attrs`` for the 64-byte strings this module writes."""
+    if not h5py.h5a.exists(d.id, ATTR.encode()):
+        return None
+    try:
+        buf = np.empty((), dtype="S64")
+        h5py.h5a.open(d.id, ATTR.encode()).read(buf)
+        return buf[()]
+    except (TypeError, ValueError, OSError):        # not the type written here: let the comparison say so
+        return d.attrs[ATTR]
 
 
 def _decode(v) -> str:

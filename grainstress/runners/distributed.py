@@ -69,9 +69,9 @@ def make_client(workers: int | None = None, scheduler: str | None = None, gpus: 
             except ImportError as err:
                 raise RuntimeError("--gpus needs dask-cuda (pip install dask-cuda)") from err
             return Client(LocalCUDACluster(ip="127.0.0.1", threads_per_worker=threads_per_worker,
-                                           dashboard_address=_dashboard_address(dashboard), silence_logs=level))
+                                           silence_logs=level, **_dashboard_options(dashboard)))
         cluster = LocalCluster(n_workers=workers or 1, threads_per_worker=threads_per_worker, processes=True,
-                               host="127.0.0.1", dashboard_address=_dashboard_address(dashboard), silence_logs=level)
+                               host="127.0.0.1", silence_logs=level, **_dashboard_options(dashboard))
     return Client(cluster)
 
 
@@ -79,8 +79,12 @@ DASHBOARD = "127.0.0.1:8787"
 PROBE_TIMEOUT_S = 10
 
 
-def _dashboard_address(dashboard: bool) -> str:
-    return DASHBOARD if dashboard else "127.0.0.1:0"
+def _dashboard_options(dashboard: bool) -> dict:
+    """LocalCluster keywords: the dashboard on 127.0.0.1:8787, or none (``dashboard=False``: not even the
+    page that asks for bokeh) and the HTTP server on a free loopback port."""
+    if dashboard:
+        return {"dashboard_address": DASHBOARD}
+    return {"dashboard_address": "127.0.0.1:0", "scheduler_kwargs": {"dashboard": False}}
 
 
 def _http_config(dashboard: bool) -> dict:
@@ -99,7 +103,17 @@ def probe_scheduler(address: str, security=None, timeout: float = PROBE_TIMEOUT_
     from concurrent.futures import ThreadPoolExecutor
 
     from distributed.comm import connect
+    from distributed.comm.addressing import parse_address, parse_host_port
+    from distributed.comm.registry import get_backend
 
+    try:
+        protocol, location = parse_address(address)
+        get_backend(protocol)                 # a scheme Dask knows
+        if protocol in ("tcp", "tls"):
+            parse_host_port(location)
+    except ValueError as err:
+        raise RuntimeError(f"--scheduler {address}: not a scheduler address, e.g. tcp://host:8786 or "
+                           f"tls://host:8786 ({err})") from None
     kwargs = security.get_connection_args("client") if security is not None else {}
 
     async def handshake():

@@ -68,7 +68,7 @@ def _too_big(key: str, what: str, n: int, limit: int, hint: str) -> str:
 def _index_checks(s):
     o, W, H = s.observe, s.silo.width, s.silo.height
     cap = batch_capacity(s)
-    batch_key = "ensemble.batch" if s.ensemble.batch != "auto" else None
+    batch_key = "ensemble.batch" if cap > GRANULE else None     # a batch above one granule is the user's choice
     channels = 2 if o.response is not None else 1
     legs = int(getattr(s.model, "legs", 3))          # the q-model's N; 3 for the models without legs
     rows = max(4, channels * max(2, legs))
