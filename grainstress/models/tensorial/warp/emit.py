@@ -49,25 +49,37 @@ def parent_pieces(spec: TSpec):
     * ``start(t, prm) -> (acc, calls, m, mp, cblk, pblk, crow)``: a row's empty sums and Philox words
       (no block held), and its coefficient row t // ℓ_t; ``ring() -> (a2, a1, b2, b1, s0, sg0)``: zero legs.
     """
-    real, W, K = REAL[spec.precision], spec.width, spec.K
-    Fp = TF[spec.precision]
-    Params = PARAMS[spec.precision]
-    AV = acc_type(spec)
+    real = REAL[spec.precision]
     V6 = wp.types.vector(length=6, dtype=real)
     ND = len(spec.draws)
     WM, u = uniform(spec.precision, ND)
     PM, up = uniform(spec.precision, 1)
-    eta_f, etap_f, mu_f, mup_f = [coef_value(spec, k, WM, u) for k in range(4)]
-    mu_on, mup_on = not spec.coefs[2].absent, not spec.coefs[3].absent
-    resp, outf, pile, rp = spec.response, spec.outflow, spec.pile, spec.random_p
+    coefs = [coef_value(spec, k, WM, u) for k in range(4)]      # eta, eta', mu, mu'
+    words = _words(spec)
+    body = _body(spec)
+    legs = _legs(spec, V6)
+    parent = _parent(spec, V6, WM, PM, up, coefs, words, legs)
+    child, start, ring = _child_start_ring(spec, V6, WM, PM, body)
+    return types.SimpleNamespace(V6=V6, WM=WM, PM=PM, body=body, parent=parent, child=child, start=start,
+                                 ring=ring)
+
+
+def _words(spec: TSpec):
+    """``words(prm, r, blk, row, d, stream)``: the four Philox words of one call, as a vec4ui."""
+    Params = PARAMS[spec.precision]
     philox = generator(spec)
-    sl = spec.slots
-    LL, LR, XL, XR = sl.get("LL", 0), sl.get("LR", 0), sl.get("XL", 0), sl.get("XR", 0)
 
     @wp.func
     def words(prm: Params, r: wp.uint32, blk: int, row: int, d: int, stream: int):
         w0, w1, w2, w3 = philox(wp.uint32(blk), wp.uint32(row), wp.uint32(d), wp.uint32(stream), prm.seed, r)
         return wp.vec4ui(w0, w1, w2, w3)
+
+    return words
+
+
+def _body(spec: TSpec):
+    """``body(j, t, prm)``: the grain weight of column j of row t."""
+    real, Params, pile = REAL[spec.precision], PARAMS[spec.precision], spec.pile
 
     @wp.func
     def body(j: int, t: int, prm: Params):
@@ -78,6 +90,14 @@ def parent_pieces(spec: TSpec):
                                                                  + wp.float64(1e-9))
             v = wp.where(inside, prm.wg, real(0.0))
         return v
+
+    return body
+
+
+def _legs(spec: TSpec, V6):
+    """``legs(ft, fx, dt, dx, eta, etap, mu, mup, r)``: the six legs of one parent and channel."""
+    real, Fp = REAL[spec.precision], TF[spec.precision]
+    mu_on, mup_on = not spec.coefs[2].absent, not spec.coefs[3].absent
 
     @wp.func
     def legs(ft: real, fx: real, dt: real, dx: real, eta: real, etap: real, mu: real, mup: real, r: real):
@@ -93,6 +113,22 @@ def parent_pieces(spec: TSpec):
         xp = Fp.emit_plus(dx, fx, rfx)
         xm = Fp.emit_minus(dx, fx, rfx)
         return V6(tp, tm, Fp.emit_rest(ft, tp, tm), xp, xm, Fp.emit_rest(fx, xp, xm))
+
+    return legs
+
+
+def _parent(spec: TSpec, V6, WM, PM, up, coefs, words, legs):
+    """``parent(...)``: the legs of one parent in both channels, its coefficients computed once, its
+    Philox words loaded when its block changes, and its outflow (see :func:`parent_pieces`)."""
+    real, W, K = REAL[spec.precision], spec.width, spec.K
+    Fp = TF[spec.precision]
+    Params = PARAMS[spec.precision]
+    AV = acc_type(spec)
+    ND = len(spec.draws)
+    eta_f, etap_f, mu_f, mup_f = coefs
+    resp, outf, rp = spec.response, spec.outflow, spec.random_p
+    sl = spec.slots
+    LL, LR, XL, XR = sl.get("LL", 0), sl.get("LR", 0), sl.get("XL", 0), sl.get("XR", 0)
 
     @wp.func
     def parent(jp: int, own: bool, ft: real, fx: real, gt: real, gx: real, r: wp.uint32, t: int, crow: int,
@@ -149,6 +185,14 @@ def parent_pieces(spec: TSpec):
                     acc[XR] = acc[XR] + wp.float64(L[3])
         return L, Lg, m, mp, cblk, pblk, calls, acc
 
+    return parent
+
+
+def _child_start_ring(spec: TSpec, V6, WM, PM, body):
+    """``child``, ``start`` and ``ring`` (see :func:`parent_pieces`)."""
+    real, Fp, Params = REAL[spec.precision], TF[spec.precision], PARAMS[spec.precision]
+    AV, resp = acc_type(spec), spec.response
+
     @wp.func
     def child(jc: int, t: int, a2: V6, a1: V6, L: V6, b2: V6, b1: V6, Lg: V6, prm: Params):
         # body + T(+1) of jc-1 + T(0) of jc + T(-1) of jc+1
@@ -169,8 +213,7 @@ def parent_pieces(spec: TSpec):
     def ring():
         return V6(), V6(), V6(), V6(), V6(), V6()
 
-    return types.SimpleNamespace(V6=V6, WM=WM, PM=PM, body=body, parent=parent, child=child, start=start,
-                                 ring=ring)
+    return child, start, ring
 
 
 @lru_cache(maxsize=None)
