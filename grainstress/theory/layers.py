@@ -15,8 +15,9 @@ limit, no fit: the simulation must reproduce them within its error bars.
   c_kl(Δ) = E[q_k q_l] where the two legs leave one grain (Δ = o_l - o_k), 1/N² otherwise
   (o_k: the axial offset of leg k; the differences o_k - o_l are the same on every row).
   Its Δ = 0 value is var(w); K_t/<w>_t² at Δ = 0 is var(u), u = w/<w>, which tends to the 1/N of
-  the Gamma(N) law of eq. ``exptail`` for the uniform family (the mean-field fixed point has no
-  covariance: c_kl's excess over 1/N² is (var(u) - 1/N)/(N + 1) per shared grain).
+  the Gamma(N) law of eq. ``exptail`` for the uniform family: a parent shared by two children adds
+  <w>²(var(u) - 1/N)/(N(N + 1)) to their covariance, zero at the Gamma(N) variance, so the
+  mean-field fixed point has no covariance.
 * :func:`centroid_wandering`: <[x]² + [y]²>(t) of the response's centroid from two walkers in one
   environment, as in 2D (:mod:`grainstress.theory.lattice_walks`):
   Σ_{s<t} P(Y_s = 0)·Σ_{k,l} E[q_k q_l] δ_k·δ_l, with Y the difference walk of the two
