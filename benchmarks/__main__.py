@@ -16,7 +16,8 @@ def main(argv=None):
     k.add_argument("--repeat", type=int, default=3, help="timed repetitions (the best is reported)")
     k.add_argument("--shapes", default=None, help="comma-separated subset of the size's shapes")
     k.add_argument("--devices", default="cpu,cuda", help="devices of the warp/taichi backends (numpy: cpu)")
-    k.add_argument("--models", default="q,tensorial,q3d", help="q, tensorial and/or q3d (2+1-D q-model) rows")
+    k.add_argument("--models", default="q,tensorial,q3d,tensorial3d",
+                   help="q, tensorial, q3d (2+1-D q-model) and/or tensorial3d (2+1-D three-leg model) rows")
     k.add_argument("--schemes", default=None,
                    help="Warp scheme variants timed beside auto on CUDA (default: every one that applies)")
     k.add_argument("--max-slow-sites", type=float, default=2e8,

@@ -169,6 +169,9 @@ def run_kernels(args):
     if "q3d" in models:
         from .layers import layer_rows          # the 2+1-D q-model's rows (model = "q3d", its own shapes)
         rows_out += layer_rows(size, wanted, args.repeat, MAX_SLOW_SITES, devices, _row, _fmt, cuda_present())
+    if "tensorial3d" in models:
+        from .tensorial3d import tensorial3d_rows   # the 2+1-D tensorial rows (model = "tensorial3d")
+        rows_out += tensorial3d_rows(size, wanted, args.repeat, MAX_SLOW_SITES, devices, _row, _fmt)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     meta = {"size": size, "host": platform.node(), "cpu": platform.processor() or platform.machine(),
@@ -213,7 +216,7 @@ def _markdown(meta, rows):
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         dims = f"{r['silos']} x {r['columns']} x {r['rows']}"
-        if r.get("model") in ("tensorial", "q3d"):
+        if r.get("model") in ("tensorial", "q3d", "tensorial3d"):
             r = {**r, "backend": f"{r['backend']} ({r['model']})"}
         if r.get("error"):
             lines.append(f"| {r['shape']} | {dims} | {r['backend']} | {r['device']} | {r['precision']} | – | "
