@@ -14,7 +14,7 @@ def figs(tmp_path_factory, full):
 def test_report_writes_every_figure_and_the_page(figs):
     figs, out = figs
     page = (out / "report.md").read_text()
-    for name in ("repscalar", "CFCfig", "CSCfig", "pep", "Gwdfig", "Gsdfig", "Cvectfig", "green", "histo3leg"):
+    for name in ("repscalar", "CFCfig", "CSCfig", "pep", "Gwdfig", "Gsdfig", "Cvectfig", "corr3D", "green", "histo3leg"):
         assert f"## {name}" in page
     for f in figs.values():
         assert f.path.stat().st_size > 5000
@@ -139,6 +139,24 @@ def test_Cvectfig_simulated_second_correlation_peak_at_2ct(figs):
         assert C[i] > 10 * sem[i]                                    # a real peak, not noise
         between = (lag > 10) & (lag < peak - 10)
         assert C[i] > 5 * np.abs(C[between]).max()                   # nothing in between
+
+
+def test_corr3D_peak_beyond_2ct_where_the_lattice_puts_it(figs):
+    # the sub-ensembles' peak against the exact lattice's within 5 standard errors of their spread (plus
+    # 1e-3 of rounding in the parabola); the peak beyond 2ct by the smoothed front 0.779 sqrt(2 gamma t),
+    # to 0.15 spacing (3x the lattice corrections measured, tests/models/tensorial3d/test_corr3d_peak.py);
+    # C(r) bin by bin within 5 error bars of the exact covariance, and a negative trough inside 2ct
+    d = figs[0]["corr3D"].data
+    r = d["sim_r"]
+    for dep in d["sim_depths"]:
+        sim, sem, lat = (float(d[f"{k}_{dep}"]) for k in ("sim_peak", "sim_peak_sem", "exact_peak"))
+        assert abs(sim - lat) < 5 * sem + 1e-3, (dep, sim, lat, sem)
+        two_ct, front = float(d[f"two_ct_{dep}"]), float(d[f"front_peak_{dep}"])
+        assert lat > two_ct and abs(lat - front) < 0.15, (dep, lat, front, two_ct)
+        C, Cs, ex = d[f"sim_C_{dep}"], d[f"sim_C_sem_{dep}"], d[f"exact_C_{dep}"]
+        assert np.abs((C - ex) / Cs).max() < 5.0
+        inside = (r > 0.5 * two_ct) & (r < two_ct - 1)
+        assert C[inside].min() < -5 * Cs[inside][np.argmin(C[inside])]
 
 
 def test_Cvectfig_simulated_correlation_is_the_exact_lattice_covariance(figs):
