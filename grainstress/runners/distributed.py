@@ -54,8 +54,9 @@ def make_client(workers: int | None = None, scheduler: str | None = None, gpus: 
     from distributed import Client, LocalCluster
 
     level = logging.ERROR if quiet else logging.WARNING
-    for name in ("distributed", "dask_cuda", "tornado"):
-        logging.getLogger(name).setLevel(level)
+    if quiet:                         # otherwise the CLI's handlers decide (INFO with --verbose)
+        for name in ("distributed", "dask_cuda", "tornado"):
+            logging.getLogger(name).setLevel(level)
     if scheduler:
         probe_scheduler(scheduler, security)
         try:

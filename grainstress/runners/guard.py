@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from grainstress.io.verify import MAY_BE_UNDEFINED
+from grainstress.observables.layout import MOMENT_DIMS
 from grainstress.observables.moments import GRANULE, Moments
 
 EPS = {"float32": float(np.finfo(np.float32).eps), "float64": float(np.finfo(np.float64).eps)}
@@ -45,6 +46,15 @@ def check_batch(plan, granules, r0: int, r1: int) -> None:
         _check(plan, granules, r0, r1, first=None)
 
 
+def _where(key: str, index: list[int]) -> str:
+    """Where in observable ``key`` an element is, by its dimensions: 'depth 532' (depths are 1-based),
+    'lag index 3'; the bare index when the layout does not list the key."""
+    dims = MOMENT_DIMS.get(key)
+    if dims is None or len(dims) != len(index):
+        return f"index {tuple(index)} of {key}"
+    return ", ".join(f"depth {i + 1}" if d == "depth" else f"{d} index {i}" for d, i in zip(dims, index)) + f" of {key}"
+
+
 def _check(plan, granules: dict, r0: int, r1: int, first: int | None) -> None:
     for key, m in granules.items():
         if not isinstance(m, Moments) or key.startswith(MAY_BE_UNDEFINED):
@@ -55,7 +65,7 @@ def _check(plan, granules: dict, r0: int, r1: int, first: int | None) -> None:
             where = [int(i) for i in np.argwhere(bad)[0]]
             granule = first if first is not None else r0 // GRANULE + where.pop(0)
             lo, hi = granule * GRANULE, min(r1, (granule + 1) * GRANULE) - 1
-            at = f" at index {tuple(where)} of {key}" if where else ""
+            at = f" at {_where(key, where)}" if where else ""
             raise NumericalError(f"{key}: non-finite values (NaN or infinity) in realisations {lo}..{hi} "
                                  f"(granule {granule}{at}); {plan.instability_hint()}")
     limit = EPS[plan.precision] ** -0.5

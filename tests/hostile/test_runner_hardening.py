@@ -92,14 +92,14 @@ def test_the_guard_names_the_granule_and_the_index_that_went_non_finite():
     with pytest.raises(NumericalError) as info:
         check_batch(_Plan, [_granule(), _granule(bad_at=2)], 64, 128)
     msg = str(info.value)
-    assert "realisations 96..127 (granule 3 at index (2,) of profile)" in msg, msg
+    assert "realisations 96..127 (granule 3 at depth 3 of profile)" in msg, msg
     assert "lower the disorder" in msg
 
 
 def test_the_guard_reads_the_granule_axis_of_stacked_summaries():
     stacked = {"profile": Moments(np.full((2, 4), 32, np.int64), np.ones((2, 4)), np.ones((2, 4)))}
     stacked["profile"].m2[1, 3] = np.inf
-    with pytest.raises(NumericalError, match=r"realisations 32\.\.63 \(granule 1 at index \(3,\) of profile\)"):
+    with pytest.raises(NumericalError, match=r"realisations 32\.\.63 \(granule 1 at depth 4 of profile\)"):
         check_batch(_Plan, stacked, 0, 64)
 
 
