@@ -89,6 +89,15 @@ def parent_pieces(spec: Spec) -> types.SimpleNamespace:
 @lru_cache(maxsize=None)
 def row_emitters(spec: Spec):
     """``(whole_row, strip)``: the two emission functions of ``spec`` (see the module doc)."""
+    e = _emission(spec)
+    tile = _tile_reader(spec, e)
+    child = _child(spec, e)
+    return _whole_row(spec, e, tile, child), _strip(spec, e, tile, child)
+
+
+def _emission(spec: Spec) -> types.SimpleNamespace:
+    """What both emission functions use: the parent pieces, the state layout and the site observer, the
+    section 2.5 effects compiled into ``spec``, and the tiling of the parents."""
     real, N, W, K, D = REAL[spec.precision], spec.legs, spec.width, spec.K, spec.draws
     NBLK, periodic, resp, outf = spec.nblk, spec.periodic, spec.response, spec.outflow
     Fp = F[spec.precision]
@@ -110,6 +119,16 @@ def row_emitters(spec: Spec):
     TK = U * K
     TileV = wp.types.vector(length=TK, dtype=real)
     A3 = wp.array3d(dtype=real)
+    return types.SimpleNamespace(real=real, Fp=Fp, Params=Params, AV=AV, RM=RM, TV=TV, push=push, gather=gather,
+                                 load_words=load_words, WM=WM, q_of=q_of, split=split, lost=lost, load=load,
+                                 store=store, observe=observe, pile=pile, bias=bias, reflect=reflect,
+                                 body_of=body_of, q_bias=q_bias, wall_gather=wall_gather, G=G, PS=PS, U=U, TK=TK,
+                                 TileV=TileV, A3=A3)
+
+
+def _tile_reader(spec: Spec, e):
+    """``tile(w, par, P0, p_lo, p_hi, b)``: the parents P0 .. P0 + TK - 1 of a row (those in [p_lo, p_hi])."""
+    W, periodic, load, TK, TileV, A3 = spec.width, spec.periodic, e.load, e.TK, e.TileV, e.A3
 
     # Parents are read a tile ahead: the loads of tile n+1 are issued before the
     # children of tile n are stored (the two parities share one array, so the
@@ -126,6 +145,14 @@ def row_emitters(spec: Spec):
                     if P >= 0 and P < W:
                         v[i] = load(w, par, P, b)
         return v
+
+    return tile
+
+
+def _child(spec: Spec, e):
+    """``child(R, Rg, j, body, acc, ...)``: child j complete, stored and observed (walls, pile compiled in)."""
+    real, Params, AV, RM, gather, store, observe = e.real, e.Params, e.AV, e.RM, e.gather, e.store, e.observe
+    pile, reflect, body_of, wall_gather, resp, A3 = e.pile, e.reflect, e.body_of, e.wall_gather, spec.response, e.A3
 
     @wp.func
     def child(R: RM, Rg: RM, j: int, body: real, acc: AV, w: A3, g: A3, dst: int, b: int, tc: int,
@@ -150,6 +177,17 @@ def row_emitters(spec: Spec):
                 cg = gather(Rg, real(0.0))
             store(g, dst, j, b, cg)
         return observe(acc, cw, cg, j, b, tc, mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
+
+    return child
+
+
+def _whole_row(spec: Spec, e, tile, child):
+    """``whole_row`` (SWEEP): one thread emits a whole row (see the module doc)."""
+    N, W, K, D, NBLK = spec.legs, spec.width, spec.K, spec.draws, spec.nblk
+    periodic, resp, outf = spec.periodic, spec.response, spec.outflow
+    Fp, Params, AV, RM, TV, push, load_words, WM = e.Fp, e.Params, e.AV, e.RM, e.TV, e.push, e.load_words, e.WM
+    q_of, split, lost, bias, q_bias, G, PS, U, TK = e.q_of, e.split, e.lost, e.bias, e.q_bias, e.G, e.PS, e.U, e.TK
+    TileV, A3 = e.TileV, e.A3
 
     @wp.func
     def whole_row(w: A3, g: A3, b: int, r: wp.uint32, t: int, n_tiles: int, mu: wp.float64, xs: wp.float64,
@@ -229,6 +267,17 @@ def row_emitters(spec: Spec):
                                 mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
         return acc, calls
 
+    return whole_row
+
+
+def _strip(spec: Spec, e, tile, child):
+    """``strip`` (ROWS): one thread emits children [j0, j1) and visits the N-1 halo parents beyond them."""
+    N, W, K, D, NBLK = spec.legs, spec.width, spec.K, spec.draws, spec.nblk
+    periodic, resp, outf = spec.periodic, spec.response, spec.outflow
+    Fp, Params, AV, RM, TV, push, load_words, WM = e.Fp, e.Params, e.AV, e.RM, e.TV, e.push, e.load_words, e.WM
+    q_of, split, lost, bias, q_bias, G, U = e.q_of, e.split, e.lost, e.bias, e.q_bias, e.G, e.U
+    TileV, A3 = e.TileV, e.A3
+
     @wp.func
     def strip(w: A3, g: A3, b: int, r: wp.uint32, t: int, j0: int, j1: int, mu: wp.float64,
               xs: wp.float64, hd: int, rd: int, nf: int, prm: Params, counts: C3, rbuf: F3, fbuf: F4):
@@ -302,4 +351,4 @@ def row_emitters(spec: Spec):
                                             mu, xs, hd, rd, nf, prm, counts, rbuf, fbuf)
         return acc, calls
 
-    return whole_row, strip
+    return strip
