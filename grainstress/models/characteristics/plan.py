@@ -1,86 +1,23 @@
-"""The characteristics network (section ``numerics``) as one kernel plan.
+"""The characteristics network (section ``numerics``) as one kernel plan: :class:`CPlan`, what every
+backend's kernel of the network is specialised on, decoded once from the scene.
 
-State per realisation and point i of the current generation n (shapes
-(batch, width) on NumPy, (width, batch) on Warp): the offsets (ξ, η) of the
-point from its undisordered place (i + n/2, n·τ0), τ0 = a/(2c0), the force
-(F_x, F_t) of the loaded channel (grain weight w_g added to F_t of every
-child) and, when a response is observed, (g_x, g_t) of the weightless
-response channel (a unit vertical force on point ``response_source`` of
-generation 0), which shares the network and the speeds.
+State per realisation and point i of generation n: the offsets (ξ, η) from the undisordered place
+(i + n/2, n·τ0), τ0 = a/(2c0), the force (F_x, F_t) of the loaded channel and, with a response, (g_x,
+g_t) of the weightless response channel, which shares the network and the speeds.  Depth d is
+generation n = d - 1.  A restart every n_D = round(2c0·t_D/a) generations re-lays the points on the
+regular lattice before they are observed and give birth.  Speeds are drawn on ``STREAM_SPEED`` (4,
+used by no other model), one uniform per point and generation, K columns per Philox call as in
+:mod:`grainstress.formulae.uniform`; with Δ = 0 nothing is drawn.
 
-Generation ↔ depth: depth d (the ``depth`` coordinate of every output) is
-generation n = d - 1; its nominal physical depth is n·a/(2c0) (exact without
-disorder); the measured mean depth of the points is the ``gen_depth``
-observable.  A restart every n_D = round(2c0·t_D/a) generations re-lays
-generations n_D, 2n_D, ... on the regular lattice (:mod:`..formulae.characteristics`),
-*before* they are observed and before they give birth.
-
-Random stream: ``STREAM_SPEED`` (4, the 4th Philox counter word) draws one
-uniform per point per generation: counter (i // K, n, 0, 4), key (seed,
-realisation), K columns per call as in :mod:`grainstress.formulae.uniform`.
-Stream 4 is used by no other model (0: q, 1: top overload, 2: three-leg p,
-3: de Gennes noises).  With Δ = 0 no number is drawn (c = c0 exactly).
-The random top overload uses ``STREAM_OVERLOAD`` (1) as every model does.
-
-Readings of section ``numerics`` (where the text leaves a choice):
-
-* the non-intersecting cones (figure ``reseau`` (b)): the child coincides
-  with the *later* parent ((x'', t'') in the figure; the mirror case is
-  mirrored), which keeps x -> -x symmetry and depth increasing;
-* the restart's "averaging over the nearest neighbours": a conservative
-  cloud-in-cell deposit of every old point on its two nearest regular sites
-  (so both force components are conserved), onto the undisordered positions
-  of the same generation, at its nominal depth;
-* the response is binned on x per generation (columns centred on the
-  undisordered positions j + h_n); the histogram is of F_t/<F_t>_d with
-  <F_t>_d = d·w_g + mean overload (exact), the negatives counted in the
-  under-flow bin (``hist_negative_fraction``) and removed in
-  ``hist_positive_density``.
-
-Sandpile and pressure profile (section ``[pile]``, eq. ``eps``; the paper
-runs the network in a periodic silo only, so this reading is ours).  Units
-are physical, as for the network itself: x in a, t in a, and the pile
-|x - x_c| <= c·(t + cap·τ0) with c = 1/tan φ, i.e. ``cap`` generations cut
-off the apex and, in generations, |x - x_c| <= c_n·(t/τ0 + cap) with
-c_n = ``pile_c`` = τ0/tan φ columns per generation
-(:func:`formulae.pile.inside_pile`).  Readings:
-
-* "points are grains" (section ``numerics``): a point of generation n
-  receives the grain weight w_g (on F_t, at its birth, before a restart moves
-  it) only if its *actual* position (x, t) = (i + n/2 + ξ, nτ0 + η) is inside
-  the pile; x is taken relative to the axis and wrapped into [-W/2, W/2)
-  (the silo is periodic).  Without disorder the points are the sites of the
-  N = 2 staggered lattice and hold the grains of the two-leg q-model's pile
-  of slope tan φ' = c0·tan φ (the same edge in columns per row); with
-  disorder the surface grains are those whose crossings fall inside, so the
-  number of grains of a generation fluctuates by O(1) at each edge (the
-  undisordered position is not used: it is not where the grain is);
-* the axis x_c is ``pile.center``, else the silo's middle column W//2, as
-  for the other models; the top generation holds the grains
-  |i - x_c| <= c·cap·τ0;
-* the slope must not exceed the network's cone: c >= c0 (a generation spreads
-  by a/2 over a depth τ0 = a/(2c0), and the force of a point reaches only the
-  index cone of its descendants), so that without disorder no point outside
-  the pile carries weight;
-* the pressure profile (``observe.pressure``) is F_t binned on x per
-  generation as the response is (columns centred on j + h_n): w(x) at the
-  observe depths, moments over realisations (the ``pressure`` variable);
-* the mean force per point at depth d is no longer d·w_g: ``nominal_means``
-  is w_g·(number of undisordered points inside the pile in generations
-  0..d-1)/W + mean overload, exact without disorder (the nominal mean of
-  the histogram's u = F_t/<F_t>_d and of the runner's guard).
-
-What the scheme gives (tests/characteristics/): the force update depends on
-the speeds only (the geometry enters through the restarts and the binning),
-and with independent speeds from one generation to the next the second
-moment of the forces grows by about (1 + <c²><c⁻²>)/2 per generation along
-each characteristic: slowly for Δ = 0.1 (the histogram with t_D = 10a
-still broadens at 3000a), exponentially for Δ = 0.2 (with t_D = 10a the
-relative width of F_t doubles every ~150 generations beyond ~300; without
-restarts the response blows up between 50 and 100), and for large Δ the forces
-overflow within a few hundred generations (overflowed values are binned as
-over-flow).  For t_D = 10a, Δ = 0.1 the tail exponent is 2.02 ± 0.01 at
-1000a (u >= 2), not the paper's 1.6 (see test_tail_exponent_td10.py).
+Where the paper leaves a choice, this plan reads it so: the child of two crossing cones coincides with
+the later parent (x -> -x symmetric, depth increasing); the default restart deposits each point
+cloud-in-cell on its two nearest regular sites (both force components conserved); the response and
+the pressure profile are binned on x per generation; the histogram is of F_t/<F_t>_d with the exact
+nominal mean (``nominal_means``), negatives in the under-flow bin.  Sandpile (``[pile]``, eq. ``eps``;
+our reading, the paper runs a periodic silo only): a point receives w_g only if its actual position
+lies inside |x - x_c| <= c·(t + cap·τ0), in generations ``pile_c`` = τ0/tan φ columns per generation,
+and the slope must not exceed the network's cone (c >= c0).  What the scheme gives (moment growth,
+tail exponent): benchmarks/RESULTS.md.
 """
 from __future__ import annotations
 

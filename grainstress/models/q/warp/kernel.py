@@ -1,58 +1,22 @@
-"""The scalar q-model on NVIDIA Warp: ``QKernel(plan, device="cpu" | "cuda")``.
+"""The scalar q-model on NVIDIA Warp, host side: ``QKernel(plan, device="cpu" | "cuda")``.
 
-Same contract as :class:`grainstress.models.q.numpy.QKernel` (the
-reference): ``run_batch(r0, r1)`` returns a ``BatchResult`` whose granule
-summaries have the keys, shapes and meaning of ``backends/numpy/observe.py``.
+Same contract as the NumPy reference (:class:`grainstress.models.q.numpy.QKernel`): ``run_batch(r0, r1)``
+returns a ``BatchResult`` whose granule summaries have the keys, shapes and meaning of
+``backends/numpy/observe.py``.  This module picks the scheme, sizes the buffers and schedules the
+kernels of :mod:`.kernels` and the shared fixed-order reductions (:class:`~grainstress.backends.warp.host.WarpHost`).
 
-Section 2.5 effects (reflecting walls, the sandpile, Edwards' bias:
-:mod:`.features`, compiled into the SWEEP and ROWS emission only when the
-plan has them) route a narrow plan to SWEEP, never to the register schemes;
-the pressure profile (a copy of the stored row at each pressure depth, the
-``press`` kernel) works with every scheme.
+The scheme is chosen per plan, by width alone, so that a plan always runs the same code and its results
+never depend on the batch size: ``REG`` (:mod:`.register`) and ``TILE`` (:mod:`.tile`) keep the row in
+registers where it fits; ``SWEEP`` (width <= :attr:`QKernel.sweep_max_width`) has one thread per
+realisation sweep the rows of a chunk in one launch; ``ROWS`` (wider) has one thread per (realisation,
+strip of 16·K columns) and one recorded launch per row, replayed with only the row number changed.
+The section 2.5 effects (walls, sandpile, bias: :mod:`.features`) are compiled into SWEEP and ROWS
+only, so they route a narrow plan to SWEEP; the pressure profile works with every scheme.
 
-Scheme, chosen per plan (by width alone, so that a plan always runs the same
-code and its results never depend on the batch size):
-
-* ``SWEEP`` (width <= :attr:`QKernel.sweep_max_width`): one thread per
-  realisation sweeps the rows of a chunk in one launch.  State laid out
-  [parity][column][realisation] (neighbouring threads, neighbouring
-  addresses), double buffered; parents are read a tile of 8 ahead so that
-  loads overlap the Philox work; one Philox call serves K = 4 (float32) or 2
-  (float64) parents.  Narrow silos come with many realisations per batch, so
-  there are enough threads, and no launch per row.
-* ``ROWS`` (wider): one thread per (realisation, strip of 16·K columns), one
-  launch per row, replayed from a recorded launch (only the row number
-  changes, so the Python cost per row is a few microseconds); strip-major
-  state layout, coalesced whatever the batch.  A handful of realisations of
-  10^6 columns still gives 10^5 threads.  Each strip recomputes its N-1 halo
-  parents (1/16 extra Philox work for N = 2).
-
-Statistics: kernels write per-thread partial sums for the rows of a chunk;
-fixed-order reduction kernels (:mod:`.reduce`) turn them into per-granule
-moments before the next chunk overwrites them (no float atomics: the same
-bits on every run).  Memory is O(batch·width) for the state plus
-O(batch·rows per chunk) for the partial sums, whatever the height.
-
-Measured on one GPU (N = 2 uniform, profile at every depth, histogram at the
-bottom; "device" = kernels, reductions and copies back, without the
-per-granule Python assembly), H100 SXM:
-
-==========================  =========  ========  ================
-batch x width x height      precision  scheme    device G sites/s
-==========================  =========  ========  ================
-262144 x 32 x 256           float32    SWEEP     155
-262144 x 32 x 256           float64    SWEEP     100
-16384 x 1024 x 256          float32    SWEEP      84
-64 x 2^20 x 32              float32    ROWS       58
-64 x 2^20 x 32              float64    ROWS       50
-==========================  =========  ========  ================
-
-End to end, building one dict of Moments per 32 realisations and folding
-them one by one in the runner cost ~50-250 ms per 262144 realisations on the
-host, more than the kernels (measured above).  ``run_batch`` now returns the
-summaries stacked (leading granule axis), and the runner's
-:class:`~grainstress.observables.moments.MergeTree` merges them in log2 steps;
-that end-to-end path has not been re-measured on a GPU yet.
+Kernels write per-thread partial sums for the rows of a chunk, which fixed-order reductions turn into
+per-granule moments before the next chunk (no float atomics: the same bits on every run); memory is
+O(batch·width) for the state plus O(batch·rows per chunk) for the sums.  Measured rates:
+benchmarks/RESULTS.md.
 """
 
 import os

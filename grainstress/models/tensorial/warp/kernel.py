@@ -1,62 +1,25 @@
-"""The tensorial models on NVIDIA Warp: ``TKernel(plan, device="cpu" | "cuda")``.
+"""The tensorial models on NVIDIA Warp, host side: ``TKernel(plan, device="cpu" | "cuda")``.
 
-Three-leg (eqs. ``wemicro1``/``wemicro2``, p fixed or uniform in [0, p_M]),
-the generalised de Gennes fields (eqs. ``equiF1bis``/``equiF2bis``: η, η',
-μ, μ' constant, random with the uniform/gaussian/angle laws and correlation
-lengths, or side-textured), the presets (RW, μ models, double scalar), the
-sandpile and the pressure profile: every :class:`~grainstress.models.tensorial.plan.TPlan`.
+Every :class:`~grainstress.models.tensorial.plan.TPlan`: three-leg (eqs. ``wemicro1``/``wemicro2``),
+the generalised de Gennes fields (eqs. ``equiF1bis``/``equiF2bis``: constant, random or side-textured
+η, η', μ, μ'), the presets, the sandpile and the pressure profile.  Same contract as the NumPy reference
+(:class:`grainstress.models.tensorial.numpy.TKernel`): ``run_batch(r0, r1)`` returns a ``BatchResult``
+whose summaries (stacked, leading granule axis) have the keys, shapes and meaning of
+``models/tensorial/numpy_observe.py``; ``rng_calls`` counts Philox evaluations.
 
-Same contract as :class:`grainstress.models.tensorial.numpy.TKernel` (the
-reference): ``run_batch(r0, r1)`` returns a ``BatchResult`` whose summaries
-(stacked, leading granule axis) have the keys, shapes and meaning of
-``models/tensorial/numpy_observe.py``; ``rng_calls`` counts Philox evaluations (none
-for a deterministic scene).
-
-Schemes, chosen by width, precision and response alone (so a plan always runs the same code,
-whatever the batch):
-
-* ``REG`` (narrow silos whose row fits in registers, :func:`.tensorial_register.fits`:
-  W·2 components·channels values in :data:`.tensorial_register.MAX_REGISTERS` = 128 32-bit
-  registers, i.e. float32 W <= 64, or W <= 32 with a response, float64 half that; on CPU
-  and CUDA alike):
-  ``SWEEP`` with the row kept in local vectors indexed by compile-time constants,
-  loaded from and stored to the ``SWEEP`` buffers once per chunk of rows
-  (:mod:`.tensorial_register`); bit-identical to ``SWEEP``.  It supports every plan
-  ``SWEEP`` does (sandpile, pressure, response, side textures, correlation lengths).
-  :attr:`TKernel.use_registers` = False, or the environment variable
-  ``GRAINSTRESS_WARP_SCHEME`` = ``sweep`` | ``reg`` | ``rows``, forces a scheme
-  (benchmarks, tests; ``reg`` may be forced up to
-  :data:`.tensorial_register.FORCED_MAX_REGISTERS`, beyond it is an error).
-* ``SWEEP`` (width <= :attr:`TKernel.sweep_max_width`): one thread per
-  realisation sweeps all rows of a chunk in one launch; state
-  [component][parity][column][realisation] on CUDA (coalesced across
-  threads), [component][parity][realisation][column] on the CPU
-  (:func:`.tensorial_site.layout`).
-* ``ROWS`` (wider): one thread per (realisation, strip of
-  :attr:`TKernel.rows_strip` columns), one launch per row (a recorded launch,
-  only the row number changes); each strip recomputes its two halo parents.
-
-Statistics: per-thread partial sums per row of a chunk, reduced per granule
-in a fixed order (:mod:`.reduce`, :func:`.tensorial_reduce.peaks`,
-:func:`.tensorial_reduce.fractions`): no float atomics, the same bits on
-every run and for every batch of whole granules.  Shapes: F_t, F_x, g_t, g_x
-of a batch: (batch, width) each, stored as described above.
-
-Cost per site and row in ``SWEEP`` (float32): F_t and F_x read and written
-once (16 bytes; 32 with a response), a quarter Philox call per noise draw, ~30
-flops.  On a GPU this is memory bound: at most ~200 G site-updates/s at the
-3.35 TB/s of an H100 SXM, before the Philox work; not yet measured on a GPU.
-
-Files: :mod:`.tensorial_spec` (what the kernels are specialised on, the run-time
-numbers, the formulae bound for Warp), :mod:`.tensorial_site` (layout, uniforms,
-coefficients, observers), :mod:`.tensorial_emit` (one row's emission),
-:mod:`.tensorial_kernels` (the kernels), :mod:`.tensorial_reduce` (their
-granule reductions); this module schedules them, on :class:`.host.WarpHost`
-(set-up, buffers, folds and reductions shared with the q-model).
-
-The response peaks (m_h, X_h, V_h) need the whole row: one thread per
-realisation sums them in two passes over the completed row, as the reference
-does (inside the sweep; a ``peak_row`` launch per row in ``ROWS``).
+This module picks the scheme, sizes the buffers and schedules the kernels of :mod:`.kernels` and the
+reductions (:mod:`.reduce`, and those shared with the q-model on
+:class:`~grainstress.backends.warp.host.WarpHost`).  The scheme depends on width, precision and response
+alone, so a plan always runs the same code whatever the batch: ``REG`` where the row fits in registers
+(:func:`.register.fits`; bit-identical to SWEEP), ``SWEEP`` (width <= :attr:`TKernel.sweep_max_width`:
+one thread per realisation, all rows of a chunk in one launch), ``ROWS`` (wider: one thread per
+(realisation, strip of :attr:`TKernel.rows_strip` columns), one recorded launch per row, each strip
+recomputing its two halo parents).  ``GRAINSTRESS_WARP_SCHEME`` = sweep | reg | rows forces one
+(benchmarks, tests).  The response peaks need the whole row: one thread per realisation sums them in
+two passes over the completed row, as the reference does (inside the sweep; a ``peak_row`` launch per
+row in ROWS).  No float atomics: partial sums per row, reduced per granule in a fixed order.
+Files: :mod:`.spec` (what the kernels are specialised on), :mod:`.site` (layout, uniforms,
+coefficients, observers), :mod:`.emit` (one row's emission), :mod:`.register` (the REG row).
 """
 
 import os

@@ -1,41 +1,23 @@
 """The register-resident row of the tensorial models on narrow silos (scheme ``REG``).
 
-As ``SWEEP`` (one thread per realisation, every row of a chunk in one
-launch), but the row lives in registers: F_t and F_x (and g_t, g_x with a
-response) are local ``wp.vec`` of length W, every column index is a
-compile-time constant (the parent loop is unrolled with ``wp.static``), so
-the compiler keeps them in registers.  The state is read from the SWEEP
-buffers (:func:`.tensorial_site.layout`) at the start of a chunk and
-written back at its end, where the correlation kernel and the next chunk
-read it.
+``SWEEP`` (one thread per realisation, every row of a chunk in one launch) with the row in registers:
+F_t and F_x (and g_t, g_x with a response) are local ``wp.vec`` of length W indexed by compile-time
+constants (the parent loop is unrolled with ``wp.static``), read from the SWEEP buffers
+(:func:`.site.layout`) at the start of a chunk and written back at its end, where the correlation
+kernel and the next chunk read them.  Narrow silos are memory bound in SWEEP; in registers the row
+costs no memory traffic per row (but g_t, which the response peaks read back from the state buffer).
 
-The row is :func:`.tensorial_emit.row_emitter`'s over the whole row (j0 = 0,
-j1 = W) with the memory replaced by the vectors, built from the same
-per-parent pieces (:func:`.tensorial_emit.parent_pieces`): parents -1..W
-are visited in increasing order (parent -1 is column W-1 with periodic
-sides, absent with open ones), and child j is written IN PLACE as soon as
-parent j+1 has been read, which is safe because child j needs no parent
-beyond j+1 and parents j..j+1 are read before.  With periodic sides parent
-W is parent 0 again: its T(-1) legs, saved when parent 0 was split, complete
-child W-1 (column W-1 itself is read twice, as parent -1 and as parent W-1,
-before child W-1 overwrites it).  Hence the same arithmetic in the same
-order, the same Philox counters and calls and the same observer order as
-the memory row: the results are bit-identical to ``SWEEP``.
+The row is :func:`.emit.row_emitter`'s over the whole row, built from the same per-parent pieces
+(:func:`.emit.parent_pieces`): parents -1..W are visited in increasing order and child j is written in
+place as soon as parent j+1 has been read (child j needs no parent beyond j+1); with periodic sides
+parent W is parent 0 again, completed from its saved T(-1) legs.  Hence the same arithmetic in the same
+order, the same Philox counters and the same observer order as the memory row: bit-identical to SWEEP.
 
-With a response, the peaks (m, X, V of each half) sum the completed g_t row
-twice: it is written back to the state buffer after each row (the only
-per-row memory traffic of REG) and ``peak_store`` reads it there.
-
-Fits (:func:`fits`): the W·2 components·channels state values, in 32-bit
-registers (a float64 value takes two), at most :data:`MAX_REGISTERS` = 128 for
-the automatic choice: float32 W <= 64 without a response (W <= 32 with one),
-float64 W <= 32 (16).  The thread also holds the legs ring (4 x 6 values), the
-Philox words and the observer sums.  The bound is measured (H100, fourth
-session, benchmarks/RESULTS.md): float64 W = 32, 128 words of row state, ran
-REG at 234 G site-updates/s against SWEEP's 62 (``python -m benchmarks kernels``,
-narrow32); float32 W = 32 at 287 against 110.  ``GRAINSTRESS_WARP_SCHEME = reg``
-forces it up to :data:`FORCED_MAX_REGISTERS` (compile time grows with W;
-registers may spill), so that a benchmark can time it beyond the automatic bound.
+:func:`fits`: the W·2 components·channels state values take at most :data:`MAX_REGISTERS` 32-bit
+registers (two per float64 value) for the automatic choice, :data:`FORCED_MAX_REGISTERS` when
+``GRAINSTRESS_WARP_SCHEME = reg`` forces it (compile time grows with W; registers may spill), so that a
+benchmark can time it beyond the automatic bound.  The bound was chosen from the H100 rates of
+benchmarks/RESULTS.md.
 """
 
 from functools import lru_cache
