@@ -1,4 +1,4 @@
-"""``python -m benchmarks kernels|accuracy|runner|effects ...`` (``--help`` for each)."""
+"""``python -m benchmarks kernels|accuracy|runner|effects|endtoend ...`` (``--help`` for each)."""
 from __future__ import annotations
 
 import argparse
@@ -50,6 +50,17 @@ def main(argv=None):
     e.add_argument("--device", default=None)
     e.add_argument("--repeat", type=int, default=3)
     e.add_argument("--out", default="benchmarks/results")
+    d = sub.add_parser("endtoend", help="grainstress run (the CLI) against the bare kernel rate of the same shapes")
+    d.add_argument("--gpu", action="store_true", help="on CUDA (default size gpu); else the CPU (size cpu)")
+    d.add_argument("--size", choices=["ci", "cpu", "gpu"], default=None)
+    d.add_argument("--scenes", default=None, help="comma-separated subset of: ensemble, observers")
+    d.add_argument("--backend", default="auto")
+    d.add_argument("--precision", default="float32")
+    d.add_argument("--repeat", type=int, default=3, help="timed kernel batches (the best is reported)")
+    d.add_argument("--repeat-cli", type=int, default=1, help="timed CLI runs (the best is reported)")
+    d.add_argument("--cold", action=argparse.BooleanOptionalAction, default=None,
+                   help="also time the CLI in a new process (default: on with --gpu)")
+    d.add_argument("--out", default="benchmarks/results")
     args = ap.parse_args(argv)
     if args.what == "kernels":
         from .kernels import run_kernels
@@ -57,6 +68,9 @@ def main(argv=None):
     elif args.what == "runner":
         from .runner import run_runner
         run_runner(args)
+    elif args.what == "endtoend":
+        from .endtoend import run_endtoend
+        run_endtoend(args)
     elif args.what == "effects":
         from .effects import run_effects
         run_effects(args)
