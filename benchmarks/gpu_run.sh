@@ -25,6 +25,11 @@
 #   cudatests the CUDA equivalence tests of features, tensorial, Taichi, characteristics, REG/TILE
 #   i7        the runner end to end on the GPU and `run --gpus`
 #   i6        accuracy on the GPU, validation --full, report --full
+#   ceiling   issue 19: the hand-written CUDA C++ REG kernel (benchmarks/cuda_ceiling/qreg.cu, built with nvcc in
+#             the call) checked against NumPy on CUDA (same counts, same bits) and timed beside Warp auto/REG in
+#             one process on narrow32 and narrow, f32/f64, then the ceiling with Philox-7 (5 files)
+#   endtoend  issue 19: `python -m benchmarks endtoend --gpu`: `grainstress run` on 4e6 x 32 x 1024 (histogram)
+#             and on 32768 x 1024 x 1024 (every observer) against the kernel benchmark of the shapes (5 files)
 # Order for the next session: probe (or probe2), t4, q3, cudatests, i7, i6.
 set -uo pipefail
 what=${1:-kernels}
@@ -125,6 +130,20 @@ kernels2)  # the 1024-column and 2^22-column shapes, the tensorial kernels, what
   timeout 120 python3 -m benchmarks effects --backend warp --device cuda --silos 262144 --columns 32 --rows 1024 \
     --out /tmp/effects 2>&1 | tail -16 && cp /tmp/effects/effects.md "$OUT/effects.md"
   ;;
+ceiling)  # issue 19: the CUDA C++ ceiling against Warp (nvcc build ~1 min; 5 files)
+  timeout 420 python3 -m benchmarks.cuda_ceiling --repeat 3 --out /tmp/ceiling 2>&1 | tee "$OUT/ceiling.log" | tail -30
+  cp /tmp/ceiling/ceiling.md /tmp/ceiling/ceiling.json "$OUT/" 2>/dev/null
+  timeout 100 python3 -m benchmarks.cuda_ceiling --rounds 7 --no-warp --repeat 3 --out /tmp/ceiling7 2>&1 | tail -6
+  cp /tmp/ceiling7/ceiling.md "$OUT/ceiling_philox7.md" 2>/dev/null
+  ;;
+endtoend)  # issue 19: the CLI against the kernel, each scene in its own process (5 files)
+  timeout 260 python3 -m benchmarks endtoend --gpu --scenes ensemble --repeat-cli 2 --out /tmp/e2e_ens 2>&1 \
+    | tee "$OUT/endtoend_ensemble.log" | tail -8
+  cp /tmp/e2e_ens/endtoend.json "$OUT/endtoend_ensemble.json" 2>/dev/null
+  timeout 300 python3 -m benchmarks endtoend --gpu --scenes observers --out /tmp/e2e_obs 2>&1 \
+    | tee "$OUT/endtoend_observers.log" | tail -8
+  cp /tmp/e2e_obs/endtoend.json "$OUT/endtoend_observers.json" 2>/dev/null
+  ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | ceiling | endtoend)"; exit 2 ;;
 esac
