@@ -129,17 +129,20 @@ def _child(spec: T3Spec):
 
 @lru_cache(maxsize=32)
 def build(spec: T3Spec) -> types.SimpleNamespace:
+    """Every kernel of ``spec`` (compiled by Taichi on first call)."""
+    return types.SimpleNamespace(spec=spec, **_state_kernels(spec), **_reductions(spec))
+
+
+def _state_kernels(spec: T3Spec) -> dict:
+    """``top`` and ``step`` (module docstring)."""
     real, W, K = real_type(spec.precision), spec.width, spec.K
-    F, O = _formulae(spec.precision), _formulae("float64")
+    F = _formulae(spec.precision)
     child = _child(spec)
     random, resp, ov = spec.random, spec.response, spec.overload
     nblk = spec.blocks
     ov_draws = make_layer_draws(spec.precision, 1, STREAM_OVERLOAD, spec.rng)
     cf_draws = make_layer_draws(spec.precision, 1, spec.stream, spec.rng)
     S = ti.types.ndarray(dtype=real, ndim=4)
-    F2 = ti.types.ndarray(dtype=ti.f64, ndim=2)
-    F3 = ti.types.ndarray(dtype=ti.f64, ndim=3)
-    I3 = ti.types.ndarray(dtype=ti.i32, ndim=3)
     V = ti.types.vector(4, real)
 
     @ti.func
@@ -209,6 +212,18 @@ def build(spec: T3Spec) -> types.SimpleNamespace:
                         gd[1, b, j, i] = w[1]
                         gd[2, b, j, i] = w[2]
 
+    return {"top": top, "step": step}
+
+
+def _reductions(spec: T3Spec) -> dict:
+    """``lines``, ``fold``, ``hist`` and ``take`` (module docstring), in float64."""
+    real, W = real_type(spec.precision), spec.width
+    O = _formulae("float64")
+    S = ti.types.ndarray(dtype=real, ndim=4)
+    F2 = ti.types.ndarray(dtype=ti.f64, ndim=2)
+    F3 = ti.types.ndarray(dtype=ti.f64, ndim=3)
+    I3 = ti.types.ndarray(dtype=ti.i32, ndim=3)
+
     @ti.kernel
     def lines(f: S, B: ti.i32, mode: ti.i32, mean: F2, X: F2, Y: F2, R2: F2, out: F3):
         for b, j in ti.ndrange(B, W):
@@ -260,4 +275,4 @@ def build(spec: T3Spec) -> types.SimpleNamespace:
         for c, b, j, i in ti.ndrange(n, B, W, W):
             out[c, b, j, i] = f[c, b, j, i]
 
-    return types.SimpleNamespace(spec=spec, top=top, step=step, lines=lines, fold=fold, hist=hist, take=take)
+    return {"lines": lines, "fold": fold, "hist": hist, "take": take}

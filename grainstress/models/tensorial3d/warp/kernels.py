@@ -147,16 +147,19 @@ def _child(spec: T3Spec, P, A4):
 
 @lru_cache(maxsize=32)
 def build(spec: T3Spec) -> types.SimpleNamespace:
-    real, W, K = REAL[spec.precision], spec.width, spec.K
-    P = PARAMS[spec.precision]
-    F, O = TF3[spec.precision], TF3["float64"]
+    """Every kernel of ``spec``, compiled as one Warp module."""
     name = "grainstress_warp_tensorial3d_" + hashlib.sha1(repr(spec).encode()).hexdigest()[:16]
     wp.set_module_options(MODULE_OPTIONS, module=name)
     kernel = wp.kernel(enable_backward=False, module=name)
+    return types.SimpleNamespace(spec=spec, module=name, **_state_kernels(spec, kernel), **_reductions(spec, kernel))
+
+
+def _state_kernels(spec: T3Spec, kernel) -> dict:
+    """``top`` and ``step`` (module docstring)."""
+    real, W, K = REAL[spec.precision], spec.width, spec.K
+    P = PARAMS[spec.precision]
+    F = TF3[spec.precision]
     A4 = wp.array4d(dtype=real)
-    F2 = wp.array2d(dtype=wp.float64)
-    F3 = wp.array3d(dtype=wp.float64)
-    I3 = wp.array3d(dtype=wp.int32)
     child = _child(spec, P, A4)
     load1 = philox.layer_loader(1, spec.rng)
     WO, u1 = philox.words_type(1), philox.uniform(spec.precision, 1)
@@ -229,6 +232,18 @@ def build(spec: T3Spec) -> types.SimpleNamespace:
                     gd[1, b, j, i] = gx
                     gd[2, b, j, i] = gy
 
+    return {"top": top, "step": step}
+
+
+def _reductions(spec: T3Spec, kernel) -> dict:
+    """``lines``, ``fold`` and ``hist`` (module docstring), in float64."""
+    real, W = REAL[spec.precision], spec.width
+    O = TF3["float64"]
+    A4 = wp.array4d(dtype=real)
+    F2 = wp.array2d(dtype=wp.float64)
+    F3 = wp.array3d(dtype=wp.float64)
+    I3 = wp.array3d(dtype=wp.int32)
+
     @kernel
     def lines(f: A4, mode: int, mean: F2, X: F2, Y: F2, R2: F2, out: F3):
         b, j = wp.tid()
@@ -275,4 +290,4 @@ def build(spec: T3Spec) -> types.SimpleNamespace:
             k = O.hist_bin(u, bpu, bins) + 1
             wp.atomic_add(counts, hd, b, k, 1)
 
-    return types.SimpleNamespace(spec=spec, module=name, top=top, step=step, lines=lines, fold=fold, hist=hist)
+    return {"lines": lines, "fold": fold, "hist": hist}
