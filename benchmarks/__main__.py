@@ -41,6 +41,16 @@ def main(argv=None):
     r.add_argument("--workers", default="1,2")
     r.add_argument("--gpu", action="store_true")
     r.add_argument("--out", default="benchmarks/results")
+    m = sub.add_parser("premerge", help="per-batch fixed cost with and without the device-side pre-merge (Warp)")
+    m.add_argument("--columns", type=int, default=32)
+    m.add_argument("--rows", type=int, default=64)
+    m.add_argument("--realisations", type=int, default=16384)
+    m.add_argument("--batch", type=int, default=1024)
+    m.add_argument("--precision", default="float32")
+    m.add_argument("--profile", action="store_true", help="observe the profile too (a summary of every row)")
+    m.add_argument("--repeat", type=int, default=3)
+    m.add_argument("--gpu", action="store_true")
+    m.add_argument("--out", default="benchmarks/results")
     e = sub.add_parser("effects", help="what each effect costs: the kernel scene with one effect added at a time")
     e.add_argument("--silos", type=int, default=4096)
     e.add_argument("--columns", type=int, default=32)
@@ -61,16 +71,32 @@ def main(argv=None):
     d.add_argument("--cold", action=argparse.BooleanOptionalAction, default=None,
                    help="also time the CLI in a new process (default: on with --gpu)")
     d.add_argument("--out", default="benchmarks/results")
+    n = sub.add_parser("no-tension", help="what the no-tension rules cost (three-leg model, p_M = 1)")
+    n.add_argument("--silos", type=int, default=256)
+    n.add_argument("--numpy-silos", type=int, default=16)
+    n.add_argument("--columns", type=int, default=256)
+    n.add_argument("--rows", type=int, default=256)
+    n.add_argument("--precision", default="float64")
+    n.add_argument("--backends", default="numpy,warp,taichi")
+    n.add_argument("--response", action="store_true", help="also the (tangent) point response")
+    n.add_argument("--repeat", type=int, default=3)
+    n.add_argument("--out", default="benchmarks/results")
     args = ap.parse_args(argv)
     if args.what == "kernels":
         from .kernels import run_kernels
         run_kernels(args)
+    elif args.what == "premerge":
+        from .premerge import run_premerge
+        run_premerge(args)
     elif args.what == "runner":
         from .runner import run_runner
         run_runner(args)
     elif args.what == "endtoend":
         from .endtoend import run_endtoend
         run_endtoend(args)
+    elif args.what == "no-tension":
+        from .no_tension import run_no_tension
+        run_no_tension(args)
     elif args.what == "effects":
         from .effects import run_effects
         run_effects(args)

@@ -34,14 +34,37 @@ class BatchResult:
     ``granules``: per-granule summaries (one per ``GRANULE`` realisations), in realisation order
     (merge them with :func:`grainstress.observables.moments.fold`); ``samples``/``fields``: rows of
     single realisations, keyed by realisation index; ``rng_calls``: Philox evaluations made.
+
+    A kernel asked to pre-merge (``kernel.premerge = Premerge(...)``, see :class:`Premerge`) returns
+    ``granules = None`` and ``nodes`` instead: the batch's aligned blocks of granules
+    (:func:`grainstress.observables.moments.blocks`), each merged as the runner's MergeTree would merge
+    it, as ``(level, summary)`` for :meth:`MergeTree.extend`; ``std_max``: for the keys the request
+    names, the element-wise maximum over the batch's granules of sqrt(max(M2, 0) / max(n, 1)) (what
+    the runner's guard checks per granule).
     """
 
     r0: int
     r1: int
-    granules: list[dict]
+    granules: list[dict] | None
     samples: dict[int, np.ndarray] = field(default_factory=dict)
     fields: dict[int, np.ndarray] = field(default_factory=dict)
     rng_calls: int = 0
+    nodes: list | None = None
+    std_max: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Premerge:
+    """A runner's request that a kernel merge its granule summaries before they leave the device.
+
+    ``hist_frac``: add the per-granule histogram fractions (``observables.histogram``) to the nodes when
+    the batch has ``hist_counts``; ``std_max``: the keys whose per-granule standard deviation the guard
+    needs (``BatchResult.std_max``).  Kernels that cannot pre-merge have no ``premerge`` attribute (or
+    ignore it) and keep returning ``granules``.
+    """
+
+    hist_frac: bool = True
+    std_max: tuple[str, ...] = ("profile", "hist_u")
 
 
 @runtime_checkable
@@ -54,4 +77,4 @@ class Kernel(Protocol):
     def run_batch(self, r0: int, r1: int) -> BatchResult: ...
 
 
-__all__ = ["BatchResult", "Kernel", "MAX_FIELDS", "NUMPY_BUDGET_BYTES", "GRANULE"]
+__all__ = ["BatchResult", "Premerge", "Kernel", "MAX_FIELDS", "NUMPY_BUDGET_BYTES", "GRANULE"]

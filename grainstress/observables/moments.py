@@ -120,6 +120,34 @@ def _pairwise(stacked: dict) -> dict:
                 if isinstance(v, Moments) else v[0::2] + v[1::2]) for k, v in stacked.items()}
 
 
+def blocks(g0: int, m: int) -> list[tuple[int, int]]:
+    """The aligned blocks that granules g0 .. g0 + m - 1 are merged in, in order: ``(i, L)`` is the block of
+    the 2^L granules [g0 + i, g0 + i + 2^L) (g0 + i a multiple of 2^L, each block the largest that is
+    aligned and fits).  Every backend that pre-merges a batch merges these, each as a perfect binary
+    tree (left before right at every level), so :meth:`MergeTree.extend` gets the bits of :meth:`MergeTree.push`."""
+    out, i = [], 0
+    while i < m:
+        g = g0 + i
+        L = 0
+        while g % (2 << L) == 0 and (2 << L) <= m - i:
+            L += 1
+        out.append((i, L))
+        i += 1 << L
+    return out
+
+
+def premerge(stacked: dict, g0: int) -> list[tuple[int, dict]]:
+    """The host's merges of a stacked batch whose first granule is global granule ``g0``: one
+    ``(L, node)`` per block of :func:`blocks`, merged level by level (vectorised Chan)."""
+    nodes = []
+    for i, L in blocks(g0, n_stacked(stacked)):
+        block = _take(stacked, np.s_[i:i + (1 << L)])
+        for _ in range(L):
+            block = _pairwise(block)
+        nodes.append((L, _take(block, 0)))
+    return nodes
+
+
 class MergeTree:
     """Granule summaries merged by a binary tree over their *global* granule index.
 
@@ -146,18 +174,23 @@ class MergeTree:
             self.count += n if n is not None else len(granules)
             return
         stacked = stack(granules)
-        m, i = n_stacked(stacked), 0
-        while i < m:
-            g = self.count + i
-            L = 0
-            while g % (2 << L) == 0 and (2 << L) <= m - i:
-                L += 1
-            block = _take(stacked, np.s_[i:i + (1 << L)])
-            for _ in range(L):
-                block = _pairwise(block)
-            self._insert(L, _take(block, 0))
-            i += 1 << L
-        self.count += m
+        m = n_stacked(stacked)
+        self.extend(premerge(stacked, self.count), m)
+
+    def extend(self, nodes: list[tuple[int, dict]], n: int) -> None:
+        """Insert the pre-merged blocks ``nodes`` of the next ``n`` granules (:func:`premerge`'s output, or
+        a kernel's device-side equivalent: the same merges in the same order), as :meth:`push` would.
+
+        ``nodes`` empty: a scene that observes nothing; only the count advances.
+        """
+        if nodes:
+            levels = [L for _, L in blocks(self.count, n)]
+            if [L for L, _ in nodes] != levels:
+                raise ValueError(f"pre-merged blocks of levels {[L for L, _ in nodes]} do not tile granules "
+                                 f"{self.count}..{self.count + n - 1} (expected levels {levels})")
+            for L, node in nodes:
+                self._insert(L, node)
+        self.count += n
 
     def _insert(self, level: int, node: dict) -> None:
         while self.nodes and self.nodes[-1][0] == level:

@@ -12,6 +12,7 @@ uninterrupted run.
 from __future__ import annotations
 
 import logging
+import os
 import sys
 import time
 from pathlib import Path
@@ -19,6 +20,7 @@ from typing import Any, Callable, Iterator
 
 import numpy as np
 
+from grainstress.backends.contract import Premerge
 from grainstress.io import hdf5
 from grainstress.io.integrity import ROOT_ATTR
 from grainstress.io.lock import writer_lock
@@ -27,12 +29,13 @@ from grainstress.io.provenance import provenance, scene_hash
 from grainstress.models.registry import make_kernel, resolve
 from grainstress.models.registry import plan_from_scene
 from grainstress.observables.granules import n_granules
-from grainstress.observables.histogram import add_granule_fractions
+from grainstress.observables.histogram import HIST_FRAC, add_granule_fractions
 from grainstress.observables.moments import GRANULE, MergeTree
-from grainstress.runners.guard import check_batch
+from grainstress.runners.guard import check_batch, check_premerged
 from grainstress.results import Results
 from grainstress.scene import Scene
 from grainstress.runners.batching import auto_batch
+from grainstress.runners.overlap import prefetched
 from grainstress.runners.pacing import paced_ranges
 
 log = logging.getLogger("grainstress")
@@ -97,6 +100,7 @@ def _run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, o
     if out is not None:
         _check_writable(out)
     writer = hdf5.ResultsWriter(out) if out is not None else None
+    _ask_premerge(kernel, tree)
 
     prov = provenance(scene, backend, device, plan.effects())
     scheme = getattr(getattr(kernel, "spec", None), "scheme", None)
@@ -117,14 +121,21 @@ def _run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, o
         from grainstress.runners.distributed import ordered_batches
         source = ordered_batches(client, scene.to_toml(), ranges)
         prov["workers"] = len(client.scheduler_info().get("workers", {}))
+    elif getattr(kernel, "overlap", False) and os.environ.get("GRAINSTRESS_OVERLAP", "1") != "0":
+        # the next batch's kernel runs while this one is merged and written (runners/overlap.py)
+        source = prefetched(lambda r0, r1: _quietly(kernel.run_batch, r0, r1), ranges)
     else:
         source = (_quietly(kernel.run_batch, r0, r1) for r0, r1 in ranges)
     try:
         with bar:
             for b in source:
                 r0, r1 = b.r0, b.r1
-                check_batch(plan, b.granules, r0, r1)   # before it is merged or written
-                tree.push(add_granule_fractions(b.granules, tree), n_granules(b.r1 - b.r0))
+                if b.nodes is not None:                 # merged on the device, in the tree's order
+                    check_premerged(plan, b.nodes, b.std_max, r0, r1)
+                    tree.extend(_tree_shaped(b.nodes, tree), n_granules(b.r1 - b.r0))
+                else:
+                    check_batch(plan, b.granules, r0, r1)   # before it is merged or written
+                    tree.push(add_granule_fractions(b.granules, tree), n_granules(b.r1 - b.r0))
                 state = tree.result()
                 samples.update(b.samples)
                 fields.update(b.fields)
@@ -144,6 +155,8 @@ def _run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, o
                         res.completed)
         raise
     finally:
+        if not distributed:
+            source.close()     # a batch computed ahead is dropped; its thread ends before the run returns
         if own_client:
             cluster = getattr(client, "cluster", None)
             client.close()
@@ -154,6 +167,22 @@ def _run(scene: Scene, out: str | Path | None = None, *, resume: bool = False, o
         log.debug("%s: %d full writes, %d in-place updates", out, writer.full_writes, writer.updates)
     res.provenance["run_summary"] = _summary(res, elapsed, done, backend, device)
     return res
+
+
+def _ask_premerge(kernel, tree: MergeTree) -> None:
+    """Ask a kernel that can (one with a ``premerge`` attribute: Warp's q-model and tensorial kernels) to
+    merge each batch's granules on the device in the tree's order (:mod:`grainstress.backends.warp.premerge`:
+    the same bits, and only the merged nodes cross to the host).  ``GRAINSTRESS_PREMERGE=0`` turns it off."""
+    if kernel is None or not hasattr(kernel, "premerge") or os.environ.get("GRAINSTRESS_PREMERGE", "1") == "0":
+        return
+    kernel.premerge = Premerge(hist_frac=not (tree.nodes and HIST_FRAC not in tree.nodes[0][1]))
+
+
+def _tree_shaped(nodes: list, tree: MergeTree) -> list:
+    """Pre-merged nodes without ``hist_frac`` when the tree (resumed from an older file) has none."""
+    if tree.nodes and HIST_FRAC not in tree.nodes[0][1]:
+        return [(L, {k: v for k, v in node.items() if k != HIST_FRAC}) for L, node in nodes]
+    return nodes
 
 
 def batch_ranges(start: int, total: int, batch: int) -> Iterator[tuple[int, int]]:

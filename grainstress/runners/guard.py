@@ -55,7 +55,33 @@ def _where(key: str, index: list[int]) -> str:
     return ", ".join(f"depth {i + 1}" if d == "depth" else f"{d} index {i}" for d, i in zip(dims, index)) + f" of {key}"
 
 
-def _check(plan, granules: dict, r0: int, r1: int, first: int | None) -> None:
+def check_premerged(plan, nodes: list, std_max: dict, r0: int, r1: int) -> None:
+    """:func:`check_batch` for a batch pre-merged on the device (``BatchResult.nodes`` and ``std_max``).
+
+    A non-finite value in any granule is non-finite in the node it merges into (Chan's update
+    propagates NaN and infinity), so finiteness is checked on the nodes (the message names the node's
+    realisations); the rounding check runs on ``std_max``, the maximum over the batch's granules of
+    each granule's standard deviation, so it fails exactly when one granule's would.
+    """
+    g = r0 // GRANULE
+    for L, node in nodes:
+        lo, hi = g * GRANULE, min(r1, (g + (1 << L)) * GRANULE) - 1
+        for key, m in node.items():
+            if not isinstance(m, Moments) or key.startswith(MAY_BE_UNDEFINED):
+                continue
+            with np.errstate(invalid="ignore"):
+                bad = ~(np.isfinite(m.mean) & np.isfinite(m.m2))
+            if bad.any():
+                where = [int(i) for i in np.argwhere(bad)[0]]
+                at = f" at {_where(key, where)}" if where else ""
+                raise NumericalError(f"{key}: non-finite values (NaN or infinity) in realisations {lo}..{hi} "
+                                     f"(granules {g}..{g + (1 << L) - 1}, merged on the device{at}); "
+                                     f"{plan.instability_hint()}")
+        g += 1 << L
+    _check(plan, {}, r0, r1, None, stds={k: np.asarray(v)[None] for k, v in std_max.items()})
+
+
+def _check(plan, granules: dict, r0: int, r1: int, first: int | None, stds: dict | None = None) -> None:
     for key, m in granules.items():
         if not isinstance(m, Moments) or key.startswith(MAY_BE_UNDEFINED):
             continue
@@ -74,10 +100,15 @@ def _check(plan, granules: dict, r0: int, r1: int, first: int | None) -> None:
     axes = (("profile", nominal, list(range(1, plan.height + 1))), ("hist_u", None, sorted(set(plan.hist_depths))))
     for key, scale, depths in axes:
         m = granules.get(key)
-        if not isinstance(m, Moments):
+        if stds is not None:                        # per-granule standard deviations given (pre-merged)
+            std = stds.get(key)
+            if std is None:
+                continue
+        elif not isinstance(m, Moments):
             continue
-        n = np.maximum(np.broadcast_to(m.n, m.mean.shape).astype(np.float64), 1.0)
-        std = np.sqrt(np.maximum(m.m2, 0.0) / n)
+        else:
+            n = np.maximum(np.broadcast_to(m.n, m.mean.shape).astype(np.float64), 1.0)
+            std = np.sqrt(np.maximum(m.m2, 0.0) / n)
         if scale is not None:
             if std.shape[-1] != scale.size:
                 continue

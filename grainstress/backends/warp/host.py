@@ -20,6 +20,7 @@ from grainstress.observables.moments import GRANULE, Moments
 from grainstress.backends.contract import MAX_FIELDS
 from grainstress.backends.contract import BatchResult
 from grainstress.backends.warp import reduce
+from grainstress.backends.warp.premerge import Pending, Premerger
 
 DEVICES = ("cpu", "cuda")
 
@@ -38,6 +39,10 @@ class WarpHost:
     # set to a dict to time the phases of run_batch (benchmarks/effects.py --phases): each phase ends with a
     # device synchronisation, so the times are the device's, at the cost of the overlap between phases
     phase_times = None
+    # a runner's :class:`grainstress.backends.contract.Premerge` request: the batch's granule summaries are
+    # merged on the device in the merge tree's order and only the nodes come back (``BatchResult.nodes``)
+    premerge = None
+    overlap = True      # run_batch may run on a thread of its own (the runner's prefetch: runners/overlap.py)
     profile_slots = (("prof", "S1", "S2", "nominal"),)   # output, shifted-sum slots, shift constant
     outflow_slots = (("out", ("LL", "LR")),)             # output, (left, right) slots
     hist_slots = (("hu", 0, "ones"),)                    # output, first hub slot, shift constant
@@ -263,6 +268,10 @@ class WarpHost:
     def _download(self, b):
         """``(host, counts, calls)``: one host copy per output array (device buffers are reused by the next
         batch), the histogram counts and the batch's Philox calls (added to ``rng_calls``)."""
+        if self.premerge is not None:     # nothing leaves the device yet: _result pre-merges the table
+            calls = int(b["ncalls"].numpy().sum())
+            self.rng_calls += calls
+            return _OnDevice(b), (b["counts"] if self.spec.hist else None), calls
         arrays = {(key, i): b[key][i] for key in b["outputs"] for i in (0, 1)}
         if self.spec.hist:
             arrays["counts"] = b["counts"]
@@ -298,6 +307,11 @@ class WarpHost:
     def _adder(host, B: int, G: int, table: dict):
         """``add(key, src, per, sel)``: table[key] = the Moments (leading granule axis) of output ``src``[sel],
         ``per`` sites per realisation."""
+        if isinstance(host, _OnDevice):
+            def pending(key, src, per, sel=np.s_[...]):
+                table[key] = Pending(host.b[src][0], host.b[src][1], per, sel)
+
+            return pending
         sizes = np.array([min(GRANULE, B - GRANULE * i) for i in range(G)], np.int64)
 
         def add(key, src, per, sel=np.s_[...]):
@@ -324,9 +338,22 @@ class WarpHost:
             fb = fbuf.numpy().copy()
             for j in range(nf):
                 fields[r0 + j] = fb[j]
-        res = BatchResult(r0, r1, table, samples, fields)
+        if self.premerge is not None:
+            if getattr(self, "_premerger", None) is None:
+                self._premerger = Premerger(self.wp_device)
+            nodes, std = self._premerger.run(table, r0, b["B"], b["G"], self.premerge)
+            res = BatchResult(r0, r1, None, samples, fields, nodes=nodes, std_max=std)
+        else:
+            res = BatchResult(r0, r1, table, samples, fields)
         res.rng_calls = calls
         return res
+
+
+class _OnDevice:
+    """``_download``'s stand-in for the host copies when the batch is pre-merged on the device."""
+
+    def __init__(self, b):
+        self.b = b
 
 
 __all__ = ["WarpHost", "DEVICES"]

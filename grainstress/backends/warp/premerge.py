@@ -1,0 +1,229 @@
+"""Device-side pre-merge of a batch's granule summaries, in the merge tree's order (same bits as the host).
+
+The runner's :class:`grainstress.observables.moments.MergeTree` merges a batch of granules
+[g0, g0 + G) as the aligned blocks of :func:`grainstress.observables.moments.blocks`, each a perfect
+binary tree of Chan merges (left before right at every level), and inserts each block's node.  Here
+the same merges run on the device: one thread per (block, element) walks its block's tree level by
+level, in place in a scratch copy of the granule summaries, with Chan's formula written exactly as
+:meth:`Moments.merge` evaluates it (float64, no contraction into FMAs: ``fuse_fp`` off; the counts
+are the same integers, converted once to float64), so every node is the host's bits.  Only the nodes
+(at most 2·log2 G of them per batch) cross to the host, instead of G granule summaries.
+
+Integer counts (``hist_counts``) add exactly in any order; the per-granule histogram fractions
+(``hist_frac``, :func:`grainstress.observables.histogram.granule_fractions`) are formed per granule on
+the device first and merged like any Moments (one sample per granule).  For the runner's guard
+(:mod:`grainstress.runners.guard`) the element-wise maximum over granules of the per-granule standard
+deviation is kept for the keys it checks (a maximum is exact in any order).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from grainstress.observables.moments import GRANULE, Moments, blocks
+
+wp.set_module_options({"fuse_fp": False, "enable_backward": False})
+
+F2 = wp.array2d(dtype=wp.float64)
+I2 = wp.array2d(dtype=wp.int64)
+I1 = wp.array(dtype=wp.int32)
+
+
+@wp.func
+def _count(x: int, length: int, nb: int, per: wp.int64, unit: int):
+    """The count n of granules [x, x + length) of the batch: realisations x ``per`` (unit 0) or granules (1)."""
+    n = wp.int64(length)
+    if unit == 0:
+        n = per * wp.int64(wp.min(nb, (x + length) * GRANULE) - x * GRANULE)
+    return wp.float64(n)
+
+
+@wp.kernel
+def chan_blocks(mean: F2, m2: F2, starts: I1, levels: I1, nb: int, per: wp.int64, unit: int,
+                out_mean: F2, out_m2: F2):
+    """Launch dim (blocks, elements): block j's perfect-tree Chan merge of element e, in place in
+    ``mean``/``m2`` (a scratch copy), its node written to out_mean/out_m2[j, e]."""
+    j, e = wp.tid()
+    i0 = starts[j]
+    size = int(1)
+    for _l in range(levels[j]):
+        size = size * 2
+    half = int(1)
+    while half < size:
+        step = half * 2
+        a = int(i0)
+        while a < i0 + size:
+            b = a + half
+            na = _count(a, half, nb, per, unit)
+            nbb = _count(b, half, nb, per, unit)
+            n = na + nbb
+            ma = mean[a, e]
+            mb = mean[b, e]
+            sa = m2[a, e]
+            sb = m2[b, e]
+            delta = mb - ma
+            mu = wp.float64(ma)
+            s = wp.float64(sa)
+            if na == wp.float64(0.0):
+                mu = mb
+                s = sb
+            elif nbb == wp.float64(0.0):
+                mu = ma
+                s = sa
+            else:
+                mu = ma + delta * (nbb / n)
+                s = sa + sb + delta * delta * (na * nbb / n)
+            mean[a, e] = mu
+            m2[a, e] = s
+            a = a + step
+        half = step
+    out_mean[j, e] = mean[i0, e]
+    out_m2[j, e] = m2[i0, e]
+
+
+@wp.kernel
+def sum_blocks(counts: I2, starts: I1, levels: I1, out: I2):
+    """Launch dim (blocks, elements): the integer sum of block j's granules (exact in any order)."""
+    j, e = wp.tid()
+    size = int(1)
+    for _l in range(levels[j]):
+        size = size * 2
+    tot = wp.int64(0)
+    for g in range(starts[j], starts[j] + size):
+        tot = tot + counts[g, e]
+    out[j, e] = tot
+
+
+@wp.kernel
+def fractions(counts: I2, bins: int, frac: F2, zero: F2):
+    """Launch dim (granules, depths): frac[g, d·bins + k] = counts[g, d·(bins+2) + k + 1] / total of the
+    depth's bins (under- and over-flow included), 0 where the total is 0; as ``granule_fractions``."""
+    g, d = wp.tid()
+    c0 = d * (bins + 2)
+    tot = wp.int64(0)
+    for k in range(bins + 2):
+        tot = tot + counts[g, c0 + k]
+    total = wp.float64(tot)
+    for k in range(bins):
+        v = wp.float64(0.0)
+        if total > wp.float64(0.0):
+            v = wp.float64(counts[g, c0 + k + 1]) / wp.max(total, wp.float64(1.0))
+        frac[g, d * bins + k] = v
+        zero[g, d * bins + k] = wp.float64(0.0)
+
+
+@wp.kernel
+def std_max(m2: F2, ng: int, nb: int, per: wp.int64, out: F2):
+    """Launch dim (elements,): max over the batch's granules of sqrt(max(M2, 0) / max(n, 1))."""
+    e = wp.tid()
+    best = wp.float64(0.0)
+    for g in range(ng):
+        n = wp.max(_count(g, 1, nb, per, 0), wp.float64(1.0))
+        best = wp.max(best, wp.sqrt(wp.max(m2[g, e], wp.float64(0.0)) / n))
+    out[0, e] = best
+
+
+@dataclass
+class Pending:
+    """A table entry whose merge is left to the device: output (mean, m2) arrays with a leading granule
+    axis, ``per`` sites per realisation and the host selection ``sel`` (taken after the download)."""
+
+    mean: object
+    m2: object
+    per: int
+    sel: object = np.s_[...]
+
+
+def _flat(a):
+    shape = tuple(a.shape)
+    return a.reshape((shape[0], int(np.prod(shape[1:], dtype=np.int64)))), shape
+
+
+class Premerger:
+    """Pre-merges the tables of one kernel's batches; keeps its device scratch between batches."""
+
+    def __init__(self, device):
+        self.device = device
+        self._scratch: dict = {}
+
+    def _buf(self, tag, shape, dtype):
+        key = (tag, tuple(shape), dtype)
+        if key not in self._scratch:
+            self._scratch[key] = wp.empty(shape, dtype=dtype, device=self.device)
+        return self._scratch[key]
+
+    def run(self, table: dict, r0: int, B: int, G: int, request) -> tuple[list, dict]:
+        """``(nodes, std_max)`` for the batch of B realisations starting at r0: ``table`` maps keys to
+        :class:`Pending` entries or to integer count arrays (device) with a leading granule axis."""
+        if not table:
+            return [], {}
+        dev = self.device
+        blk = blocks(r0 // GRANULE, G)
+        nbk = len(blk)
+        starts = wp.array(np.array([i for i, _ in blk], np.int32), dtype=wp.int32, device=dev)
+        levels = wp.array(np.array([L for _, L in blk], np.int32), dtype=wp.int32, device=dev)
+        got, std, merged = {}, {}, {}          # key -> downloads, guard maxima, (src, per) -> downloads
+        entries = dict(table)
+        counts = entries.get("hist_counts")
+        if counts is not None and not isinstance(counts, Pending) and request.hist_frac:
+            c2, cshape = _flat(counts)
+            nhd, bins = cshape[1], cshape[2] - 2
+            fr = self._buf("frac", (G, nhd * bins), wp.float64)
+            z = self._buf("zero", (G, nhd * bins), wp.float64)
+            wp.launch(fractions, dim=(G, nhd), inputs=[c2, bins, fr, z], device=dev)
+            entries["hist_frac"] = Pending(fr.reshape((G, nhd, bins)), z.reshape((G, nhd, bins)), 0)
+        todo = []
+        for key, v in entries.items():
+            if isinstance(v, Pending):
+                m, shape = _flat(v.mean)
+                s2, _ = _flat(v.m2)
+                if key in request.std_max:
+                    out = self._buf(("std", key), (1, m.shape[1]), wp.float64)
+                    wp.launch(std_max, dim=m.shape[1], inputs=[s2, G, B, wp.int64(v.per), out], device=dev)
+                    std[key] = (out, shape, v.sel)
+                src = (id(v.mean), id(v.m2), v.per)
+                if src not in merged:
+                    sm = self._buf(("m", len(merged)), m.shape, wp.float64)
+                    ss = self._buf(("s", len(merged)), m.shape, wp.float64)
+                    wp.copy(sm, m)
+                    wp.copy(ss, s2)
+                    om = self._buf(("om", len(merged)), (nbk, m.shape[1]), wp.float64)
+                    os_ = self._buf(("os", len(merged)), (nbk, m.shape[1]), wp.float64)
+                    unit = 1 if key == "hist_frac" else 0
+                    wp.launch(chan_blocks, dim=(nbk, m.shape[1]), device=dev,
+                              inputs=[sm, ss, starts, levels, B, wp.int64(max(v.per, 1)), unit, om, os_])
+                    merged[src] = (om, os_)
+                todo.append((key, "m", src, shape, v))
+            else:
+                c2, shape = _flat(v)
+                oc = self._buf(("c", key), (nbk, c2.shape[1]), wp.int64)
+                wp.launch(sum_blocks, dim=(nbk, c2.shape[1]), inputs=[c2, starts, levels, oc], device=dev)
+                todo.append((key, "c", oc, shape, None))
+        host = {src: (a.numpy().copy(), b.numpy().copy()) for src, (a, b) in merged.items()}
+        for key, kind, ref, shape, v in todo:
+            if kind == "c":
+                got[key] = ref.numpy().copy().reshape((nbk,) + shape[1:])
+            else:
+                mean, m2 = (h.reshape((nbk,) + shape[1:]) for h in host[ref])
+                got[key] = (mean[v.sel], m2[v.sel], v)
+        nodes = []
+        for j, (i, L) in enumerate(blk):
+            node = {}
+            for key, val in got.items():
+                if isinstance(val, tuple):
+                    mean, m2, v = val
+                    if key == "hist_frac":
+                        n = 1 << L
+                    else:
+                        n = v.per * (min(B, (i + (1 << L)) * GRANULE) - i * GRANULE)
+                    node[key] = Moments(np.full(mean.shape[1:], n, np.int64), mean[j], m2[j])
+                else:
+                    node[key] = val[j]
+            nodes.append((L, node))
+        std_host = {key: np.array(out.numpy().reshape((1,) + shape[1:])[sel][0]) for key, (out, shape, sel) in std.items()}
+        return nodes, std_host
+
+
+__all__ = ["Pending", "Premerger", "chan_blocks", "sum_blocks", "fractions", "std_max"]
