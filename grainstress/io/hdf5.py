@@ -324,7 +324,7 @@ def _write_all(f, res, ds, compress_all: bool, rows: int | None = None, digests:
             aux.append((name, set(coord.dims)))
         for k, v in coord.attrs.items():
             d.attrs[k] = v
-        d.attrs[integrity.ATTR] = integrity.encode(integrity.array_digest(values))
+        _put_digest(d.id, integrity.array_digest(values), create=True)
     for name, var in ds.data:
         # in-place updates need contiguous data (see the module docstring); write-once data and
         # a file that will not be updated again (the final one) are compressed as before
@@ -338,15 +338,15 @@ def _write_all(f, res, ds, compress_all: bool, rows: int | None = None, digests:
         on = [a for a, dims in aux if dims <= set(var.dims)]
         if on:
             d.attrs["coordinates"] = " ".join(on)    # CF: read back as coordinates of this variable
-        d.attrs[integrity.ATTR] = integrity.encode(integrity.array_digest(values))
+        _put_digest(d.id, integrity.array_digest(values), create=True)
     toml = res.scene.to_toml()
     d = f.create_dataset("scene_toml", data=toml, dtype=h5py.string_dtype())
-    d.attrs[integrity.ATTR] = integrity.encode(integrity.text_digest(toml))
+    _put_digest(d.id, integrity.text_digest(toml), create=True)
     tree_attrs = None
     if res.tree is not None:
         g = f.create_group("merge_tree")
         _write_tree(g, res.tree, rows)
-        _set_tree_digests(f, list(res.tree.nodes), digests or _RowDigests())
+        _set_tree_digests(f, list(res.tree.nodes), digests or _RowDigests(), create=True)
         tree_attrs = _tree_attrs(res.tree)
     for k, v in ds.attrs.items():
         f.attrs[k] = _attr_value(v)
@@ -363,14 +363,25 @@ def _tree_attrs(tree) -> dict:
     return {"encoding": TREE_ENCODING, "granules": tree.count, "nodes": len(tree.nodes)}
 
 
-def _set_tree_digests(f, nodes: list, digests: "_RowDigests") -> None:
+def _set_tree_digests(f, nodes: list, digests: "_RowDigests", create: bool) -> None:
+    fid = f.id
     for name, hexdigest in digests.digests(nodes).items():
-        _set_digest(f, name, hexdigest)
+        _put_digest(h5py.h5o.open(fid, name.encode()), hexdigest, create)
 
 
-def _set_digest(f, name: str, hexdigest: str) -> None:
-    """Set (or rewrite in place: same fixed-length type) the checksum attribute of dataset ``name``."""
-    f[name].attrs.modify(integrity.ATTR, integrity.encode(hexdigest))
+_DIGEST = np.dtype("S64")
+
+
+def _put_digest(oid, hexdigest: str, create: bool) -> None:
+    """Write the checksum attribute of the object ``oid`` (a low-level id): created, or rewritten in place
+    (a fixed-length string: the file does not grow).  h5py's ``attrs`` costs ~1 ms a call; this ~0.05."""
+    value = np.array(integrity.encode(hexdigest), dtype=_DIGEST)
+    name = integrity.ATTR.encode()
+    if create:
+        attr = h5py.h5a.create(oid, name, h5py.h5t.py_create(_DIGEST), h5py.h5s.create(h5py.h5s.SCALAR))
+    else:
+        attr = h5py.h5a.open(oid, name)
+    attr.write(value)
 
 
 def _update(f, res, ds, nodes: list, last: _Committed, digests: "_RowDigests | None" = None) -> None:
@@ -380,11 +391,11 @@ def _update(f, res, ds, nodes: list, last: _Committed, digests: "_RowDigests | N
         if name not in WRITE_ONCE:
             values = np.asarray(var.values)
             _overwrite(fid, name, values)
-            _set_digest(f, name, integrity.array_digest(values))
+            _put_digest(h5py.h5o.open(fid, name.encode()), integrity.array_digest(values), create=False)
     tree_attrs = None
     if res.tree is not None:
         _update_tree(f, fid, res.tree, nodes, last)
-        _set_tree_digests(f, nodes, digests or _RowDigests())
+        _set_tree_digests(f, nodes, digests or _RowDigests(), create=False)
         tree_attrs = _tree_attrs(res.tree)
     for k, v in _numbers(ds.attrs).items():
         if k not in last.numbers or v != last.numbers[k] or v != v:
