@@ -133,6 +133,7 @@ _TENSORIAL3D = ModelEntry(
              "warp": "grainstress.models.tensorial3d.warp.kernel:T3Kernel",
              "taichi": "grainstress.models.tensorial3d.taichi.kernel:T3Kernel"},
     variables="grainstress.models.tensorial3d.variables:derived_variables",
+    compare="grainstress.models.tensorial3d.compare:comparisons",
 )
 
 DEFAULT_KIND = "q"

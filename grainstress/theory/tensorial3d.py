@@ -12,10 +12,11 @@ and from one fact: a grain's p (or η) is independent of the forces it acts on.
   from the zeroth and first moments of the emission), so (1 - p)t² for the three-leg model:
   2(c0·t)² in lattice units, the 2+1-D wave response's ∫r² ∂_tG d²r = 2c0²t² (a ring at c0·t whose
   inside is negative: ∂_t of the paper's G0 ∝ (c0²t² - r²)^(-1/2), footnote ``3D``).
-* :func:`covariance`: C_t(Δ) = <σzz(i) σzz(i+Δ)> under a random overload of variance A0² per
-  site and no grain weight, exactly, by the row recursion of the 3×3 covariance in Fourier space
+* :func:`covariance`: C_t(Δ) = <δσzz(i) δσzz(i+Δ)> under a random overload of variance A0² per
+  site (and a uniform load of mean m_t), exactly, by the row recursion of the 3×3 covariance in
+  Fourier space
 
-      C_{t+1}(κ) = M̄(κ) C_t(κ) M̄(κ)† + var·C_tt(Δ = 0, t)·u(κ) u(κ)†,
+      C_{t+1}(κ) = M̄(κ) C_t(κ) M̄(κ)† + var·(C_tt(Δ = 0, t) + m_t²)·u(κ) u(κ)†,
 
   u = ∂M/∂(noise)·e_t the emission pattern of a change of one grain's p (or v) per unit F_t:
   eq. ``C2vect`` on the lattice (first term from the mean coefficients, second the noise source
@@ -123,11 +124,12 @@ def noise_pattern(lattice: str, kappa: np.ndarray, tan_psi: float, noise: str, c
 
 def covariance(lattice: str, width: int, depths, tan_psi: float, spread_t: float, spread_h: float, eta: float,
                noise: str = "p", variance: float = 0.0, c0sq: float = 0.0, A0: float = 1.0,
-               with_noise: bool = True) -> dict[int, np.ndarray]:
-    """{depth: (W, W)} C_t(Δ) = <σzz(i)σzz(i+Δ)>, [Δj][Δi], under a random overload of variance A0² per site
-    (no grain weight) on a periodic W × W layer, exactly (module docstring).  (spread_t, spread_h, eta): the
+               with_noise: bool = True, means=None) -> dict[int, np.ndarray]:
+    """{depth: (W, W)} the connected C_t(Δ) = <δσzz(i)δσzz(i+Δ)>, [Δj][Δi], under a random overload of
+    variance A0² per site on a periodic W × W layer, exactly (module docstring).  (spread_t, spread_h, eta): the
     mean coefficients; ``noise`` "p" (three-leg, ``variance`` = var p) or "v" (random symmetric,
-    ``variance`` = σ², η = c0²(1 + v))."""
+    ``variance`` = σ², η = c0²(1 + v)).  ``means``: <σzz> of rows 0, 1, ... (a uniform load: grain weight,
+    the overload's mean), which the noise source sees through <σzz²> = C(0) + <σzz>²; None: zero."""
     kap = _kappa(width)
     M = amplification(lattice, kap, spread_t, spread_h, eta, tan_psi)
     Mh = np.conj(np.swapaxes(M, -1, -2))
@@ -141,6 +143,8 @@ def covariance(lattice: str, width: int, depths, tan_psi: float, spread_t: float
         out[want[0]] = np.real(np.fft.ifft2(C[..., 0, 0]))
     for t in range(1, max(want) + 1):
         local = float(np.real(C[..., 0, 0]).mean())          # C_tt(Δ = 0) of row t - 1
+        if means is not None:
+            local += float(means[t - 1]) ** 2
         C = M @ C @ Mh
         if with_noise:
             C = C + (variance * local) * uu
