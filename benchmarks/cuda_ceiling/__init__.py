@@ -58,9 +58,9 @@ def build(host: bool = False, arch: str = "sm_90", out_dir: str | None = None) -
     if not host:
         dll.qc_gpu_run.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_uint32, ctypes.c_int64, ctypes.c_int,
                                    ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_int, ctypes.c_int,
-                                   ctypes.c_int, i64p, ctypes.POINTER(ctypes.c_double), ctypes.c_void_p]
+                                   ctypes.c_int, ctypes.c_int, i64p, ctypes.POINTER(ctypes.c_double), ctypes.c_void_p]
         dll.qc_gpu_error.restype = ctypes.c_char_p
-        dll.qc_gpu_regs.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_int]
+        dll.qc_gpu_regs.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.c_int]
     dll.path = str(lib)
     return dll
 
@@ -88,12 +88,13 @@ def host_run(dll, precision, width, r0, n, rows, seed=SEED):
     return counts, state
 
 
-def gpu_run(dll, precision, width, n, rows, repeat=3, rounds=10, state=False, seed=SEED):
-    """(counts, times (repeat,), state or None) of realisations 0..n-1 on the GPU."""
+def gpu_run(dll, precision, width, n, rows, repeat=3, rounds=10, state=False, seed=SEED, minb=1):
+    """(counts, times (repeat,), state or None) of realisations 0..n-1 on the GPU; ``minb``: the kernel
+    compiled for at least that many blocks of 256 threads per SM (1, or 2 with 10 rounds: <= 128 registers)."""
     counts = np.zeros(BINS + 2, dtype=np.int64)
     times = np.zeros(max(repeat, 0), dtype=np.float64)
     st = np.zeros((n, width), dtype=_real(precision)) if state else None
-    rc = dll.qc_gpu_run(int(precision == "float64"), width, seed, n, rows, WG, rows * WG, BPU, BINS, repeat, rounds,
+    rc = dll.qc_gpu_run(int(precision == "float64"), width, seed, n, rows, WG, rows * WG, BPU, BINS, repeat, rounds, minb,
                         counts.ctypes.data_as(ctypes.POINTER(ctypes.c_int64)),
                         times.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), st.ctypes.data if state else None)
     if rc:
@@ -101,9 +102,9 @@ def gpu_run(dll, precision, width, n, rows, repeat=3, rounds=10, state=False, se
     return counts, times, st
 
 
-def gpu_regs(dll, precision, width, rounds=10):
+def gpu_regs(dll, precision, width, rounds=10, minb=1):
     """(registers per thread, local bytes) of the kernel, from cudaFuncGetAttributes."""
-    v = dll.qc_gpu_regs(int(precision == "float64"), width, rounds)
+    v = dll.qc_gpu_regs(int(precision == "float64"), width, rounds, minb)
     return (v // 1000, v % 1000) if v >= 0 else (None, None)
 
 

@@ -7,7 +7,8 @@ the benchmark shapes (narrow32 262144 x 32 x 1024, narrow 131072 x 64 x 1024) be
 ``benchmarks/shapes.py``'s ``time_kernel``, and check that Warp's histogram counts of the timed batch
 equal the ceiling's.  Site-updates/s = silos x columns x rows / wall time; the ceiling's wall time is
 one launch (histogram reset, kernel, copy of the counts to the host) by CUDA events, best of --repeat
-after a warm-up launch; Warp's is ``kernel.run_batch`` (every launch, the per-granule histogram and
+after a warm-up launch, the faster of the kernel compiled for 1 and for 2 blocks of 256 threads per SM
+(``__launch_bounds__``; 2: at most 128 registers); Warp's is ``kernel.run_batch`` (every launch, the per-granule histogram and
 moments, their copy to the host), best of --repeat.  Writes ceiling.json and ceiling.md to --out.
 
 ``--host-check``: no GPU needed: the host build of the same source (g++ -x c++) against NumPy (Philox
@@ -23,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import build, check, gpu_regs, gpu_run, host_philox, host_run, reference_philox
+from . import BINS, build, check, gpu_regs, gpu_run, host_philox, host_run, reference_philox
 
 PHILOX_CASES = [((0, 0, 0, 0), 0, 0), ((1, 2, 3, 4), 5, 6), ((0xFFFFFFFF, 7, 0, 0), 1, 123456),
                 ((3, 1023, 0, 0), 1, 262143)]
@@ -75,7 +76,7 @@ def warp_rate(shape, precision, scheme, repeat):
     scene = bench_scene(silos, cols, rows, precision, backend, "cuda", q=family, rng=rng)
     best, kernel = time_kernel(scene, silos, repeat)
     res = kernel.run_batch(0, silos)
-    counts = sum(np.asarray(g["hist_counts"], dtype=np.int64) for g in res.granules).reshape(-1, 66).sum(axis=0)
+    counts = sum(np.asarray(g["hist_counts"], dtype=np.int64) for g in res.granules).reshape(-1, BINS + 2).sum(axis=0)
     return silos * cols * rows / best / 1e9, str(getattr(kernel.spec, "scheme", "?")), counts
 
 
@@ -92,18 +93,31 @@ def gpu(args):
     # correctness on the GPU: tiny shapes against NumPy, counts and the last row's bits
     log += check(dll, lambda p, w, n, h: (lambda c, t, s: (c, s))(*gpu_run(dll, p, w, n, h, repeat=0, state=True)),
                  "cuda")
+    log += check(dll, lambda p, w, n, h: (lambda c, t, s: (c, s))(*gpu_run(dll, p, w, n, h, repeat=0, state=True,
+                                                                            minb=2)),
+                 "cuda, 2 blocks/SM", cases=(("float64", 32, 300, 40), ("float32", 64, 300, 33)))
     print("\n".join(log), flush=True)
     rows = []
     for name in args.shapes.split(","):
         shape = SHAPES["gpu"][name]
         silos, cols, H = shape
         for precision in args.precisions.split(","):
-            counts, times, _ = gpu_run(dll, precision, cols, silos, H, repeat=args.repeat, rounds=args.rounds)
-            regs, local = gpu_regs(dll, precision, cols, args.rounds)
-            ceil = silos * cols * H / times.min() / 1e9
+            # the kernel compiled for 1 block of 256 threads per SM (every register it wants) and, with
+            # Philox-10, for 2 (at most 128 registers); the ceiling is the faster of the two
+            variants = {}
+            for minb in ([1, 2] if args.rounds == 10 else [1]):
+                counts, times, _ = gpu_run(dll, precision, cols, silos, H, repeat=args.repeat, rounds=args.rounds,
+                                           minb=minb)
+                regs, local = gpu_regs(dll, precision, cols, args.rounds, minb)
+                variants[minb] = {"gs": silos * cols * H / times.min() / 1e9, "times_s": times.tolist(),
+                                  "registers": regs, "local_bytes": local, "counts": counts}
+            assert all(np.array_equal(v["counts"], variants[1]["counts"]) for v in variants.values())
+            best = max(variants, key=lambda m: variants[m]["gs"])
+            ceil, regs, local = variants[best]["gs"], variants[best]["registers"], variants[best]["local_bytes"]
             row = {"shape": name, "silos": silos, "columns": cols, "rows": H, "precision": precision,
-                   "ceiling_gs": ceil, "ceiling_times_s": times.tolist(), "registers": regs, "local_bytes": local,
-                   "rounds": args.rounds}
+                   "ceiling_gs": ceil, "ceiling_min_blocks": best, "registers": regs, "local_bytes": local,
+                   "rounds": args.rounds,
+                   "variants": {str(m): {k: v for k, v in d.items() if k != "counts"} for m, d in variants.items()}}
             schemes = ["auto"] + (["reg"] if fits(precision, cols, False) else [])
             for scheme in schemes if not args.no_warp else []:
                 try:
@@ -115,7 +129,9 @@ def gpu(args):
                 row[f"warp_{scheme}_ratio"] = gs / ceil
                 row[f"warp_{scheme}_same_counts"] = bool(np.array_equal(wc, counts)) if args.rounds == 10 else None
             rows.append(row)
-            print(f"{name} {precision}: ceiling {ceil:.0f} G/s ({regs} registers, {local} B local)" +
+            print(f"{name} {precision}: ceiling {ceil:.0f} G/s ({regs} registers, {local} B local; " +
+                  ", ".join(f"{m} block(s)/SM {d['gs']:.0f} G/s, {d['registers']} regs" for m, d in variants.items())
+                  + ")" +
                   "".join(f", warp[{s}] {row[f'warp_{s}_gs']:.0f} G/s ({row[f'warp_{s}_scheme']}, "
                           f"{row[f'warp_{s}_ratio']:.2f}x, counts {'same' if row[f'warp_{s}_same_counts'] else 'DIFFER'})"
                           for s in ("auto", "reg") if f"warp_{s}_gs" in row), flush=True)
@@ -128,7 +144,7 @@ def gpu(args):
     (out / "ceiling.json").write_text(json.dumps({"card": card, "check": log, "rows": rows}, indent=1))
     md = [f"# CUDA C++ ceiling of the q-model REG scheme against Warp ({card}, Philox4x32-{args.rounds})", "",
           *[f"* {x}" for x in log], "",
-          "| shape | precision | ceiling G/s (regs, local B) | warp auto G/s (scheme) | auto / ceiling | "
+          "| shape | precision | ceiling G/s (regs, local B, blocks/SM) | warp auto G/s (scheme) | auto / ceiling | "
           "warp[reg] G/s | reg / ceiling | same counts |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
 
     def c(r, k, fmt):
@@ -137,7 +153,7 @@ def gpu(args):
     for r in rows:
         same = [str(r[k]) for k in ("warp_auto_same_counts", "warp_reg_same_counts") if k in r]
         md.append(f"| {r['shape']} {r['silos']} x {r['columns']} x {r['rows']} | {r['precision']} | "
-                  f"{r['ceiling_gs']:.0f} ({r['registers']}, {r['local_bytes']}) | {c(r, 'warp_auto_gs', '.0f')} "
+                  f"{r['ceiling_gs']:.0f} ({r['registers']}, {r['local_bytes']}, {r['ceiling_min_blocks']}) | {c(r, 'warp_auto_gs', '.0f')} "
                   f"({r.get('warp_auto_scheme', '–')}) | {c(r, 'warp_auto_ratio', '.2f')} | {c(r, 'warp_reg_gs', '.0f')} | "
                   f"{c(r, 'warp_reg_ratio', '.2f')} | {' / '.join(same) or '–'} |")
     (out / "ceiling.md").write_text("\n".join(md) + "\n")

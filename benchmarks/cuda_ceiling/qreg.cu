@@ -183,9 +183,12 @@ int qc_host_run(int f64, int W, uint32_t seed, int64_t r0, int64_t n, int H, dou
 #ifdef __CUDACC__
 #define MAX_SLOTS 1024
 
+// The kernel body; two entry points: qreg_kernel (__launch_bounds__(256): ptxas picks the registers, e.g.
+// 82 for f32 W = 32, 170 for f64 W = 32, one block per SM) and qreg_kernel_2 (__launch_bounds__(256, 2): at
+// least 2 blocks of 256 threads per SM, at most 128 registers per thread); gpu_run's minb (1 or 2) picks one.
 template <typename real, int W, int ROUNDS>
-__global__ void __launch_bounds__(256) qreg_kernel(uint32_t seed, uint32_t r0, int n, int H, real wg, double mu,
-                                                   double bpu, int bins, unsigned long long *counts, real *state) {
+__device__ __forceinline__ void qreg_body(uint32_t seed, uint32_t r0, int n, int H, real wg, double mu,
+                                          double bpu, int bins, unsigned long long *counts, real *state) {
   __shared__ unsigned int hist[MAX_SLOTS];
   for (int i = threadIdx.x; i < bins + 2; i += blockDim.x) hist[i] = 0u;
   __syncthreads();
@@ -205,6 +208,18 @@ __global__ void __launch_bounds__(256) qreg_kernel(uint32_t seed, uint32_t r0, i
     if (hist[i]) atomicAdd(&counts[i], (unsigned long long)hist[i]);
 }
 
+template <typename real, int W, int ROUNDS>
+__global__ void __launch_bounds__(256) qreg_kernel(uint32_t seed, uint32_t r0, int n, int H, real wg, double mu,
+                                                   double bpu, int bins, unsigned long long *counts, real *state) {
+  qreg_body<real, W, ROUNDS>(seed, r0, n, H, wg, mu, bpu, bins, counts, state);
+}
+
+template <typename real, int W, int ROUNDS>
+__global__ void __launch_bounds__(256, 2) qreg_kernel_2(uint32_t seed, uint32_t r0, int n, int H, real wg, double mu,
+                                                        double bpu, int bins, unsigned long long *counts, real *state) {
+  qreg_body<real, W, ROUNDS>(seed, r0, n, H, wg, mu, bpu, bins, counts, state);
+}
+
 static char qc_err[512];
 
 #define CK(x)                                                                               \
@@ -220,7 +235,11 @@ static char qc_err[512];
 // the kernel, the copy of the counts to the host), counts and state of the last launch
 template <typename real, int W>
 static int gpu_run(uint32_t seed, int64_t n, int H, double wg, double mu, double bpu, int bins, int repeat,
-                   int rounds, int64_t *counts, double *times, real *state) {
+                   int rounds, int minb, int64_t *counts, double *times, real *state) {
+  if (minb != 1 && !(minb == 2 && rounds == 10)) {
+    snprintf(qc_err, sizeof(qc_err), "minb %d with %d rounds not compiled (1, or 2 with 10 rounds)", minb, rounds);
+    return -3;
+  }
   if (bins + 2 > MAX_SLOTS) { snprintf(qc_err, sizeof(qc_err), "too many bins"); return -3; }
   unsigned long long *dc = 0;
   real *ds = 0;
@@ -235,6 +254,8 @@ static int gpu_run(uint32_t seed, int64_t n, int H, double wg, double mu, double
     CK(cudaMemsetAsync(dc, 0, sizeof(unsigned long long) * (bins + 2)));
     if (rounds == 7)
       qreg_kernel<real, W, 7><<<blocks, threads>>>(seed, 0u, (int)n, H, (real)wg, mu, bpu, bins, dc, ds);
+    else if (minb == 2)
+      qreg_kernel_2<real, W, 10><<<blocks, threads>>>(seed, 0u, (int)n, H, (real)wg, mu, bpu, bins, dc, ds);
     else
       qreg_kernel<real, W, 10><<<blocks, threads>>>(seed, 0u, (int)n, H, (real)wg, mu, bpu, bins, dc, ds);
     CK(cudaGetLastError());
@@ -262,9 +283,10 @@ static int gpu_run(uint32_t seed, int64_t n, int H, double wg, double mu, double
 }
 
 template <typename real, int W>
-static int gpu_regs(int rounds) {
+static int gpu_regs(int rounds, int minb) {
   cudaFuncAttributes a;
   cudaError_t e = rounds == 7 ? cudaFuncGetAttributes(&a, qreg_kernel<real, W, 7>)
+                  : minb == 2 ? cudaFuncGetAttributes(&a, qreg_kernel_2<real, W, 10>)
                               : cudaFuncGetAttributes(&a, qreg_kernel<real, W, 10>);
   if (e != cudaSuccess) return -1;
   return a.numRegs * 1000 + (int)(a.localSizeBytes > 999 ? 999 : a.localSizeBytes);
@@ -274,30 +296,30 @@ extern "C" {
 const char *qc_gpu_error(void) { return qc_err; }
 
 int qc_gpu_run(int f64, int W, uint32_t seed, int64_t n, int H, double wg, double mu, double bpu, int bins,
-               int repeat, int rounds, int64_t *counts, double *times, void *state) {
+               int repeat, int rounds, int minb, int64_t *counts, double *times, void *state) {
   if (f64) {
-    if (W == 32) return gpu_run<double, 32>(seed, n, H, wg, mu, bpu, bins, repeat, rounds, counts, times, (double *)state);
-    if (W == 64) return gpu_run<double, 64>(seed, n, H, wg, mu, bpu, bins, repeat, rounds, counts, times, (double *)state);
-    if (W == 16) return gpu_run<double, 16>(seed, n, H, wg, mu, bpu, bins, repeat, rounds, counts, times, (double *)state);
+    if (W == 32) return gpu_run<double, 32>(seed, n, H, wg, mu, bpu, bins, repeat, rounds, minb, counts, times, (double *)state);
+    if (W == 64) return gpu_run<double, 64>(seed, n, H, wg, mu, bpu, bins, repeat, rounds, minb, counts, times, (double *)state);
+    if (W == 16) return gpu_run<double, 16>(seed, n, H, wg, mu, bpu, bins, repeat, rounds, minb, counts, times, (double *)state);
   } else {
-    if (W == 32) return gpu_run<float, 32>(seed, n, H, wg, mu, bpu, bins, repeat, rounds, counts, times, (float *)state);
-    if (W == 64) return gpu_run<float, 64>(seed, n, H, wg, mu, bpu, bins, repeat, rounds, counts, times, (float *)state);
-    if (W == 16) return gpu_run<float, 16>(seed, n, H, wg, mu, bpu, bins, repeat, rounds, counts, times, (float *)state);
+    if (W == 32) return gpu_run<float, 32>(seed, n, H, wg, mu, bpu, bins, repeat, rounds, minb, counts, times, (float *)state);
+    if (W == 64) return gpu_run<float, 64>(seed, n, H, wg, mu, bpu, bins, repeat, rounds, minb, counts, times, (float *)state);
+    if (W == 16) return gpu_run<float, 16>(seed, n, H, wg, mu, bpu, bins, repeat, rounds, minb, counts, times, (float *)state);
   }
   snprintf(qc_err, sizeof(qc_err), "width %d not compiled (16, 32, 64)", W);
   return -1;
 }
 
-// registers per thread * 1000 + local (spill) bytes of the kernel, or -1
-int qc_gpu_regs(int f64, int W, int rounds) {
+// registers per thread * 1000 + local (spill) bytes of the kernel (at most 999), or -1
+int qc_gpu_regs(int f64, int W, int rounds, int minb) {
   if (f64) {
-    if (W == 32) return gpu_regs<double, 32>(rounds);
-    if (W == 64) return gpu_regs<double, 64>(rounds);
-    if (W == 16) return gpu_regs<double, 16>(rounds);
+    if (W == 32) return gpu_regs<double, 32>(rounds, minb);
+    if (W == 64) return gpu_regs<double, 64>(rounds, minb);
+    if (W == 16) return gpu_regs<double, 16>(rounds, minb);
   } else {
-    if (W == 32) return gpu_regs<float, 32>(rounds);
-    if (W == 64) return gpu_regs<float, 64>(rounds);
-    if (W == 16) return gpu_regs<float, 16>(rounds);
+    if (W == 32) return gpu_regs<float, 32>(rounds, minb);
+    if (W == 64) return gpu_regs<float, 64>(rounds, minb);
+    if (W == 16) return gpu_regs<float, 16>(rounds, minb);
   }
   return -1;
 }
