@@ -25,7 +25,8 @@ Rates are site-updates/s = realisations x columns x rows / wall time.
   subprocess, wall time with the interpreter start, the imports and the kernel caches' loads.
 
 Targets (issue 19): cli / kernel >= 0.8 for ``ensemble`` and >= 0.5 for ``observers``.
-``--size cpu`` is small enough for a 2-core machine in about a minute (``backend = "auto"`` on the CPU).
+``--size cpu`` (4096 x 32 x 1024 and 32 x 256 x 256) is small enough for a 2-core machine in a few minutes
+(``backend = "auto"`` on the CPU: Taichi); ``--size ci`` smaller still.
 Writes endtoend.json and endtoend.md to ``--out``.
 """
 from __future__ import annotations
@@ -43,7 +44,7 @@ from .shapes import bench_scene, time_kernel
 # size -> scene name -> (realisations, columns, rows, realisations of the kernel benchmark's batch)
 SIZES = {
     "gpu": {"ensemble": (4_000_000, 32, 1024, 262144), "observers": (32768, 1024, 1024, 4096)},
-    "cpu": {"ensemble": (8192, 32, 1024, 4096), "observers": (32, 1024, 1024, 32)},
+    "cpu": {"ensemble": (4096, 32, 1024, 4096), "observers": (32, 256, 256, 32)},
     "ci": {"ensemble": (1024, 32, 128, 256), "observers": (32, 128, 128, 32)},
 }
 TARGETS = {"ensemble": 0.8, "observers": 0.5}
