@@ -129,6 +129,9 @@ def run_endtoend(args):
             kern.run_batch(0, nb)
             row["kernel_same_scene_gs"] = nb * W * H / (time.perf_counter() - t0) / 1e9
             row["runner_batch"] = batch
+            del k, kern          # their device buffers, before the CLI's kernel allocates its own
+            import gc
+            gc.collect()
             toml = Path(tmp) / f"{name}.toml"
             toml.write_text(sc.to_toml())
             h5 = Path(tmp) / f"{name}.h5"
