@@ -144,6 +144,13 @@ endtoend)  # issue 19: the CLI against the kernel, each scene in its own process
     | tee "$OUT/endtoend_observers.log" | tail -8
   cp /tmp/e2e_obs/endtoend.json "$OUT/endtoend_observers.json" 2>/dev/null
   ;;
+premerge)  # issue 19: the device-side pre-merge and the prefetch thread: CUDA bits, then the per-batch fixed cost (3 files)
+  tests 200 tests/backends/test_warp_premerge.py tests/runners/test_premerge_overlap.py | tee "$OUT/premerge_tests.txt"
+  timeout 150 python3 -m benchmarks premerge --gpu --columns 32 --rows 256 --realisations 4194304 --batch 262144 \
+    --out "$OUT/premerge_hist" 2>&1 | tail -14
+  timeout 150 python3 -m benchmarks premerge --gpu --columns 32 --rows 256 --realisations 1048576 --batch 262144 \
+    --profile --out "$OUT/premerge_profile" 2>&1 | tail -14
+  ;;
 *)
   echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | ceiling | endtoend)"; exit 2 ;;
 esac

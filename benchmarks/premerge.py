@@ -10,9 +10,10 @@ Scene: the kernel benchmark's q-model (N = 2, uniform q, histogram at the bottom
 * ``pre-merged + overlap``: and the next batch's kernel runs while this one is merged and written.
 
 For each: the bare ``kernel.run_batch`` loop (ms per batch, and the bytes its summaries take on the
-host), then ``grainstress.run`` without a file and with the HDF5 update after every batch; the
-fixed cost per batch is (runner - bare per-granule loop) / batches, so that what the pre-merge saves
-inside ``run_batch`` (the copy of G summaries) counts for it.  Medians of ``--repeat`` runs.
+host), then ``grainstress.run`` without a file and with the HDF5 update after every batch.  The fixed
+cost per batch is the runner's steady time per batch (the median interval between ``on_batch`` calls
+after the first batch, over ``--repeat`` runs) less the bare per-granule loop's time per batch, so
+that what the pre-merge saves inside ``run_batch`` (the copy of G summaries) counts for it.
 """
 from __future__ import annotations
 
@@ -67,19 +68,22 @@ def run_premerge(args):
         os.environ["GRAINSTRESS_PREMERGE"], os.environ["GRAINSTRESS_OVERLAP"] = pm, ov
         grainstress.run(scene.replace(**{"ensemble.realisations": B}), progress=False)   # warm
         walls = {"no file": [], "HDF5 per batch": []}
+        steady = {"no file": [], "HDF5 per batch": []}
         for _ in range(args.repeat):
-            t0 = time.perf_counter()
-            grainstress.run(scene, progress=False)
-            walls["no file"].append(time.perf_counter() - t0)
-            with tempfile.TemporaryDirectory() as tmp:
-                t0 = time.perf_counter()
-                grainstress.run(scene, Path(tmp) / "r.h5", progress=False)
-                walls["HDF5 per batch"].append(time.perf_counter() - t0)
+            for mode in walls:
+                marks = []
+                with tempfile.TemporaryDirectory() as tmp:
+                    out = Path(tmp) / "r.h5" if mode != "no file" else None
+                    t0 = time.perf_counter()
+                    grainstress.run(scene, out, progress=False, on_batch=lambda res: marks.append(time.perf_counter()))
+                    walls[mode].append(time.perf_counter() - t0)
+                steady[mode] += [b - a for a, b in zip(marks[:-1], marks[1:])]   # every batch after the first
         for mode, w in walls.items():
             sec = statistics.median(w)
+            st = 1e3 * statistics.median(steady[mode])
             rows.append({"config": label, "mode": mode, "seconds": sec, "realisations_per_s": R / sec,
-                         "ms_per_batch": 1e3 * sec / nb,
-                         "fixed_ms_per_batch": 1e3 * sec / nb - bare["per-granule"]["ms_per_batch"]})
+                         "ms_per_batch": 1e3 * sec / nb, "steady_ms_per_batch": st,
+                         "fixed_ms_per_batch": st - bare["per-granule"]["ms_per_batch"]})
     os.environ.pop("GRAINSTRESS_PREMERGE")
     os.environ.pop("GRAINSTRESS_OVERLAP")
     out = Path(args.out)
@@ -92,10 +96,11 @@ def run_premerge(args):
              "| bare `run_batch` loop | ms/batch | summaries on the host per batch (kB) |", "| --- | --- | --- |"]
     for label, v in bare.items():
         lines.append(f"| {label} | {v['ms_per_batch']:.2f} | {v['summary_bytes'] / 1e3:.1f} |")
-    lines += ["", "| runner | mode | wall s | realisations/s | ms/batch | fixed ms/batch (vs bare per-granule) |",
-              "| --- | --- | --- | --- | --- | --- |"]
+    lines += ["", "| runner | mode | wall s | realisations/s | ms/batch (wall / batches) | steady ms/batch "
+              "(median after the first) | fixed ms/batch (steady - bare per-granule) |",
+              "| --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         lines.append(f"| {r['config']} | {r['mode']} | {r['seconds']:.3f} | {r['realisations_per_s']:.4g} | "
-                     f"{r['ms_per_batch']:.2f} | {r['fixed_ms_per_batch']:.2f} |")
+                     f"{r['ms_per_batch']:.2f} | {r['steady_ms_per_batch']:.2f} | {r['fixed_ms_per_batch']:.2f} |")
     (out / "premerge.md").write_text("\n".join(lines) + "\n")
     print((out / "premerge.md").read_text())
