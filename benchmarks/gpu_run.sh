@@ -25,6 +25,12 @@
 #   cudatests the CUDA equivalence tests of features, tensorial, Taichi, characteristics, REG/TILE
 #   i7        the runner end to end on the GPU and `run --gpus`
 #   i6        accuracy on the GPU, validation --full, report --full
+#   layout    issue 14: the kernel rates of the tree before the model-first layout (commit 331cb53, carried as
+#             .baseline/old.tar.gz: carry=[".baseline"]; make it with `mkdir -p .baseline && echo /.baseline/ >>
+#             .git/info/exclude && git archive 331cb53 grainstress benchmarks tests | gzip > .baseline/old.tar.gz`,
+#             and .baseline/new.tar.gz the same way from the commit to measure) and of this tree, in the same call, q-model and
+#             tensorial narrow32/narrow/wide, Warp auto (ROUNDS=2 repeats the pair)
+#   cuda14    the CUDA equivalence suites of every model (Warp and Taichi) after the layout move
 #   ceiling   issue 19: the hand-written CUDA C++ REG kernel (benchmarks/cuda_ceiling/qreg.cu, built with nvcc in
 #             the call) checked against NumPy on CUDA (same counts, same bits) and timed beside Warp auto/REG in
 #             one process on narrow32 and narrow, f32/f64, then the ceiling with Philox-7 (5 files)
@@ -56,7 +62,7 @@ ncu_one() {  # Nsight Compute on the first full-size sweep launch of one probe c
 }
 case "$what" in
 probe)  # where the time goes (benchmarks/probe.py), Nsight Compute on the REG kernels (6 files)
-  tests 120 tests/kernels/test_warp_equivalence.py -k "reg or tile or philox7" | tee "$OUT/cuda_tests.txt"
+  tests 120 tests/models/q/test_warp_equivalence.py -k "reg or tile or philox7" | tee "$OUT/cuda_tests.txt"
   timeout 300 python3 -m benchmarks.probe --out "$OUT" 2>&1 | grep -v "^ \|^Warp\|^$" | tail -25
   ncu_one "reg f32" ncu_q_reg_f32.txt
   ncu_one "tensorial reg f32" ncu_t_reg_f32.txt
@@ -64,7 +70,7 @@ probe)  # where the time goes (benchmarks/probe.py), Nsight Compute on the REG k
 t4)  # issue 4: the tensorial kernels on narrow32 (REG against SWEEP, Taichi) and their CUDA equivalence tests
   bench 170 tensorial --shapes narrow32 --models tensorial --backends numpy,warp,taichi --schemes sweep
   GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 170 python3 -m pytest -q -p no:cacheprovider \
-    tests/kernels/test_warp_tensorial_equivalence.py tests/kernels/test_taichi_tensorial_equivalence.py \
+    tests/models/tensorial/test_warp_equivalence.py tests/models/tensorial/test_taichi_equivalence.py \
     -k "not cpu_layout" 2>&1 | tail -15 | tee "$OUT/tests_tensorial.txt"
   ;;
 q3)  # issue 3: where the q-model time goes (short probe) and the 2^22-column shape with every peer
@@ -89,7 +95,7 @@ t4b)  # issue 4 (fourth session): the tensorial register bound (REG against SWEE
   timeout 200 python3 -m benchmarks.probe --out "$OUT" --cases "tensorial reg f32,tensorial reg f64,\
 tensorial reg f64 W32,tensorial sweep f64 W32,tensorial reg f32 W64,tensorial sweep f32 W64" 2>&1 | grep "G/s"
   GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 200 python3 -m pytest -q -p no:cacheprovider \
-    tests/kernels/test_warp_tensorial_equivalence.py tests/kernels/test_taichi_tensorial_equivalence.py \
+    tests/models/tensorial/test_warp_equivalence.py tests/models/tensorial/test_taichi_equivalence.py \
     -k "not cpu_layout" 2>&1 | tail -15 | tee "$OUT/tests_tensorial.txt"
   ;;
 final4)  # fourth session, last call (8 files): the per-row reductions/download and the effect table after their
@@ -98,7 +104,7 @@ final4)  # fourth session, last call (8 files): the per-row reductions/download 
   timeout 40 python3 -m benchmarks.probe --reductions --device cuda --out "$OUT" 2>&1 | tail -8
   timeout 90 python3 -m benchmarks effects --backend warp --device cuda --silos 262144 --columns 32 --rows 1024 \
     --repeat 2 --out /tmp/effects 2>&1 | tail -16 && cp /tmp/effects/effects.md "$OUT/effects.md"
-  tests 60 tests/kernels/test_warp_equivalence.py tests/kernels/test_warp_reduce_layout.py \
+  tests 60 tests/models/q/test_warp_equivalence.py tests/backends/test_warp_reduce_layout.py \
     -k "open_N3 or tile_f64 or host_copies or granule_index" | tee "$OUT/cuda_tests.txt"
   timeout 100 python3 -m benchmarks kernels --size gpu --repeat 3 --devices cuda --max-slow-sites 5e7 \
     --shapes medium,wide --models q --backends numpy,warp,peers --schemes philox4x32-7 --out /tmp/kmw 2>&1 \
@@ -116,10 +122,10 @@ tensorial reg f64" 2>&1 | grep -v "^ \|^Warp\|^$" | tail -25
   ;;
 cudatests)  # the CUDA equivalence tests not run yet (features, tensorial, Taichi, characteristics)
   GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 280 python3 -m pytest -q -p no:cacheprovider \
-    tests/kernels/test_warp_features_equivalence.py tests/kernels/test_warp_tensorial_equivalence.py \
-    tests/kernels/test_taichi_cuda.py tests/characteristics/test_warp_matches_numpy.py \
-    tests/kernels/test_taichi_tensorial_equivalence.py -k "not cpu_layout" 2>&1 | tail -25 | tee "$OUT/tests.txt"
-  tests 120 tests/kernels/test_warp_equivalence.py -k "reg or tile or philox7" | tee "$OUT/cuda_tests.txt"
+    tests/models/q/test_warp_features_equivalence.py tests/models/tensorial/test_warp_equivalence.py \
+    tests/models/q/test_taichi_cuda.py tests/models/characteristics/test_warp_matches_numpy.py \
+    tests/models/tensorial/test_taichi_equivalence.py -k "not cpu_layout" 2>&1 | tail -25 | tee "$OUT/tests.txt"
+  tests 120 tests/models/q/test_warp_equivalence.py -k "reg or tile or philox7" | tee "$OUT/cuda_tests.txt"
   ;;
 kernels)  # the narrow shapes with every peer, what the RNG costs (4 files)
   bench 400 kernels_narrow --shapes narrow,narrow32 --models q --schemes philox4x32-7,fixed
@@ -129,6 +135,28 @@ kernels2)  # the 1024-column and 2^22-column shapes, the tensorial kernels, what
   bench 220 tensorial --shapes narrow,narrow32,wide --models tensorial --backends numpy,warp,taichi --schemes sweep
   timeout 120 python3 -m benchmarks effects --backend warp --device cuda --silos 262144 --columns 32 --rows 1024 \
     --out /tmp/effects 2>&1 | tail -16 && cp /tmp/effects/effects.md "$OUT/effects.md"
+  ;;
+layout)  # issue 14: before/after rates in one call (the old tree first, then this one)
+  keep=/tmp/grainstress-gpu
+  rm -rf /tmp/base /tmp/new && mkdir -p /tmp/base /tmp/new && tar -C /tmp/base -xzf .baseline/old.tar.gz
+  # "new": a committed snapshot (.baseline/new.tar.gz, git archive of the commit measured) if carried, else this tree
+  if [ -f .baseline/new.tar.gz ]; then tar -C /tmp/new -xzf .baseline/new.tar.gz; else cp -r grainstress benchmarks /tmp/new/; fi
+  for round in $(seq 1 "${ROUNDS:-1}"); do
+    for tree in base new; do
+      dir=/tmp/$tree
+      (cd "$dir" && PYTHONPATH="$keep/site:$dir" timeout 150 python3 -m benchmarks kernels --size gpu --repeat 3 \
+        --devices cuda --backends warp --schemes none --models q,tensorial --shapes narrow32,narrow,wide \
+        --out "/tmp/k_${tree}_$round" 2>&1 | grep "G/s" | sed "s/^/$tree $round: /")
+      cp "/tmp/k_${tree}_$round/kernels.json" "$OUT/kernels_${tree}_$round.json" 2>/dev/null
+    done
+  done
+  ;;
+cuda14)  # issue 14: the CUDA equivalence suites of every model after the move
+  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 500 python3 -m pytest -q -p no:cacheprovider \
+    tests/models/q/test_warp_equivalence.py tests/models/q/test_warp_features_equivalence.py \
+    tests/models/tensorial/test_warp_equivalence.py tests/models/tensorial/test_taichi_equivalence.py \
+    tests/models/q/test_taichi_cuda.py tests/models/characteristics/test_warp_matches_numpy.py \
+    tests/backends/test_warp_reduce_layout.py -k "not cpu_layout" 2>&1 | tail -25 | tee "$OUT/cuda_tests.txt"
   ;;
 ceiling)  # issue 19: the CUDA C++ ceiling against Warp (nvcc build ~1 min; 5 files)
   timeout 420 python3 -m benchmarks.cuda_ceiling --repeat 3 --out /tmp/ceiling 2>&1 | tee "$OUT/ceiling.log" | tail -30
@@ -152,5 +180,5 @@ premerge)  # issue 19: the device-side pre-merge and the prefetch thread: CUDA b
     --profile --out "$OUT/premerge_profile" 2>&1 | tail -14
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | ceiling | endtoend)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend)"; exit 2 ;;
 esac
