@@ -108,9 +108,9 @@ def _child(spec: T3Spec):
             pi = i - DI[k]
             pj = j - DJ[k]
             inside = 1
-            if ti.static(periodic):
-                pi = (pi + W) % W
-                pj = (pj + W) % W
+            if ti.static(periodic):      # |di|, |dj| <= 1: one compare and select per axis, no division
+                pi = ti.select(pi < 0, pi + W, ti.select(pi >= W, pi - W, pi))
+                pj = ti.select(pj < 0, pj + W, ti.select(pj >= W, pj - W, pj))
             else:
                 if pi < 0 or pi >= W or pj < 0 or pj >= W:
                     inside = 0

@@ -125,9 +125,9 @@ def _child(spec: T3Spec, P, A4):
             pi = i - wp.static(DI[k])
             pj = j - wp.static(DJ[k])
             inside = int(1)
-            if wp.static(periodic):
-                pi = (pi + W) % W
-                pj = (pj + W) % W
+            if wp.static(periodic):      # |di|, |dj| <= 1: one compare and select per axis, no division
+                pi = wp.where(pi < 0, pi + W, wp.where(pi >= W, pi - W, pi))
+                pj = wp.where(pj < 0, pj + W, wp.where(pj >= W, pj - W, pj))
             else:
                 if pi < 0 or pi >= W or pj < 0 or pj >= W:
                     inside = 0
