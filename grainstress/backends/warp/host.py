@@ -42,7 +42,13 @@ class WarpHost:
     # a runner's :class:`grainstress.backends.contract.Premerge` request: the batch's granule summaries are
     # merged on the device in the merge tree's order and only the nodes come back (``BatchResult.nodes``)
     premerge = None
-    overlap = True      # run_batch may run on a thread of its own (the runner's prefetch: runners/overlap.py)
+
+    @property
+    def overlap(self) -> bool:
+        """run_batch may run on a thread of its own (the runner's prefetch: runners/overlap.py).  On CUDA only
+        when ``GRAINSTRESS_OVERLAP=1`` asks for it: Warp CUDA launches from a second Python thread have not
+        been run on a GPU yet (benchmarks/gpu_run.sh premerge checks them), so a GPU run stays on one thread."""
+        return self.device == "cpu" or os.environ.get("GRAINSTRESS_OVERLAP") == "1"
     profile_slots = (("prof", "S1", "S2", "nominal"),)   # output, shifted-sum slots, shift constant
     outflow_slots = (("out", ("LL", "LR")),)             # output, (left, right) slots
     hist_slots = (("hu", 0, "ones"),)                    # output, first hub slot, shift constant
