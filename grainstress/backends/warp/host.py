@@ -19,7 +19,7 @@ from grainstress.observables.granules import n_granules
 from grainstress.observables.moments import GRANULE, Moments
 from grainstress.backends.contract import MAX_FIELDS
 from grainstress.backends.contract import BatchResult
-from grainstress.backends.warp import reduce
+from grainstress.backends.warp import launch, reduce
 from grainstress.backends.warp.premerge import Pending, Premerger
 
 DEVICES = ("cpu", "cuda")
@@ -180,11 +180,12 @@ class WarpHost:
             yield t, t1
             t = t1
 
-    def _record_rows(self, b, r0: int, common):
+    def _record_rows(self, b, r0: int, observed: dict):
         """The ``ROWS`` scheme's ``emit`` launch, recorded: each row replays it with only the row changed
-        (a few microseconds of Python per row)."""
+        (a few microseconds of Python per row); ``observed``: its observer arguments by name."""
         return wp.launch(self.k.emit, dim=(b["B"], self.spec.nstrips), device=self.wp_device, record_cmd=True,
-                         inputs=[b[self.state], b["g"], r0, 0, 0, self.prm] + common)
+                         inputs=launch.inputs(self.k.emit, **{self.state: b[self.state]}, g=b["g"], r0=r0, t=0,
+                                              t0=0, prm=self.prm, **observed))
 
     @staticmethod
     def _replay(emit, t: int, t1: int, after_row=None):

@@ -31,6 +31,7 @@ from grainstress.models.q.warp import kernels
 from grainstress.models.q.warp import register
 from grainstress.models.q.warp import strip
 from grainstress.models.q.warp import tile
+from grainstress.backends.warp import launch
 from grainstress.backends.warp.host import WarpHost
 from grainstress.models.q.warp.spec import REG, ROWS, SWEEP, TILE, make_params, make_spec
 from grainstress.backends.precision import Precision
@@ -137,22 +138,26 @@ class QKernel(WarpHost):
         self._phase()
         b, fbuf, nf = self._start(r0, r1)
         B, S = b["B"], s.nstrips
-        common = [c["nominal"], c["xshift"], c["hist_idx"], c["resp_idx"], nf, b["rows"][0], b["hub"][0],
-                  b["counts"], b["rbuf"], fbuf, b["ncalls"]]
+        # the row kernels' depth tables and observer buffers, by the kernels' parameter names
+        observed = dict(nominal=c["nominal"], xshift=c["xshift"], hist_idx=c["hist_idx"], resp_idx=c["resp_idx"],
+                        nf=nf, rows=b["rows"][0], hub=b["hub"][0], counts=b["counts"], rbuf=b["rbuf"], fbuf=fbuf,
+                        ncalls=b["ncalls"])
 
         top_dim = (B, S) if s.strips else (B, 1)
-        wp.launch(k.top, dim=top_dim, inputs=[b["w"], b["g"], r0, self.prm] + common, device=dev)
+        wp.launch(k.top, dim=top_dim, device=dev,
+                  inputs=launch.inputs(k.top, w=b["w"], g=b["g"], r0=r0, prm=self.prm, **observed))
         self._reduce_rows(b, 0, 1, top=True)
         self._corr(b, 0)
         self._press(b, 0)
 
-        emit = self._record_rows(b, r0, common) if s.scheme == ROWS else None
+        emit = self._record_rows(b, r0, observed) if s.scheme == ROWS else None
         for t, t1 in self._chunks(b["rc"], self.corr_rows + self.pres_rows):
             if s.scheme == TILE:
-                self._tiles(b, r0, t, t1, common)
+                self._tiles(b, r0, t, t1, observed)
             elif s.scheme != ROWS:
-                wp.launch(k.sweep, dim=B, inputs=[b["w"], b["g"], r0, t, t1, self.prm] + common + [self._n_tiles],
-                          device=dev, block_dim=self.sweep_block_dim)
+                wp.launch(k.sweep, dim=B, device=dev, block_dim=self.sweep_block_dim,
+                          inputs=launch.inputs(k.sweep, w=b["w"], g=b["g"], r0=r0, t0=t, t1=t1, prm=self.prm,
+                                               n_tiles=self._n_tiles, **observed))
             else:
                 self._replay(emit, t, t1)
             self._phase("rows")
@@ -162,7 +167,7 @@ class QKernel(WarpHost):
             self._phase("row reductions")
         return self._collect(b, r0, r1, fbuf, nf)
 
-    def _tiles(self, b, r0: int, t: int, t1: int, common):
+    def _tiles(self, b, r0: int, t: int, t1: int, observed: dict):
         """Rows t+1..t1 in launches of an odd number of rows, at most ``tile_rows`` (see :mod:`.tile`)."""
         k, ta = self.k, t
         while ta < t1:
@@ -170,7 +175,8 @@ class QKernel(WarpHost):
             if n % 2 == 0:
                 n -= 1
             wp.launch(k.tiles, dim=(b["B"], self.spec.nstrips), device=self.wp_device,
-                      inputs=[b["w"], b["g"], r0, ta, ta + n, t, self.prm] + common)
+                      inputs=launch.inputs(k.tiles, w=b["w"], g=b["g"], r0=r0, ta=ta, tb=ta + n, t0=t, prm=self.prm,
+                                           **observed))
             ta += n
 
     # -- reductions (the row moments, a(x) and the folds: WarpHost) ---------------------

@@ -33,6 +33,7 @@ from grainstress.backends.contract import BatchResult
 from grainstress.models.tensorial.warp import kernels as tk
 from grainstress.models.tensorial.warp import reduce as tr
 from grainstress.models.tensorial.warp import register as treg
+from grainstress.backends.warp import launch
 from grainstress.backends.warp.host import WarpHost
 from grainstress.models.tensorial.warp.spec import REG, ROWS, SWEEP, make_params, make_spec
 
@@ -131,10 +132,13 @@ class TKernel(WarpHost):
         b, fbuf, nf = self._start(r0, r1)
         B, S = b["B"], s.nstrips
         b["sxz"].zero_()
-        common = [c["nominal"], c["hist_idx"], c["resp_idx"], c["pres_idx"], nf, b["rows"][0], b["hub"][0],
-                  b["counts"], b["sxz"], b["rbuf"], b["rsbuf"], b["pbuf"], fbuf, b["ncalls"]]
+        # the row kernels' depth tables and observer buffers, by the kernels' parameter names
+        observed = dict(nominal=c["nominal"], hist_idx=c["hist_idx"], resp_idx=c["resp_idx"], pres_idx=c["pres_idx"],
+                        nf=nf, rows=b["rows"][0], hub=b["hub"][0], counts=b["counts"], sxz=b["sxz"], rbuf=b["rbuf"],
+                        rsbuf=b["rsbuf"], pbuf=b["pbuf"], fbuf=fbuf, ncalls=b["ncalls"])
         top_dim = (B, S) if s.scheme == ROWS else (B, 1)
-        wp.launch(k.top, dim=top_dim, inputs=[b["f"], b["g"], r0, self.prm] + common, device=dev)
+        wp.launch(k.top, dim=top_dim, device=dev,
+                  inputs=launch.inputs(k.top, f=b["f"], g=b["g"], r0=r0, prm=self.prm, **observed))
         if p.response:
             wp.launch(k.peak_row, dim=B, inputs=[b["g"], 0, 0, b["pk"], self.prm], device=dev)
         self._reduce_rows(b, 0, 1, top=True)
@@ -142,14 +146,15 @@ class TKernel(WarpHost):
 
         emit = after_row = None
         if s.scheme == ROWS:
-            emit = self._record_rows(b, r0, common)
+            emit = self._record_rows(b, r0, observed)
             if p.response:
                 peak = wp.launch(k.peak_row, dim=B, inputs=[b["g"], 0, 0, b["pk"], self.prm], device=dev,
                                  record_cmd=True)
                 after_row = partial(self._replay_peak, peak)
         for t, t1 in self._chunks(b["rc"], self.corr_rows):
             if s.scheme != ROWS:
-                wp.launch(k.sweep, dim=B, inputs=[b["f"], b["g"], r0, t, t1, self.prm] + common + [b["pk"]],
+                wp.launch(k.sweep, dim=B, inputs=launch.inputs(k.sweep, f=b["f"], g=b["g"], r0=r0, t0=t, t1=t1,
+                                                               prm=self.prm, pk=b["pk"], **observed),
                           device=dev, block_dim=self.sweep_block_dim)
             else:
                 self._replay(emit, t, t1, after_row)
