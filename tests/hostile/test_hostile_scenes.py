@@ -167,3 +167,26 @@ def test_missing_scene_file_and_unknown_builtin_are_refused(tmp_path):
 def test_a_folder_named_like_a_scene_is_refused(tmp_path):
     (tmp_path / "dir.toml").mkdir()
     assert_refused(cli("run", tmp_path / "dir.toml", "-q"), 2, "(file): no scene file", tmp_path, {"dir.toml"})
+
+
+def test_an_integer_is_taken_for_a_number_and_stored_as_the_float():
+    # pydantic's strict float accepts an int (and only then: never a bool or a string); the scene holds
+    # the float, so `grain_weight = 2` and `grain_weight = 2.0` are one scene, with one hash
+    import grainstress
+
+    as_int = grainstress.Scene.from_toml_text(TINY + "[load]\ngrain_weight = 2\n")
+    as_float = grainstress.Scene.from_toml_text(TINY + "[load]\ngrain_weight = 2.0\n")
+    assert type(as_int.load.grain_weight) is float and as_int.load.grain_weight == 2.0
+    assert as_int == as_float and hash(as_int) == hash(as_float) and as_int.to_toml() == as_float.to_toml()
+
+
+def test_numpy_scalars_from_python_are_plain_numbers():
+    # the Python API may hand in NumPy scalars (np.linspace, array sums): taken as the numbers they hold
+    import numpy as np
+
+    import grainstress
+
+    s = grainstress.Scene.from_toml_text(TINY).replace(**{"silo.width": np.int64(32), "load.grain_weight": np.float32(0.5)})
+    assert (s.silo.width, s.load.grain_weight) == (32, 0.5) and type(s.silo.width) is int
+    with pytest.raises(grainstress.SceneError, match=r"silo.height: must be an integer, got True"):
+        s.replace(**{"silo.height": np.bool_(True)})
