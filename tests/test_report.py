@@ -14,7 +14,8 @@ def figs(tmp_path_factory, full):
 def test_report_writes_every_figure_and_the_page(figs):
     figs, out = figs
     page = (out / "report.md").read_text()
-    for name in ("repscalar", "CFCfig", "CSCfig", "pep", "Gwdfig", "Gsdfig", "Cvectfig", "corr3D", "green", "histo3leg"):
+    for name in ("repscalar", "CFCfig", "CSCfig", "pep", "Gwdfig", "Gsdfig", "Cvectfig", "corr3D", "green", "histo3leg",
+                 "notension"):
         assert f"## {name}" in page
     for f in figs.values():
         assert f.path.stat().st_size > 5000
@@ -204,3 +205,27 @@ def test_histo3leg_maximal_disorder_has_the_broader_tail(figs):
     assert d["P_pM1_H256"][at] > 20 * max(d["P_pM0.5_H256"][at], 1e-12)   # p_M = 1 tail is much heavier
     assert float(d["negative_pM1_H256"]) > 0.005                   # negative forces exist (sec. 5.2)
     assert float(d["negative_pM0.5_H256"]) < float(d["negative_pM1_H256"])
+
+
+def test_notension_rules_remove_negatives_reshape_P_and_keep_the_two_peaks(figs):
+    """Figure notension (issue 17 §4; width 256, 128 realisations, depth 256 at CI size).  Measured over 4
+    independent seeds of that size (mean ± sd): negative fraction 3.98 ± 0.02 % off, 0 with a rule (exact:
+    by construction); var(u) 0.431 ± 0.004 off, 0.317 ± 0.002 open_legs, 0.997 ± 0.009 arch; P(u < 0.1)
+    2.10 ± 0.17 %, 1.22 ± 0.07 %, 13.1 ± 0.1 %; β 1.83 ± 0.11, 1.78 ± 0.06, 1.13 ± 0.05; the response's
+    maxima at |x| = 90-94 (sd 0.5-2.7) for c0·t = 90, heights 0.028-0.047 against |R(0)| <= 1e-3.  Every cut
+    below lies at least 4 sd from the measured values."""
+    d = figs[0]["notension"].data
+    assert float(d["negative_off_256"]) > 0.02
+    for rule in ("open_legs", "arch"):
+        assert float(d[f"negative_{rule}_128"]) == 0.0 and float(d[f"negative_{rule}_256"]) == 0.0
+    var = {r: float(d[f"var_{r}_256"]) for r in ("off", "open_legs", "arch")}
+    small = {r: float(d[f"small_{r}_256"]) for r in ("off", "open_legs", "arch")}
+    assert var["open_legs"] < 0.85 * var["off"] and var["arch"] > 2.0 * var["off"]
+    assert small["open_legs"] < 0.8 * small["off"] and small["arch"] > 4.0 * small["off"]
+    assert float(d["beta_arch"]) < min(1.4, float(d["beta_off"]) - 0.3)
+    c0t = float(d["c0t"])
+    for rule in ("off", "open_legs", "arch"):
+        for side in ("m", "p"):
+            assert 0.9 * c0t < abs(float(d[f"peak_{side}_{rule}"])) < 1.15 * c0t, (rule, side)
+            height = float(d[f"peak_height_{side}_{rule}"])
+            assert height > 0.015 and abs(float(d[f"centre_{rule}"])) < 0.25 * height

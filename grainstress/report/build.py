@@ -4,7 +4,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
-from grainstress.report import disorder_figures, layer_figures, pile_figures, scalar_figures, tensorial_figures
+from grainstress.report import disorder_figures, layer_figures, notension_figures, pile_figures, scalar_figures
+from grainstress.report import tensorial_figures
 from grainstress.report.figure import Figure
 
 # The paper's figures, in the paper's order.  A figure whose model is not
@@ -20,6 +21,8 @@ FIGURES: dict[str, Callable[[str, Path], Figure]] = {
     "corr3D": layer_figures.corr3D,
     "green": tensorial_figures.green,
     "histo3leg": tensorial_figures.histo3leg,
+    # not a figure of the paper: its open question of section numerics (issue 17, part 4)
+    "notension": notension_figures.notension,
 }
 PENDING: dict[str, str] = {}
 

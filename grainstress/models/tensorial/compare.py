@@ -22,6 +22,9 @@ correlated over ``corr_rows`` >= 2 rows (the lattice's second order in σ, the B
 eq. ``sevect``): :mod:`grainstress.models.tensorial.compare_peaks`.  The paper's continuum
 constants (eqs. ``coeff1``, ``ctes2``, ``Gvw``) are not compared: on the lattice they overstate the
 cone's shift 85-fold (docs/report/report.md, figure ``Gwdfig``), they do not apply.
+
+With a no-tension rule (``model.no_tension``) the emission is nonlinear in the forces: only the
+conserved profile is compared (the rules keep F_t parent by parent).
 """
 from __future__ import annotations
 
@@ -37,6 +40,10 @@ def comparisons(res) -> list[Comparison]:
 
     ds, plan = res.dataset, res.plan
     out: list[Comparison] = conservation_profile(ds, plan) if plan.periodic else []
+    if plan.no_tension:
+        # the no-tension rules are nonlinear in the forces: no averaged lattice, no C2vect; only
+        # the conservation of F_t (which they keep parent by parent) is exact
+        return out
     mean = _mean_lattice(plan) if plan.corr_rows == 1 or not plan.noise_slots else None
     if mean is not None:
         out += _responses(ds, plan, mean)

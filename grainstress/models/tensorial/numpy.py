@@ -6,7 +6,9 @@ sums, in this order, body + T(+1) of its left parent + T(0) of its own
 parent + T(-1) of its right parent.  Coefficients are computed once per
 grain and used for both channels (loaded and response) and both components.
 Noise draws follow the stream/draw allocation of
-:mod:`grainstress.models.tensorial.plan`.
+:mod:`grainstress.models.tensorial.plan`.  With a no-tension rule (``plan.no_tension``) the
+outer legs of every parent pass through the rule's formulae before the middle leg takes the
+remainder; the response channel reuses the loaded channel's decisions (tangent response).
 """
 from __future__ import annotations
 
@@ -127,25 +129,51 @@ class TKernel(ReferenceKernel):
         return F.coefficient(real(c.mean), real(c.scale), v)
 
     # -- emission to the next row ---------------------------------------------
-    def emit(self, state, c, body):
+    def emit(self, state, c, body, rule=None):
         """Row t+1 of one channel from its parents' state and coefficients.
 
         Returns ((F_t, F_x) of the children, lost) with lost = (outflow of F_t, outflow of F_x),
-        each (B, 2) = (left, right) for open sides, or None for periodic sides.
+        each (B, 2) = (left, right) for open sides, or None for periodic sides.  ``rule``: the
+        no-tension decisions to apply (:meth:`emit_rule`); None decides them from ``state``.
+        """
+        new, lost, _ = self.emit_rule(state, c, body, rule)
+        return new, lost
+
+    def emit_rule(self, state, c, body, rule=None):
+        """:meth:`emit`, and the no-tension decisions (side, full) it applied (None without a rule).
+
+        The response channel passes the loaded channel's decisions (its tangent response).
         """
         F, real, r = self.F, self.real, self.r
         ft, fx = state
         rft = F.scaled_flux(r, c.etap, fx) if c.mup is None else F.scaled_flux2(r, c.etap, fx, c.mup, ft)
         rfx = F.scaled_flux(r, c.eta, ft) if c.mu is None else F.scaled_flux2(r, c.eta, ft, c.mu, fx)
+        legs = [(F.emit_plus(d, f, rf), F.emit_minus(d, f, rf)) for f, d, rf in ((ft, c.dt, rft), (fx, c.dx, rfx))]
+        if self.plan.no_tension:
+            rule, legs = self._no_tension(state, legs, rule)
         new, lost = [], []
-        for f, d, rf, b in ((ft, c.dt, rft, np.asarray(body, dtype=real)), (fx, c.dx, rfx, real(0.0))):
-            tp = F.emit_plus(d, f, rf)
-            tm = F.emit_minus(d, f, rf)
+        for f, (tp, tm), b in zip(state, legs, (np.asarray(body, dtype=real), real(0.0))):
             t0 = F.emit_rest(f, tp, tm)
             from_left, from_right, out = self._shift(tp, tm)
             new.append(F.child(b, from_left, t0, from_right).astype(self.real, copy=False))
             lost.append(out)
-        return tuple(new), (None if self.plan.periodic else tuple(lost))
+        return tuple(new), (None if self.plan.periodic else tuple(lost)), rule
+
+    def _no_tension(self, state, legs, rule):
+        """The outer legs after the plan's no-tension rule; ``rule`` (side, full) or None (decided here)."""
+        F, real = self.F, self.real
+        (tp, tm), (xp, xm) = legs
+        ft, fx = state
+        if rule is None:
+            side = F.tension_side(tp, tm)
+            full = F.rests_on_one(side) if self.plan.no_tension == "arch" else F.outside_cone(side, tp, tm, ft)
+            rule = (side, full)
+        side, full = rule
+        kt = F.kept_t(full, ft, F.opened_moment(side, tp, tm))
+        kx = F.kept_x(full, fx, xp, xm)
+        one = real(1.0)
+        return rule, [(F.reopened(side, one, kt, tp), F.reopened(side, -one, kt, tm)),
+                      (F.reopened(side, one, kx, xp), F.reopened(side, -one, kx, xm))]
 
     def _shift(self, tp, tm):
         """(T(+1) arriving from the left parent, T(-1) arriving from the right parent, outflow (B, 2) or None)."""
@@ -168,10 +196,10 @@ class TKernel(ReferenceKernel):
             if t == p.height - 1:
                 break
             c = self.coefficients(rs, t)
-            f, lost = self.emit(f, c, self.body(t + 1))
+            f, lost, rule = self.emit_rule(f, c, self.body(t + 1))
             obs.outflow_tensor(t, lost)
             if g is not None:
-                g, _ = self.emit(g, c, 0.0)
+                g, _ = self.emit(g, c, 0.0, rule)
         res = BatchResult(r0, r1, obs.granules(), obs.samples, obs.fields)
         res.rng_calls = self.rng_calls - calls0
         return res

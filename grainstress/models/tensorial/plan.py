@@ -29,6 +29,10 @@ Random streams (the 4th Philox counter word; the counter is
   word is t // ℓ_t and the column index is i // ℓ_x (so ℓ = 1 is per grain).
 
 Stream 0 (the q draws) is never used by a tensorial model.
+
+``no_tension`` ("" unless the scene sets ``model.no_tension``): the rule of
+:mod:`grainstress.models.tensorial.formulae.emission` for legs that would pull; "" compiles
+to the kernels without it.  It draws no random number.
 """
 from __future__ import annotations
 
@@ -128,6 +132,8 @@ class TPlan(ObservedPlan):
     pile_cap: int = 0
     pile_center: float = 0.0
     pressure_depths: tuple[int, ...] = ()
+    # no-tension rule (formulae/emission.py): "" (none: the kernels compile without it), "open_legs", "arch"
+    no_tension: str = ""
 
     legs = 3                   # three children per parent (used for batch sizing and row shifts)
 
@@ -185,6 +191,14 @@ class TPlan(ObservedPlan):
                        f"{self.corr_columns} columns x {self.corr_rows} rows")
         if self.random_p:
             out.append(f"p per grain (stream {STREAM_P})")
+        if self.no_tension == "open_legs":
+            out.append("no tension (open_legs): a leg that would pull opens, the grain's (F_t, F_x) goes down its "
+                       "two remaining legs (first moment of F_t kept), or down one outer leg outside the lattice cone")
+        elif self.no_tension == "arch":
+            out.append("no tension (arch): where a leg would pull, the grain's (F_t, F_x) goes down the opposite "
+                       "outer leg alone")
+        if self.no_tension and self.response:
+            out.append("response channel: the tangent response (the loaded channel's no-tension decisions)")
         if self.response:
             out.append(f"response channel (g_t, g_x) (source column {self.response_source}, depths "
                        f"{list(self.response_depths)}, samples {self.response_samples}, centroid, peaks)")
@@ -228,6 +242,7 @@ def plan_from_scene(scene: Scene) -> TPlan:
         outflow=obs.outflow,
         fields=obs.fields,
         **pile_fields(scene, a=1.0),
+        no_tension=m.no_tension or "",
     )
 
 

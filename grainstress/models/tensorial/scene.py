@@ -23,6 +23,11 @@ kind                  coefficients (v, v1, v2: zero-mean noises of amplitude σ)
 ``double_scalar``     μ = μ' = c0·v1, η' = η/c0² = 1 + v2 (eqs. ``msc1``, ``msc2``)
 ====================  =============================================================
 
+``no_tension`` (every kind; absent or ``"off"`` by default): ``"open_legs"`` or ``"arch"``, a
+rule for a leg that would carry a tensile vertical force (the paper's "additional rule ... if
+the weight becomes locally negative", section ``numerics``), both conservative, written in
+:mod:`grainstress.models.tensorial.formulae.emission`.  It needs a top row F_t >= 0 (checked).
+
 Stability (:mod:`grainstress.models.tensorial.stability`) is enforced by scene
 validation: for the mean coefficients and for every corner of the box of
 extreme values of the noises.  That is why the gaussian law is clipped
@@ -110,6 +115,17 @@ class Side(Section):
 Coefficient = Annotated[Union[Constant, Random, Side], Field(discriminator="kind")]
 
 
+NoTension = Optional[Literal["off", "open_legs", "arch"]]     # "off" is read as None (the absent key)
+NO_TENSION_DOC = ("no-tension rule for legs that would carry a tensile vertical force (issue 17): 'open_legs' "
+                  "(the leg opens, the load is re-emitted through the remaining legs) or 'arch' (the grain rests "
+                  "on the opposite outer leg); 'off' or absent: none (formulae/emission.py)")
+
+
+def _no_tension_off(v):
+    """``"off"`` means no rule, as an absent key does."""
+    return None if v == "off" else v
+
+
 def _number_is_constant(v):
     """A bare number means a constant coefficient."""
     if isinstance(v, (int, float)) and not isinstance(v, bool):
@@ -134,6 +150,12 @@ class _Lattice(Section):
     spread_x: float = Field(default=1.0, ge=0.0, le=1.0)
     corr_rows: int = Field(default=1, ge=1, le=1 << 24)
     corr_columns: int = Field(default=1, ge=1, le=1 << 26)
+    no_tension: NoTension = Field(default=None, description=NO_TENSION_DOC)
+
+    @field_validator("no_tension", mode="before")
+    @classmethod
+    def _no_tension(cls, v):
+        return _no_tension_off(v)
 
     def coefficients(self) -> dict:
         raise NotImplementedError
@@ -241,6 +263,7 @@ class ThreeLeg(Section):
     kind: Literal["three_leg"] = "three_leg"
     tan_psi: float = Field(default=1.0, gt=0.0, le=1e3)
     p: PDistribution
+    no_tension: NoTension = Field(default=None, description=NO_TENSION_DOC)
 
     @field_validator("p", mode="before")
     @classmethod
@@ -248,6 +271,11 @@ class ThreeLeg(Section):
         if isinstance(v, (int, float)) and not isinstance(v, bool):
             return {"kind": "fixed", "value": v}
         return v
+
+    @field_validator("no_tension", mode="before")
+    @classmethod
+    def _no_tension(cls, v):
+        return _no_tension_off(v)
 
     def coefficients(self) -> dict:
         t2 = self.tan_psi * self.tan_psi
@@ -304,7 +332,27 @@ def tensorial_checks(s):
     yield from rng_refused(s)
     yield from walls_refused(s, s.model.kind)
     yield from pile_checks(s, a=1.0)
+    yield from _no_tension_checks(s)
     yield from _coefficient_checks(s)
+
+
+def _no_tension_checks(s):
+    """A no-tension rule needs F_t >= 0 on the top row (then every leg and every F_t below is >= 0)."""
+    if s.model.no_tension is None:
+        return
+    ov, wg = s.load.overload, s.load.grain_weight
+    if ov.kind == "uniform":
+        key, what, least = "load.overload.B0", "B0", ov.B0
+    elif ov.kind == "random":
+        key, what, least = "load.overload.mean", "mean - sqrt(3)·A0", ov.mean - math.sqrt(3.0) * ov.A0
+    elif ov.kind == "point":
+        key, what, least = "load.overload.magnitude", "magnitude", ov.magnitude
+    else:
+        return
+    if wg + least < 0.0:
+        yield (f"{key}: must keep the top row's F_t = load.grain_weight + overload >= 0 with model.no_tension = "
+               f"{s.model.no_tension!r} (a rule for tensile legs starts from compressive loads), got "
+               f"grain_weight + {what} = {wg + least:g}")
 
 
 def _coefficient_checks(s):

@@ -146,7 +146,7 @@ def tolerances(ref, width, c):
     for v in ref.data_vars:          # derived variables (correlation, cone speed, widths, densities): the size
         base = v[:-4] if v.endswith("_sem") else v       # of the value (its sem shares it)
         if v not in atol and np.issubdtype(ref[v].dtype, np.floating) and ref[v].size:
-            vals = np.abs(ref[base].values)
+            vals = np.abs(ref[base if base in ref else v].values)     # hist_density_sem: its value's gone with HIST
             size = float(np.nanmax(vals)) if np.isfinite(vals).any() else 0.0
             atol[v] = c * max(size, derived.get(base, 0.0))
     S = scales(ref, width)

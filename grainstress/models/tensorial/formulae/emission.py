@@ -20,7 +20,42 @@ Summation order of a child j (shared by every backend, so that they agree
 bit for bit): ``body + T(+1) of parent j-1 + T(0) of parent j + T(-1) of
 parent j+1`` (:func:`child`).
 
-Free names: ``real``.
+**No-tension rules** (scene key ``model.no_tension``, off by default; issue 17 §4, the
+"additional rule ... if the weight becomes locally negative" of section ``numerics``).  A leg
+whose vertical force T_t(δ) would be negative (tensile) opens.  Units as above (forces in
+grain weights w_g); every function works element-wise on scalars or arrays.
+
+* which leg: :func:`tension_side` s = -1 where T_t(-1) < 0, +1 where T_t(+1) < 0, 0
+  where neither (with F_t >= 0 and d_t >= 0 both cannot be, T_t(+1) + T_t(-1) = d_t·F_t;
+  the middle leg T_t(0) = (1 - d_t)·F_t never pulls);
+* ``open_legs``: the opened leg carries nothing, and the grain's (F_t, F_x) is re-emitted
+  through its two remaining legs.  The surviving outer leg (-s) takes the whole first
+  moment of F_t, :func:`opened_moment` |T_t(+1) - T_t(-1)| = (τ/a)·|flux_t|, the middle leg
+  the rest F_t - |...| (so Σ_δ T_t = F_t and Σ_δ δ·a·T_t = τ·flux_t are both kept: eq.
+  ``equiF1bis`` holds grain by grain); the opened leg's horizontal force T_x(s) moves to
+  the surviving outer leg (Σ_δ T_x = F_x kept; the x-flux, i.e. the local closure η of
+  eq. ``equiF2bis``, changes: σxx is carried by fewer contacts).  In the three-leg model,
+  whose legs carry only the force parallel to themselves (fig. ``threeleg``, T_x(δ) =
+  δ·tan ψ·T_t(δ)), this is the *unique* compressive re-emission through the two remaining
+  legs.  If the first moment exceeds F_t (:func:`outside_cone`: the force (F_x, F_t) points
+  outside the lattice cone, |F_x| > tan ψ·F_t in the three-leg model) no compressive
+  split over two legs exists, and the grain rests on the surviving outer leg alone, which
+  carries (F_t, F_x) whole (a local arch: that contact then carries a tangential force);
+* ``arch`` (a local re-arrangement in the spirit of the static avalanches of ref. ``CB``:
+  the grain slides off the pulling contact onto its opposite neighbour): whenever a leg
+  would pull, the grain rests on the surviving outer leg alone, (F_t, F_x) whole.  F_t and
+  F_x are kept; the first moment of F_t is not (the load moves a full column sideways).
+
+Both rules are conservative parent by parent (:func:`kept_t`, :func:`kept_x`,
+:func:`reopened`; the middle leg still takes the remainder :func:`emit_rest`), leave a
+parent none of whose legs pulls bit for bit unchanged, and make every leg's T_t >= 0, so
+that with a top row F_t >= 0 every F_t is >= 0 (a child receives body + legs >= 0).  The
+weightless response channel is the *tangent* response (the derivative of the loaded
+state with respect to a small load at the source): it takes the loaded channel's
+decisions (s, and whether the grain rests on one leg), so it stays linear and conserves
+Σg_t, Σg_x, but it may be negative (a response is a difference of loads).
+
+Free names: ``real``, ``select``.
 """
 
 
@@ -52,6 +87,43 @@ def emit_rest(f, tp, tm):
 def child(body, from_left, own, from_right):
     """A child's new value, summed in the fixed order body, T(+1) of j-1, T(0) of j, T(-1) of j+1."""
     return body + from_left + own + from_right
+
+
+def tension_side(tp, tm):
+    """s = -1 where the left leg would pull (T_t(-1) < 0), +1 where the right one would (T_t(+1) < 0), else 0."""
+    return select(tm < real(0.0), real(-1.0), select(tp < real(0.0), real(1.0), real(0.0)))
+
+
+def opened_moment(side, tp, tm):
+    """s·(T_t(-1) - T_t(+1)): the surviving outer leg's T_t under ``open_legs`` (the first moment of F_t,
+    |T_t(+1) - T_t(-1)| where s != 0; multiplying by s = ±1 is exact)."""
+    return side * (tm - tp)
+
+
+def outside_cone(side, tp, tm, f):
+    """``open_legs``: whether the first moment exceeds F_t, so the grain must rest on one leg (False where s = 0)."""
+    return opened_moment(side, tp, tm) > f
+
+
+def rests_on_one(side):
+    """``arch``: the grain rests on its surviving outer leg alone wherever a leg would pull."""
+    return side != real(0.0)
+
+
+def kept_t(full, f, moment):
+    """T_t of the surviving outer leg: the whole F_t (``full``) or the first moment."""
+    return select(full, f, moment)
+
+
+def kept_x(full, fx, xp, xm):
+    """T_x of the surviving outer leg: the whole F_x (``full``) or its own plus the opened leg's, T_x(+1) + T_x(-1)."""
+    return select(full, fx, xp + xm)
+
+
+def reopened(side, toward, kept, leg):
+    """The leg T(``toward``) (``toward`` = +1 or -1) after the rule: ``kept`` where it is the surviving outer leg
+    (s = -toward), 0 where it opened (s = toward), unchanged where no leg pulls (s = 0)."""
+    return select(side == -toward, kept, select(side == toward, real(0.0), leg))
 
 
 def three_leg_spread(p):

@@ -37,6 +37,7 @@ from grainstress.models.tensorial.plan import STREAM_COEF, STREAM_OVERLOAD, STRE
 from grainstress.backends.taichi.index import flat_index, state_index
 from grainstress.backends.taichi.prims import real_type
 from grainstress.models.tensorial.taichi.spec import TSpec, tgeometry, tphysics
+from grainstress.models.tensorial.taichi.tension import tension_rule
 
 FT, FX, GT, GX = 0, 1, 2, 3
 
@@ -226,10 +227,27 @@ def make_tphysics(plan: TPlan, sp: TSpec, b_last: bool = False) -> types.SimpleN
     v_dt, v_dx, v_eta, v_etap, v_mu, v_mup = (_value(n) for n in ("dt", "dx", "eta", "eta_prime", "mu",
                                                                   "mu_prime"))
     has_mu, has_mup = v_mu is not None, v_mup is not None
+    nt = plan.no_tension != ""
+    rule = tension_rule(F, real, plan.no_tension == "arch") if nt else None
 
     @ti.func
     def legs(S: ti.template(), CB: ti.template(), b, par, p, ct: ti.template(), cx: ti.template()):
-        """(T_t(+1), T_t(0), T_t(-1), T_x(+1), T_x(0), T_x(-1)) of parent p in channels (ct, cx)."""
+        """(T_t(+1), T_t(0), T_t(-1), T_x(+1), T_x(0), T_x(-1)) of parent p in channels (ct, cx); with a
+        no-tension rule (:mod:`.tension`) decided on the loaded channel's legs."""
+        o = outer(S, CB, b, par, p, ct, cx)
+        out = ti.Vector.zero(real, 6)
+        if ti.static(nt):
+            ld = o
+            if ti.static(ct != FT):
+                ld = outer(S, CB, b, par, p, FT, FX)
+            out = rule(ld, o)
+        else:
+            out = ti.Vector([o[2], F.emit_rest(o[0], o[2], o[3]), o[3], o[4], F.emit_rest(o[1], o[4], o[5]), o[5]])
+        return out
+
+    @ti.func
+    def outer(S: ti.template(), CB: ti.template(), b, par, p, ct: ti.template(), cx: ti.template()):
+        """(F_t, F_x, T_t(+1), T_t(-1), T_x(+1), T_x(-1)) of parent p in channels (ct, cx)."""
         ft = S[s(b, ct, par, p)]
         fx = S[s(b, cx, par, p)]
         etap = v_etap(CB, b, p)
@@ -250,7 +268,7 @@ def make_tphysics(plan: TPlan, sp: TSpec, b_last: bool = False) -> types.SimpleN
         tmt = F.emit_minus(dt, ft, rft)
         tpx = F.emit_plus(dx, fx, rfx)
         tmx = F.emit_minus(dx, fx, rfx)
-        return ti.Vector([tpt, F.emit_rest(ft, tpt, tmt), tmt, tpx, F.emit_rest(fx, tpx, tmx), tmx])
+        return ti.Vector([ft, fx, tpt, tmt, tpx, tmx])
 
     @ti.func
     def emit_row(S: ti.template(), CB: ti.template(), b, t):

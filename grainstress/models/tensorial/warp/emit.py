@@ -10,7 +10,9 @@ reference).  Each parent's coefficients are computed once
 components and both channels; its legs T(+1), T(0), T(-1)
 (:mod:`grainstress.models.tensorial.formulae.emission`) are kept in a ring of two parents,
 and child j is summed when parent j+1 arrives, in the reference's order
-body + T(+1) of j-1 + T(0) of j + T(-1) of j+1.
+body + T(+1) of j-1 + T(0) of j + T(-1) of j+1.  With a no-tension rule
+(``spec.no_tension``) a parent's legs of both channels pass through
+:func:`.tension.tension_rule` before they are summed or leave as outflow.
 
 Random numbers: the Philox words of one block of K virtual columns (K = 4
 float32, 2 float64) are loaded once and kept while consecutive parents stay
@@ -28,6 +30,7 @@ from grainstress.backends.warp.accumulator import acc_type
 from grainstress.backends.warp.prims import C3, F3, F4, I3, REAL
 from grainstress.models.tensorial.warp.site import coef_value, layout, observer, uniform
 from grainstress.models.tensorial.warp.spec import PARAMS, STREAM_COEF, STREAM_P, TF, TSpec, generator
+from grainstress.models.tensorial.warp.tension import tension_rule
 
 
 @lru_cache(maxsize=None)
@@ -127,6 +130,8 @@ def _parent(spec: TSpec, V6, WM, PM, up, coefs, words, legs):
     ND = len(spec.draws)
     eta_f, etap_f, mu_f, mup_f = coefs
     resp, outf, rp = spec.response, spec.outflow, spec.random_p
+    nt = spec.no_tension != ""
+    tension = tension_rule(spec, V6) if nt else None
     sl = spec.slots
     LL, LR, XL, XR = sl.get("LL", 0), sl.get("LR", 0), sl.get("XL", 0), sl.get("XR", 0)
 
@@ -175,6 +180,8 @@ def _parent(spec: TSpec, V6, WM, PM, up, coefs, words, legs):
         Lg = V6()
         if wp.static(resp):
             Lg = legs(gt, gx, dt, dx, eta, etap, mu, mup, prm.r)
+        if wp.static(nt):
+            L, Lg = tension(L, Lg, ft, fx, gt, gx)
         if wp.static(outf):
             if own:
                 if jp == 0:

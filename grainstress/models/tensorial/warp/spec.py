@@ -87,6 +87,7 @@ class TSpec(SpecBase):
     rng: str = "philox4x32-10"   # run.rng: the Philox round count
     blocked: bool = False        # corr_columns > 1 (else no integer division per grain)
     coalesced: bool = True       # GPU state layouts (see tensorial_site.layout); False: realisation-major (CPU)
+    no_tension: str = ""         # plan.no_tension: "" (no rule compiled), "open_legs", "arch" (.tension)
 
     ROW_SLOTS = (("profile", ("S1", "S2", "X1", "X2")), ("response", ("CX",)),
                  ("outflow", ("LL", "LR", "XL", "XR")))
@@ -109,7 +110,8 @@ def make_spec(plan: TPlan, scheme: str, strip: int, coalesced: bool = True) -> T
         overload=plan.overload.kind, pile=bool(plan.pile_c), profile=plan.profile, hist=bool(plan.hist_depths),
         response=plan.response, outflow=plan.outflow and not plan.periodic and plan.height > 1,
         fields=plan.fields, corr=bool(plan.corr_depths), pressure=bool(plan.pressure_depths),
-        rng=getattr(plan, "rng", "philox4x32-10"), blocked=plan.corr_columns > 1, coalesced=coalesced)
+        rng=getattr(plan, "rng", "philox4x32-10"), blocked=plan.corr_columns > 1, coalesced=coalesced,
+        no_tension=plan.no_tension)
 
 
 def generator(spec: TSpec):
