@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from grainstress.models import registry
 
 GRANULE = 32                 # realisations per granule (grainstress.observables.moments.GRANULE)
 INDEX_LIMIT = (1 << 31) - 1  # elements of one buffer: the largest int32 index + 1
@@ -65,8 +66,15 @@ def _too_big(key: str, what: str, n: int, limit: int, hint: str) -> str:
             f"{'32-bit indices reach' if limit == INDEX_LIMIT else 'a run may hold'}; {hint}")
 
 
+def _row_sites(s) -> int:
+    """Sites of one row: ``silo.width`` columns, or W × W grains in a 2+1-D model's layer (its registry
+    entry's ``layers``), so that the same bounds hold for both."""
+    W = s.silo.width
+    return W * W if registry.entry(s.model.kind).layers else W
+
+
 def _index_checks(s):
-    o, W, H = s.observe, s.silo.width, s.silo.height
+    o, W, H = s.observe, _row_sites(s), s.silo.height
     cap = batch_capacity(s)
     batch_key = "ensemble.batch" if cap > GRANULE else None     # a batch above one granule is the user's choice
     channels = 2 if o.response is not None else 1
@@ -75,8 +83,8 @@ def _index_checks(s):
     n = cap * rows * W
     if n > INDEX_LIMIT:
         most = INDEX_LIMIT // (cap * rows)
-        yield _too_big(batch_key or "silo.width", f"state of a batch: {cap} realisations x {rows} rows x {W} columns",
-                       n, INDEX_LIMIT, f"at most {most} columns with this batch" if most >= 2 else
+        yield _too_big(batch_key or "silo.width", f"state of a batch: {cap} realisations x {rows} rows x {W} sites",
+                       n, INDEX_LIMIT, f"at most {most} sites per row with this batch" if most >= 2 else
                        "use a smaller ensemble.batch")
     nd = len(o.depths)
     if o.histogram is not None and nd:
@@ -90,7 +98,7 @@ def _index_checks(s):
         n = cap * 2 * rdepths * W
         if n > INDEX_LIMIT:
             yield _too_big("observe.response.depths", f"response rows of a batch: {cap} realisations x 2 x "
-                           f"{rdepths} depths x {W} columns", n, INDEX_LIMIT,
+                           f"{rdepths} depths x {W} sites", n, INDEX_LIMIT,
                            "fewer response (or pressure) depths or a narrower silo")
     if o.correlation is not None and nd:
         n = cap * nd * (o.correlation.max_lag + 2)
@@ -105,13 +113,13 @@ def _index_checks(s):
 
 
 def _stored_checks(s):
-    o, W, H = s.observe, s.silo.width, s.silo.height
+    o, W, H = s.observe, _row_sites(s), s.silo.height
     r = o.response
     if r is not None and r.samples and r.depths:
         n = min(r.samples, s.ensemble.realisations) * len(r.depths) * W
         if n > STORED_LIMIT:
             yield _too_big("observe.response.samples", f"stored samples: {min(r.samples, s.ensemble.realisations)} "
-                           f"x {len(r.depths)} depths x {W} columns", n, STORED_LIMIT,
+                           f"x {len(r.depths)} depths x {W} sites", n, STORED_LIMIT,
                            "fewer samples or response depths")
     parts = summary_parts(W, H, len(o.depths), o.histogram.bins if o.histogram is not None else None,
                           len(r.depths) if r is not None else None,
@@ -152,7 +160,7 @@ def load_range(precision: str, width: int, height: int, realisations: int) -> tu
 
 
 def _load_checks(s):
-    low, high = load_range(s.run.precision, s.silo.width, s.silo.height, s.ensemble.realisations)
+    low, high = load_range(s.run.precision, _row_sites(s), s.silo.height, s.ensemble.realisations)
     values = [("load.grain_weight", s.load.grain_weight)]
     values += [(f"load.overload.{k}", v) for k, v in s.load.overload.model_dump().items()
                if isinstance(v, float)]

@@ -48,7 +48,10 @@ def test_refused_with_the_key(sections, key, says):
         grainstress.Scene.from_dict({**BASE, **sections})
         return
     got = problems(**sections)
-    assert len(got) == 1 and got[0].startswith(f"{key}:") and says in got[0], got
+    # every problem names the key; the model's own message is among them (a width past the q3d cap is also
+    # past the 32-bit index space of a batch of W x W layers, scene/limits.py, which says so too)
+    assert got and all(p.startswith(f"{key}:") for p in got) and any(says in p for p in got), got
+    assert len(got) == 1 or key == "silo.width", got
 
 
 def test_warp_refuses_a_width_that_splits_a_philox_block():

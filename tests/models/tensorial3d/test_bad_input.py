@@ -45,7 +45,11 @@ def test_model_keys(model, line):
 ], ids=["pile", "pressure", "outflow", "fields", "point-overload", "walls", "width", "max_lag", "source_y", "rng"])
 def test_two_d_only_options_are_refused_by_key(sections, line):
     got = problems(model=T3, **sections)
-    assert len(got) == 1 and got[0].startswith(line), got
+    # the model's own line is among them; a width past the cap is also past the 32-bit index space of a
+    # batch of W x W layers (scene/limits.py), which names the same key
+    key = line.split(":")[0]
+    assert any(p.startswith(line) for p in got) and all(p.startswith(f"{key}:") for p in got), got
+    assert len(got) == 1 or key == "silo.width", got
 
 
 def test_a_2d_scene_refuses_the_3d_keys():
