@@ -41,6 +41,22 @@ def pile_physics(precision: str):
 
 
 def make_physics(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
+    """The row step's ``ti.func`` for ``plan``: ``top_block``, ``emit_block``, ``gather_child``, ``outflow``
+    (and ``leg_amounts``, ``q_draws``, ``fractions``, which the register window of :mod:`.window` reuses)."""
+    cfg = _constants(plan, sp)
+    body, biased = _pile_and_bias(cfg)
+    top_block = _top_row(cfg, ix, body)
+    leg_amounts, emit_block = _emission(cfg, ix, biased)
+    gather_child = _gather(cfg, ix, body)
+    outflow = _outflow(cfg, ix)
+    return types.SimpleNamespace(top_block=top_block, emit_block=emit_block, gather_child=gather_child,
+                                 outflow=outflow, top_draws=cfg.top_draws,
+                                 leg_amounts=leg_amounts, q_draws=cfg.q_draws, fractions=cfg.fractions)
+
+
+def _constants(plan: QPlan, sp: Spec) -> types.SimpleNamespace:
+    """The plan's numbers and shapes that the ``ti.func`` read as compile-time constants, the bound
+    formulae, and the draws and fractions of its q family."""
     F = physics(plan.precision)
     real = real_type(plan.precision)
     W, N, K, CH = sp.W, sp.N, sp.K, sp.CH
@@ -60,6 +76,17 @@ def make_physics(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
     pile, bias, reflect = bool(plan.pile_c), bool(plan.bias_v0), plan.boundary == "reflecting"
     pile_c, pile_cap, centre = plan.pile_c, plan.pile_cap, plan.pile_center
     v0, noise = plan.bias_v0, plan.bias_noise
+    return types.SimpleNamespace(
+        F=F, real=real, W=W, N=N, K=K, CH=CH, gw=gw, periodic=periodic, ov_kind=ov_kind, top_draws=top_draws,
+        q_draws=q_draws, ov_draws=ov_draws, fractions=fractions, ragged=ragged, B0=B0, A0s3=A0s3,
+        ov_mean=ov_mean, pt_col=pt_col, pt_mag=pt_mag, src=src, one_wrap=one_wrap, P=P, G=G, O=O, pile=pile,
+        bias=bias, reflect=reflect, pile_c=pile_c, pile_cap=pile_cap, centre=centre, v0=v0, noise=noise)
+
+
+def _pile_and_bias(cfg):
+    """(``body``, ``biased``): the grain weight of a column (the sandpile) and Edwards' biased q_0."""
+    real, N, gw, P, G, O = cfg.real, cfg.N, cfg.gw, cfg.P, cfg.G, cfg.O
+    pile, pile_c, pile_cap, centre, v0, noise = cfg.pile, cfg.pile_c, cfg.pile_cap, cfg.centre, cfg.v0, cfg.noise
 
     @ti.func
     def body(i, t):
@@ -80,6 +107,14 @@ def make_physics(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
         q = ti.Vector.zero(real, 1)
         q[0] = P.bias_fraction(v)
         return q
+
+    return body, biased
+
+
+def _top_row(cfg, ix, body):
+    """``top_block``: row 0 (depth 1) of the columns of one Philox block."""
+    real, W, K, CH, ov_kind, ov_draws, ragged = cfg.real, cfg.W, cfg.K, cfg.CH, cfg.ov_kind, cfg.ov_draws, cfg.ragged
+    B0, A0s3, ov_mean, pt_col, pt_mag, src = cfg.B0, cfg.A0s3, cfg.ov_mean, cfg.pt_col, cfg.pt_mag, cfg.src
 
     @ti.func
     def top_column(S: ti.template(), b, i, u, lane: ti.template()):
@@ -106,6 +141,15 @@ def make_physics(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
                     top_column(S, b, i, u, lane)
             else:
                 top_column(S, b, i, u, lane)
+
+    return top_block
+
+
+def _emission(cfg, ix, biased):
+    """(``leg_amounts``, ``emit_block``): a parent's leg amounts, and those of the parents of one block."""
+    F, real, W, N = cfg.F, cfg.real, cfg.W, cfg.N
+    K, CH, q_draws, fractions = cfg.K, cfg.CH, cfg.q_draws, cfg.fractions
+    ragged, bias = cfg.ragged, cfg.bias
 
     @ti.func
     def leg_amounts(w, q):
@@ -142,6 +186,14 @@ def make_physics(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
             else:
                 emit_parent(S, T, b, par, p, u, lane, t)
 
+    return leg_amounts, emit_block
+
+
+def _gather(cfg, ix, body):
+    """``gather_child``: child i of row t+1 from its N legs (reflecting walls compiled in)."""
+    F, real, W, N, CH, periodic, one_wrap = cfg.F, cfg.real, cfg.W, cfg.N, cfg.CH, cfg.periodic, cfg.one_wrap
+    reflect, P = cfg.reflect, cfg.P
+
     @ti.func
     def gather_child(S: ti.template(), T: ti.template(), b, t, i):
         """Child i of row t+1: w_g, then leg k of parent i - offset(k, t) for k = 0..N-1."""
@@ -175,6 +227,13 @@ def make_physics(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
                             acc = P.reflected(acc, s)
             S[ix.s(b, ch, dst, i)] = acc
 
+    return gather_child
+
+
+def _outflow(cfg, ix):
+    """``outflow``: the weight leaving row t's parents through the sides (float64)."""
+    F, W, N = cfg.F, cfg.W, cfg.N
+
     @ti.func
     def outflow(T: ti.template(), b, t):
         """Weight leaving row t's parents through the left and right sides (float64).
@@ -197,6 +256,4 @@ def make_physics(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
                 left += s
         return left, right
 
-    return types.SimpleNamespace(top_block=top_block, emit_block=emit_block, gather_child=gather_child,
-                                 outflow=outflow, top_draws=top_draws,
-                                 leg_amounts=leg_amounts, q_draws=q_draws, fractions=fractions)
+    return outflow
