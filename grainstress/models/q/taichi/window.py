@@ -23,6 +23,8 @@ Code size: the full blocks have their K lanes unrolled; the warm-up and a
 partial last block are visited one parent at a time, so the step is inlined
 at most 3K + 1 times whatever W (JIT compile a few seconds for N <= 8).
 """
+import types
+
 import taichi as ti
 
 from grainstress.models.q.plan import QPlan
@@ -45,6 +47,14 @@ def usable(plan: QPlan, sp: Spec) -> bool:
 
 
 def make_window(plan: QPlan, sp: Spec, ix, phys):
+    """``ti.func row(S, b, r, t, seed) -> (left, right)``: row t+1 from row t in one pass (see the module doc)."""
+    cfg = _window_constants(plan, sp, phys)
+    return _row(cfg, ix, _step(cfg, ix))
+
+
+def _window_constants(plan: QPlan, sp: Spec, phys) -> types.SimpleNamespace:
+    """The window's compile-time constants: the visiting order of the parents (warm-up, partial last block,
+    full blocks) and the q pieces of :func:`.physics.make_physics` that it reuses."""
     F = physics(plan.precision)
     real = real_type(plan.precision)
     W, N, K, CH, D = sp.W, sp.N, sp.K, sp.CH, sp.D
@@ -59,6 +69,17 @@ def make_window(plan: QPlan, sp: Spec, ix, phys):
     NFULL = BTOP + 1 - NWB
     PAIR = 2 if N == 2 else 1                    # full blocks per iteration of step 2
     leg_amounts, q_draws, fractions = phys.leg_amounts, phys.q_draws, phys.fractions
+    return types.SimpleNamespace(
+        F=F, real=real, W=W, N=N, K=K, CH=CH, DW=DW, periodic=periodic, outflow=outflow, gw=gw, NWB=NWB,
+        V0=V0, V1=V1, BTOP=BTOP, NFULL=NFULL, PAIR=PAIR, leg_amounts=leg_amounts, q_draws=q_draws,
+        fractions=fractions)
+
+
+def _step(cfg, ix):
+    """``step``: parent p adds its legs to the window; the child they complete is stored."""
+    F, real, W, N = cfg.F, cfg.real, cfg.W, cfg.N
+    CH, periodic, outflow, gw = cfg.CH, cfg.periodic, cfg.outflow, cfg.gw
+    leg_amounts = cfg.leg_amounts
 
     @ti.func
     def step(S: ti.template(), b, par, dst, p, v, q, acc, lost, t, off_last):
@@ -88,6 +109,15 @@ def make_window(plan: QPlan, sp: Spec, ix, phys):
             if ti.static(ch == 0):
                 acc[ch, 0] = real(gw)
         return acc, lost
+
+    return step
+
+
+def _row(cfg, ix, step):
+    """``row``: the parents of a row visited in decreasing column, in the three steps of the module doc."""
+    F, real, W, N, K, CH, DW, gw = cfg.F, cfg.real, cfg.W, cfg.N, cfg.K, cfg.CH, cfg.DW, cfg.gw
+    periodic, outflow, q_draws, fractions = cfg.periodic, cfg.outflow, cfg.q_draws, cfg.fractions
+    NWB, V0, V1, BTOP, NFULL, PAIR = cfg.NWB, cfg.V0, cfg.V1, cfg.BTOP, cfg.NFULL, cfg.PAIR
 
     @ti.func
     def row(S: ti.template(), b, r, t, seed):
