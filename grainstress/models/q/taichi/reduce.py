@@ -33,6 +33,14 @@ from grainstress.models.q.taichi.spec import Spec
 
 
 def make_reduce(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
+    """Kernels ``reduce_rows(PR, AD, nb, t0, nrows)`` and ``finish(PH, PC, RS, AH, AC, AR, nb)``."""
+    cfg = _reduce_constants(plan, sp, ix)
+    mg = _tile_merges(cfg, ix)
+    return types.SimpleNamespace(reduce_rows=_reduce_rows(cfg, mg), finish=_finish(cfg, mg))
+
+
+def _reduce_constants(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
+    """The reductions' compile-time constants (channels, depth counts, lag) and the kernels' argument types."""
     W, H, NT = sp.W, sp.H, sp.NT
     profile, response, outflow = plan.profile, plan.response, plan.outflow
     C_PROF, C_CX, C_OUT = sp.C_PROF, sp.C_CX, sp.C_OUT
@@ -41,6 +49,16 @@ def make_reduce(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
     L = plan.corr_max_lag
     periodic = plan.periodic
     A = arg_types(real_type(plan.precision), ix.state_ndim)
+    return types.SimpleNamespace(
+        W=W, H=H, NT=NT, profile=profile, response=response, outflow=outflow, C_PROF=C_PROF, C_CX=C_CX,
+        C_OUT=C_OUT, A_PROF=A_PROF, A_CEN=A_CEN, A_OUT=A_OUT, NHD=NHD, NCD=NCD, NRD=NRD, L=L,
+        periodic=periodic, A=A)
+
+
+def _tile_merges(cfg, ix) -> types.SimpleNamespace:
+    """The ``ti.func`` that merge a granule's partials: over tiles (``tile_sum``, ``tile_moments``) and
+    over realisations (``welford``, ``corr_moments``, ``resp_moments``)."""
+    W, NT, L, periodic = cfg.W, cfg.NT, cfg.L, cfg.periodic
 
     @ti.func
     def tile_width(tl):
@@ -87,6 +105,15 @@ def make_reduce(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
     welford = over_realisations(first_tile)     # moments over realisations of PR[b, tt, 0, c]
     corr_moments = over_realisations(corr_mean)
     resp_moments = over_realisations(at3)
+    return types.SimpleNamespace(tile_sum=tile_sum, tile_moments=tile_moments, welford=welford,
+                                 corr_moments=corr_moments, resp_moments=resp_moments)
+
+
+def _reduce_rows(cfg, mg):
+    """``reduce_rows``: merge the partials of a chunk of rows into AD (profile, centroid, outflow)."""
+    H, profile, response, outflow, A = cfg.H, cfg.profile, cfg.response, cfg.outflow, cfg.A
+    C_PROF, C_CX, C_OUT, A_PROF, A_CEN, A_OUT = cfg.C_PROF, cfg.C_CX, cfg.C_OUT, cfg.A_PROF, cfg.A_CEN, cfg.A_OUT
+    tile_sum, tile_moments, welford = mg.tile_sum, mg.tile_moments, mg.welford
 
     @ti.kernel
     def reduce_rows(PR: A.PR, AD: A.AD, nb: ti.i32, t0: ti.i32, nrows: ti.i32):
@@ -120,6 +147,14 @@ def make_reduce(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
                         AD[g, t, A_OUT + 2 * side] = m
                         AD[g, t, A_OUT + 2 * side + 1] = m2
 
+    return reduce_rows
+
+
+def _finish(cfg, mg):
+    """``finish``: merge the partials kept at the requested depths (histogram, correlation, response)."""
+    W, NHD, NCD, NRD, L, A = cfg.W, cfg.NHD, cfg.NCD, cfg.NRD, cfg.L, cfg.A
+    tile_moments, corr_moments, resp_moments = mg.tile_moments, mg.corr_moments, mg.resp_moments
+
     @ti.kernel
     def finish(PH: A.PH, PC: A.PC, RS: A.RS, AH: A.AH, AC: A.AC, AR: A.AR, nb: ti.i32):
         """Merge the partials kept at the requested depths (histogram, correlation, response)."""
@@ -142,4 +177,4 @@ def make_reduce(plan: QPlan, sp: Spec, ix) -> types.SimpleNamespace:
                 AR[g, jr, i, 0] = m
                 AR[g, jr, i, 1] = m2
 
-    return types.SimpleNamespace(reduce_rows=reduce_rows, finish=finish)
+    return finish
