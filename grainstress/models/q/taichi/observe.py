@@ -18,6 +18,8 @@ no work is done at depths not requested.  Everything is float64, as in the
 reference.  :mod:`.reduce` merges the partials in a fixed order.
 """
 
+import types
+
 import taichi as ti
 
 from grainstress.models.q.plan import QPlan
@@ -30,6 +32,16 @@ from grainstress.models.q.taichi.spec import Spec
 
 
 def make_observe(plan: QPlan, sp: Spec, ix):
+    """``ti.func observe_tile(S, PR, PH, PC, RS, FW, HC, DX, b, r, t, tt, tl)``: the observers of tile tl of
+    row t of realisation b (see the module doc)."""
+    cfg = _observe_constants(plan, sp)
+    nominal_mean, tile_moments_w, dw = _tile_sums(cfg, ix)
+    return _observe_tile(cfg, ix, nominal_mean, tile_moments_w, dw)
+
+
+def _observe_constants(plan: QPlan, sp: Spec) -> types.SimpleNamespace:
+    """The observers' compile-time constants (which observables, their channels, bins and lags) and the
+    field of nominal means."""
     O = observers()
     W, N, CH = sp.W, sp.N, sp.CH
     profile, response, fields = plan.profile, plan.response, plan.fields
@@ -44,6 +56,16 @@ def make_observe(plan: QPlan, sp: Spec, ix):
     src = plan.response_source
 
     nominal = nominal_field(plan)
+    return types.SimpleNamespace(
+        O=O, W=W, N=N, CH=CH, profile=profile, response=response, fields=fields, hist=hist, corr=corr,
+        resp_rows=resp_rows, pres=pres, NRD=NRD, C_PROF=C_PROF, C_CX=C_CX, bpu=bpu, bins=bins, L=L,
+        periodic=periodic, iper=iper, src=src, nominal=nominal)
+
+
+def _tile_sums(cfg, ix):
+    """(``nominal_mean``, ``tile_moments_w``, ``dw``): <w> at a depth, two-pass moments of w or u over a
+    tile, and δw of one site."""
+    nominal = cfg.nominal
 
     @ti.func
     def nominal_mean(t):
@@ -72,6 +94,16 @@ def make_observe(plan: QPlan, sp: Spec, ix):
     @ti.func
     def dw(S: ti.template(), b, par, i, nm):
         return ti.f64(S[ix.s(b, 0, par, i)]) - nm
+
+    return nominal_mean, tile_moments_w, dw
+
+
+def _observe_tile(cfg, ix, nominal_mean, tile_moments_w, dw):
+    """``observe_tile``: every observer of one tile of one row of one realisation."""
+    O, W, N, CH, profile, response, fields = cfg.O, cfg.W, cfg.N, cfg.CH, cfg.profile, cfg.response, cfg.fields
+    hist, corr, resp_rows = cfg.hist, cfg.corr, cfg.resp_rows
+    pres, NRD, C_PROF, C_CX = cfg.pres, cfg.NRD, cfg.C_PROF, cfg.C_CX
+    bpu, bins, L, periodic, iper, src = cfg.bpu, cfg.bins, cfg.L, cfg.periodic, cfg.iper, cfg.src
 
     @ti.func
     def observe_tile(S: ti.template(), PR: ti.template(), PH: ti.template(), PC: ti.template(),
