@@ -42,8 +42,23 @@ from grainstress.models.tensorial.taichi.tension import tension_rule
 FT, FX, GT, GX = 0, 1, 2, 3
 
 
+
 def make_tphysics(plan: TPlan, sp: TSpec, b_last: bool = False) -> types.SimpleNamespace:
     """The row step's ``ti.func`` for ``plan``; ``b_last``: S and CB stored (offset, b) (the CUDA sweep)."""
+    cfg = _constants(plan, sp, b_last)
+    block_uniforms = _block_uniforms(cfg)
+    body, top_block, top = _top_row(cfg, block_uniforms)
+    p_block, noise_block, coef_rows = _coefficient_rows(cfg, block_uniforms)
+    legs = _legs(cfg)
+    emit_row, child, outflow = _emission(cfg, body, legs)
+    return types.SimpleNamespace(s=cfg.s, top=top, top_block=top_block, p_block=p_block, noise_block=noise_block,
+                                 child=child, outflow=outflow, coef_rows=coef_rows, emit_row=emit_row,
+                                 top_draws=1 if cfg.ov_kind == "random" else 0)
+
+
+def _constants(plan: TPlan, sp: TSpec, b_last: bool) -> types.SimpleNamespace:
+    """The plan's numbers and shapes that the ``ti.func`` read as compile-time constants, and the state
+    and coefficient-row index functions."""
     F = tphysics(plan.precision)
     G = tgeometry()
     # run.rng (philox4x32-10 unless the plan names another generator of formulae.philox)
@@ -74,6 +89,17 @@ def make_tphysics(plan: TPlan, sp: TSpec, b_last: bool = False) -> types.SimpleN
 
     s = state_index(b_last, CH, W)
     cb = flat_index(b_last, max(NV, 1), W)      # coefficient rows: [b, k, i] flat
+    return types.SimpleNamespace(
+        plan=plan, sp=sp, F=F, G=G, philox=philox, real=real, W=W, K=K, CH=CH, NBLK=NBLK, NV=NV,
+        periodic=periodic, response=response, f32=f32, gw=gw, pile=pile, pile_c=pile_c, pile_cap=pile_cap,
+        pile_x=pile_x, ov_kind=ov_kind, B0=B0, A0s3=A0s3, ov_mean=ov_mean, pt_col=pt_col, pt_mag=pt_mag,
+        src=src, r_lat=r_lat, random_p=random_p, p_value=p_value, tan2=tan2, lt=lt, lx=lx, NBN=NBN, NKB=NKB,
+        draws=draws, ND=ND, coef=coef, rnd=rnd, s=s, cb=cb)
+
+
+def _block_uniforms(cfg):
+    """``block_uniforms(seed, r, row, blk, d, stream)``: the K uniforms of one Philox call."""
+    philox, F, real, K, f32 = cfg.philox, cfg.F, cfg.real, cfg.K, cfg.f32
 
     @ti.func
     def block_uniforms(seed, r, row, blk, d, stream: ti.template()):
@@ -89,6 +115,16 @@ def make_tphysics(plan: TPlan, sp: TSpec, b_last: bool = False) -> types.SimpleN
             u[0] = F.u01_f64(x0, x1)
             u[1] = F.u01_f64(x2, x3)
         return u
+
+    return block_uniforms
+
+
+def _top_row(cfg, block_uniforms):
+    """(``body``, ``top_block``, ``top``): the grain weight, and row 0 by blocks of K columns."""
+    F, G, real, W = cfg.F, cfg.G, cfg.real, cfg.W
+    K, NBLK, s, response, src = cfg.K, cfg.NBLK, cfg.s, cfg.response, cfg.src
+    gw, pile, pile_c, pile_cap, pile_x = cfg.gw, cfg.pile, cfg.pile_c, cfg.pile_cap, cfg.pile_x
+    ov_kind, B0, A0s3, ov_mean, pt_col, pt_mag = cfg.ov_kind, cfg.B0, cfg.A0s3, cfg.ov_mean, cfg.pt_col, cfg.pt_mag
 
     @ti.func
     def body(t, i):
@@ -133,22 +169,33 @@ def make_tphysics(plan: TPlan, sp: TSpec, b_last: bool = False) -> types.SimpleN
             calls += top_block(S, b, r, blk, seed)
         return calls
 
-    def _random_value(law, mean, scale, sigma, zmax, d1, d2):
-        @ti.func
-        def value(u):
-            """The coefficient mean + scale·v from its uniforms u (a Vector over ``draws``)."""
-            v = real(0.0)
-            if ti.static(law == "uniform"):
-                v = F.noise_uniform(u[d1], real(sigma))
-            elif ti.static(law == "gaussian"):
-                v = F.noise_gaussian(u[d1], u[d2], real(sigma), real(zmax))
-            else:
-                v = F.noise_angle(u[d1], real(sigma))
-            return F.coefficient(real(mean), real(scale), v)
-        return value
+    return body, top_block, top
 
+
+def _random_value(F, real, law, mean, scale, sigma, zmax, d1, d2):
+    """A ti.func(u): one random coefficient from its uniforms (the law's formula of models/tensorial/formulae)."""
+    @ti.func
+    def value(u):
+        """The coefficient mean + scale·v from its uniforms u (a Vector over ``draws``)."""
+        v = real(0.0)
+        if ti.static(law == "uniform"):
+            v = F.noise_uniform(u[d1], real(sigma))
+        elif ti.static(law == "gaussian"):
+            v = F.noise_gaussian(u[d1], u[d2], real(sigma), real(zmax))
+        else:
+            v = F.noise_angle(u[d1], real(sigma))
+        return F.coefficient(real(mean), real(scale), v)
+    return value
+
+
+def _coefficient_rows(cfg, block_uniforms):
+    """(``p_block``, ``noise_block``, ``coef_rows``): the varying coefficients of a row's parents, into CB."""
+    F, real, W, K, NBLK, cb, sp = cfg.F, cfg.real, cfg.W, cfg.K, cfg.NBLK, cfg.cb, cfg.sp
+    random_p, p_value, tan2, lt, lx = cfg.random_p, cfg.p_value, cfg.tan2, cfg.lt, cfg.lx
+    NBN, NKB, draws, ND = cfg.NBN, cfg.NKB, cfg.draws, cfg.ND
+    rnd = cfg.rnd
     rnd_rows = [x[0] for x in rnd]
-    rnd_values = [_random_value(*x[1:]) for x in rnd]
+    rnd_values = [_random_value(F, real, *x[1:]) for x in rnd]
     kd = sp.varying.index("dt") if random_p else -1
     ke = sp.varying.index("eta") if random_p else -1
 
@@ -195,6 +242,13 @@ def make_tphysics(plan: TPlan, sp: TSpec, b_last: bool = False) -> types.SimpleN
                 calls += ND * NKB
         return calls
 
+    return p_block, noise_block, coef_rows
+
+
+def _coefficient(cfg, name: str):
+    """A ti.func(CB, b, i) -> the coefficient ``name`` of parent i (None: absent, compiled out)."""
+    F, real, cb, sp, plan = cfg.F, cfg.real, cfg.cb, cfg.sp, cfg.plan
+
     def _from_row(k):
         @ti.func
         def value(CB: ti.template(), b, i):
@@ -213,22 +267,24 @@ def make_tphysics(plan: TPlan, sp: TSpec, b_last: bool = False) -> types.SimpleN
             return F.coefficient(real(0.0), real(mean), F.side_sign(i, centre))
         return value
 
-    def _value(name: str):
-        """A ti.func(CB, b, i) -> the coefficient ``name`` of parent i (None: absent, compiled out)."""
-        if name in sp.varying:
-            return _from_row(sp.varying.index(name))
-        if name in ("dt", "dx"):
-            return _constant(plan.spread_t if name == "dt" else plan.spread_x)
-        c = coef[name]
-        if c.kind == "constant":
-            return None if (c.is_zero and name in ("mu", "mu_prime")) else _constant(c.mean)
-        return _side(c.mean, c.centre)
+    if name in sp.varying:
+        return _from_row(sp.varying.index(name))
+    if name in ("dt", "dx"):
+        return _constant(plan.spread_t if name == "dt" else plan.spread_x)
+    co = cfg.coef[name]
+    if co.kind == "constant":
+        return None if (co.is_zero and name in ("mu", "mu_prime")) else _constant(co.mean)
+    return _side(co.mean, co.centre)
 
-    v_dt, v_dx, v_eta, v_etap, v_mu, v_mup = (_value(n) for n in ("dt", "dx", "eta", "eta_prime", "mu",
-                                                                  "mu_prime"))
+
+def _legs(cfg):
+    """``legs(S, CB, b, par, p, ct, cx)``: the six legs of parent p of a row in channels (ct, cx)."""
+    F, real, s, r_lat = cfg.F, cfg.real, cfg.s, cfg.r_lat
+    v_dt, v_dx, v_eta, v_etap, v_mu, v_mup = (_coefficient(cfg, n) for n in ("dt", "dx", "eta", "eta_prime", "mu",
+                                                                           "mu_prime"))
     has_mu, has_mup = v_mu is not None, v_mup is not None
-    nt = plan.no_tension != ""
-    rule = tension_rule(F, real, plan.no_tension == "arch") if nt else None
+    nt = cfg.plan.no_tension != ""
+    rule = tension_rule(F, real, cfg.plan.no_tension == "arch") if nt else None
 
     @ti.func
     def legs(S: ti.template(), CB: ti.template(), b, par, p, ct: ti.template(), cx: ti.template()):
@@ -269,6 +325,14 @@ def make_tphysics(plan: TPlan, sp: TSpec, b_last: bool = False) -> types.SimpleN
         tpx = F.emit_plus(dx, fx, rfx)
         tmx = F.emit_minus(dx, fx, rfx)
         return ti.Vector([ft, fx, tpt, tmt, tpx, tmx])
+
+    return legs
+
+
+def _emission(cfg, body, legs):
+    """(``emit_row``, ``child``, ``outflow``): a row's children in one pass (sweep), one child from its
+    three parents (rows), and the outflow of open sides."""
+    F, real, W, s, periodic, response = cfg.F, cfg.real, cfg.W, cfg.s, cfg.periodic, cfg.response
 
     @ti.func
     def emit_row(S: ti.template(), CB: ti.template(), b, t):
@@ -350,6 +414,4 @@ def make_tphysics(plan: TPlan, sp: TSpec, b_last: bool = False) -> types.SimpleN
         last = legs(S, CB, b, par, W - 1, FT, FX)
         return ti.f64(first[2]), ti.f64(last[0]), ti.f64(first[5]), ti.f64(last[3])
 
-    return types.SimpleNamespace(s=s, top=top, top_block=top_block, p_block=p_block, noise_block=noise_block,
-                                 child=child, outflow=outflow, coef_rows=coef_rows, emit_row=emit_row,
-                                 top_draws=1 if ov_kind == "random" else 0)
+    return emit_row, child, outflow
