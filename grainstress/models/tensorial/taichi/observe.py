@@ -36,6 +36,14 @@ nd = ti.types.ndarray
 
 def make_tobserve(plan: TPlan, sp: TSpec, s):
     """``ti.func observe_row(S, PR, PH, PHC, PC, RS, PP, FW, DX, b, r, t, tt)``; ``s`` is the state index."""
+    cfg = _observe_constants(plan, sp)
+    site_moments, xc = _row_sums(cfg, s)
+    peaks = _peaks(cfg, s, xc)
+    return _observe_row(cfg, s, site_moments, xc, peaks)
+
+
+def _observe_constants(plan: TPlan, sp: TSpec) -> types.SimpleNamespace:
+    """The observers' compile-time constants: which observables, their channels, bins and lags."""
     O = tobservers()
     W = sp.W
     WF = float(W)
@@ -56,6 +64,16 @@ def make_tobserve(plan: TPlan, sp: TSpec, s):
     iper = 1 if periodic else 0
     src = plan.response_source
     CHF = 2 if response else 1
+    return types.SimpleNamespace(
+        O=O, W=W, WF=WF, nominal=nominal, profile=profile, response=response, fields=fields, hist=hist,
+        corr=corr, resp_rows=resp_rows, pres=pres, C_PROF=C_PROF, C_PSH=C_PSH, ch_mass=ch_mass, ch_x=ch_x,
+        ch_var=ch_var, ch_cen=ch_cen, ch_cen2=ch_cen2, ch_sep=ch_sep, ch_xp=ch_xp, bins=bins, bpu=bpu,
+        sbpu=sbpu, umax=umax, L=L, periodic=periodic, iper=iper, src=src, CHF=CHF)
+
+
+def _row_sums(cfg, s):
+    """(``site_moments``, ``xc``): two-pass moments over a row, and the centred position of a column."""
+    O, W, WF, src, iper = cfg.O, cfg.W, cfg.WF, cfg.src, cfg.iper
 
     @ti.func
     def site_moments(S: ti.template(), b, ch: ti.template(), par, nm):
@@ -73,6 +91,14 @@ def make_tobserve(plan: TPlan, sp: TSpec, s):
     @ti.func
     def xc(i):
         return O.centred_x(i, ti.f64(0.0), src, W, iper)
+
+    return site_moments, xc
+
+
+def _peaks(cfg, s, xc):
+    """``peaks``: the response peaks (m_h, X_h, V_h) of the halves h = -, + and their separation."""
+    O, W, ch_mass = cfg.O, cfg.W, cfg.ch_mass
+    ch_x, ch_var, ch_sep, ch_xp = cfg.ch_x, cfg.ch_var, cfg.ch_sep, cfg.ch_xp
 
     @ti.func
     def peaks(S: ti.template(), PR: ti.template(), b, par, tt):
@@ -96,6 +122,17 @@ def make_tobserve(plan: TPlan, sp: TSpec, s):
             PR[b, tt, ch_x + h] = X
             PR[b, tt, ch_var + h] = sv / m
         PR[b, tt, ch_sep] = PR[b, tt, ch_xp] - PR[b, tt, ch_x]
+
+    return peaks
+
+
+def _observe_row(cfg, s, site_moments, xc, peaks):
+    """``observe_row``: every observer of one row of one realisation (see the module doc)."""
+    O, W, WF = cfg.O, cfg.W, cfg.WF
+    nominal, profile, response, fields = cfg.nominal, cfg.profile, cfg.response, cfg.fields
+    hist, corr, resp_rows, pres, C_PROF, C_PSH = cfg.hist, cfg.corr, cfg.resp_rows, cfg.pres, cfg.C_PROF, cfg.C_PSH
+    ch_cen, ch_cen2, bins, bpu, sbpu, umax, L, periodic, CHF = (cfg.ch_cen, cfg.ch_cen2, cfg.bins, cfg.bpu, cfg.sbpu,
+                                                                 cfg.umax, cfg.L, cfg.periodic, cfg.CHF)
 
     @ti.func
     def observe_row(S: ti.template(), PR: ti.template(), PH: ti.template(), PHC: ti.template(),
