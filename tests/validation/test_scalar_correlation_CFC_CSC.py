@@ -20,14 +20,10 @@ import pytest
 
 from grainstress.report.scalar_figures import _correlation_run
 
-RANDOM = {"kind": "random", "A0": 1.0, "mean": 0.0}
-UNIFORM = {"kind": "uniform", "B0": 1.0}
-
-
 @lru_cache(maxsize=None)
 def _run(name, size):
     """{t: (B(x,t), standard error of C(x,t))} of the report's run for figure ``name``."""
-    ds = _correlation_run(name, RANDOM if name == "CFCfig" else UNIFORM, size)
+    ds = _correlation_run(name, size)     # the built-in scene of the figure (random / constant overload)
     out = {}
     for t in ds.corr_depth.values:
         C = ds.correlation.sel(corr_depth=t).values
