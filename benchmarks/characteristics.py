@@ -9,6 +9,23 @@ restart cycle before each depth of ``--windows`` (generations), so that the
 tail exponent and its error can be estimated from independent sub-ensembles
 (:func:`analyse`).  Also times the run.  The fits are done by
 ``python -m benchmarks.characteristics --analyse OUT.npz``.
+
+The restart readings' stationarity table (issue 17, section ``numerics``)::
+
+    python -m benchmarks.characteristics OUT.jsonl --table [--size ci|cpu|gpu] [--readings cic,cic/reset,...]
+                                                   # appends; runs already in OUT are skipped (resume)
+    python -m benchmarks.characteristics OUT.jsonl --markdown      # the tables of benchmarks/RESULTS.md
+    python -m benchmarks.characteristics OUT.jsonl --plot PNG      # var(u) against depth, every run
+
+runs every reading (``rule[/shear[/at]]``: the scene keys ``model.restart``, ``restart_shear``,
+``restart_at``) over t_D in {1, 2, 5, 10, 20, 50} a and Δ in {0.05, 0.1, 0.2} (c0 = 1, a periodic silo
+of ``--width`` columns, depth T = ``--depth`` a), one JSON line per run: var(u) of the restart cycles
+ending at T/4, T/2 and T with the drift exponent α between the last two, the negative fraction and β
+(ML on u >= 1.5 and u >= 2) of the deepest cycle, every error a jackknife over groups of granules of 32
+realisations (:mod:`grainstress.observables.stationarity`).  ``--size``: ``ci`` (64 × 200a, 64
+realisations: a smoke run), ``cpu`` (64 × 800a, 256; NumPy, ~15 s a run on 2 cores), ``gpu`` (1024 ×
+10⁴a, 2048; Warp on CUDA, for the GPU machine).  ``--table-width``, ``--depth``, ``--table-realisations``
+override the size's.  A run whose forces overflow is recorded with NaN statistics ("diverges").
 """
 from __future__ import annotations
 
@@ -100,6 +117,229 @@ def timing(backend, device, width, height, realisations, precision="float64") ->
     return realisations * width * height / (time.perf_counter() - t0)
 
 
+READINGS = ("cic", "cic/reset", "cic_staggered", "cic_staggered/reset", "nearest", "nearest_conservative",
+            "cic/average/depth")
+TABLE_TD = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0)
+TABLE_DELTA = (0.05, 0.1, 0.2)
+TABLE_SIZES = {"ci": {"width": 64, "depth": 200.0, "realisations": 64, "batch": 64, "backend": "numpy",
+                      "device": "cpu"},
+               "cpu": {"width": 64, "depth": 800.0, "realisations": 256, "batch": 256, "backend": "numpy",
+                       "device": "cpu"},
+               "gpu": {"width": 1024, "depth": 10000.0, "realisations": 2048, "batch": 2048, "backend": "warp",
+                       "device": "cuda"}}
+U_MINS = (1.5, 2.0)
+
+
+def reading_keys(reading: str) -> dict:
+    """``"cic_staggered/reset"`` -> the scene keys {"model.restart": ..., "model.restart_shear": ..., ...}."""
+    keys = ("model.restart", "model.restart_shear", "model.restart_at")
+    return dict(zip(keys, reading.split("/")))
+
+
+def table_scene(reading, delta, t_d, width, depth, realisations, backend="numpy", device="cpu",
+                precision="float64", seed=0, bins=120, u_max=6.0, pool_from=None):
+    """(scene, n_D, windows): c0 = 1, H = 2·depth generations, histograms over the restart cycles ending
+    at H/4, H/2 and H (each rounded down to a restart), and with ``pool_from`` (a) over every generation
+    from that depth down to H."""
+    import grainstress
+    H = int(round(2.0 * depth))
+    n_d = int(np.floor(2.0 * t_d + 0.5))
+    windows = [max(n_d, n_d * ((H * k // 4) // n_d)) for k in (1, 2, 4)]
+    depths = sorted({d for w in windows for d in range(w - n_d + 1, w + 1)}
+                    | (set(range(int(round(2.0 * pool_from)) + 1, H + 1)) if pool_from else set()))
+    s = grainstress.Scene.from_dict({
+        "name": "characteristics-restart",
+        "silo": {"width": width, "height": H},
+        "model": {"kind": "characteristics", "c0": 1.0, "delta": delta, "restart_depth": t_d,
+                  **{k.split(".")[1]: v for k, v in reading_keys(reading).items()}},
+        "ensemble": {"realisations": realisations, "seed": seed},
+        "observe": {"depths": depths, "histogram": {"bins": bins, "u_max": u_max}, "profile": True},
+        "run": {"backend": backend, "device": device, "precision": precision}})
+    return s, n_d, windows
+
+
+def table_run(reading, delta, t_d, width, depth, realisations, backend="numpy", device="cpu",
+              precision="float64", seed=0, batch=64, groups=16, pool_from=None) -> dict:
+    """One cell of the table: run the scene batch by batch and reduce its granules (see the docstring).
+    ``pool_from`` (a): also ``pooled``, the negative fraction and β of every generation from that depth
+    to T together (for a histogram that is stationary there: many more points than one cycle)."""
+    from grainstress.models.registry import make_kernel, plan_from_scene
+    from grainstress.observables.stationarity import Granules, restart_statistics
+    s, n_d, windows = table_scene(reading, delta, t_d, width, depth, realisations, backend, device, precision, seed,
+                                  pool_from=pool_from)
+    plan = plan_from_scene(s)
+    k = make_kernel(s, plan)
+    t0 = time.perf_counter()
+    granules = []
+    with np.errstate(all="ignore"):
+        for r0 in range(0, realisations, batch):
+            granules += k.run_batch(r0, min(realisations, r0 + batch)).granules
+    wall = time.perf_counter() - t0
+    gr = Granules.from_batches(granules, sorted(set(plan.hist_depths)))
+    edges = np.linspace(0.0, plan.hist_umax, plan.hist_bins + 1)
+    st = restart_statistics(gr, n_d=n_d, windows=windows, generation_depth=plan.tau0,
+                            nominal_means=plan.nominal_means, edges=edges, u_mins=U_MINS, groups=groups)
+    prof = st.pop("profile")
+    if pool_from:
+        span = plan.height - int(round(2.0 * pool_from))
+        st["pooled"] = {"from_a": pool_from, **restart_statistics(
+            gr, n_d=span, windows=[plan.height], generation_depth=plan.tau0, nominal_means=plan.nominal_means,
+            edges=edges, u_mins=U_MINS, groups=groups)["windows"][0]}
+    cycles = np.arange(n_d, plan.height + 1, n_d)
+    cyc = [float(np.mean(prof[c - n_d:c])) for c in cycles]          # var(u) averaged over each cycle
+    return {"reading": reading, "delta": delta, "t_d": t_d, "n_d": n_d, "width": width, "depth_a": depth,
+            "realisations": realisations, "backend": backend, "device": device, "precision": precision,
+            "seed": seed, "wall_s": wall, "point_generations": realisations * width * plan.height,
+            "cycle_depth_a": (cycles * plan.tau0).tolist(), "cycle_var_u": cyc, **st}
+
+
+def early_alpha(row) -> tuple[float, float]:
+    """α' = ln(v(T/2)/v(T/4))/ln 2 from the stored windows, its error propagated from theirs as if
+    independent (they are positively correlated, so this overstates it)."""
+    (v1, e1), (v2, e2) = row["windows"][0]["var_u"], row["windows"][1]["var_u"]
+    t1, t2 = row["windows"][0]["generation"], row["windows"][1]["generation"]
+    with np.errstate(all="ignore"):
+        return float(np.log(v2 / v1) / np.log(t2 / t1)), float(np.hypot(e1 / v1, e2 / v2) / np.log(t2 / t1))
+
+
+def verdict(row) -> str:
+    """"yes" (α within 3 errors of 0), "settling" (α > 0 by more than 3 errors but below α' = the drift
+    between T/4 and T/2 by more than 3 errors of both), "no" (still broadening as fast), "diverges"
+    (non-finite or var(u) > 10⁶)."""
+    a, e = row.get("alpha", (float("nan"), float("nan")))
+    v = row["windows"][-1]["var_u"][0]
+    if not (np.isfinite(a) and np.isfinite(v)) or v > 1e6:
+        return "diverges"
+    if not np.isfinite(e):
+        return "?"
+    if abs(a) <= 3 * e:
+        return "yes"
+    if a < 0:
+        return "shrinks"
+    a1, e1 = early_alpha(row)
+    return "settling" if a < a1 - 3 * np.hypot(e, e1) else "no"
+
+
+def _beta(v):
+    """A β worth printing: a fit away from the estimator's bounds with a finite error below its value."""
+    if v is None or not (0.2 < v[0] < 15.0) or (np.isfinite(v[1]) and v[1] > 0.5 * v[0]):
+        return None
+    return v
+
+
+def _pm(v, digits=3) -> str:
+    if v is None:
+        return "—"
+    x, e = v
+    if not np.isfinite(x) or abs(x) > 1e6:
+        return "∞" if np.isfinite(x) or np.isinf(x) else "NaN"
+    if not np.isfinite(e):
+        return f"{x:.{digits}g}"
+    return f"{x:.{digits}g} ± {e:.2g}"
+
+
+def markdown(path: str) -> str:
+    """The tables of a ``--table`` run: one per reading, rows (Δ, t_D)."""
+    rows = [json.loads(line) for line in open(path) if line.strip()]
+    out = []
+    for reading in dict.fromkeys(r["reading"] for r in rows):
+        sel = sorted((r for r in rows if r["reading"] == reading), key=lambda r: (r["delta"], r["t_d"]))
+        r0 = sel[0]
+        w = [f"{x['depth_a']:g}a" for x in r0["windows"]]
+        out += [f"**{reading}** (width {r0['width']}, {r0['realisations']} realisations, {r0['backend']}/"
+                f"{r0['device']}; windows: the restart cycles ending at {', '.join(w)})", "",
+                f"| Δ | t_D | var(u) {w[0]} | var(u) {w[1]} | var(u) {w[2]} | α' | α | stationary | negative "
+                f"{w[2]} | β(u ≥ 1.5) {w[2]} | β(u ≥ 2) {w[2]} | s |",
+                "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+        for r in sel:
+            win = r["windows"]
+            last = win[-1]
+            out.append(f"| {r['delta']:g} | {r['t_d']:g} | " + " | ".join(_pm(x["var_u"]) for x in win)
+                       + f" | {_pm(early_alpha(r), 2)} | {_pm(r.get('alpha'), 2)} | {verdict(r)} | "
+                       f"{_pm(last['negative'], 2)} | {_pm(_beta(last.get('beta_1.5')))} | "
+                       f"{_pm(_beta(last.get('beta_2')))} | {r['wall_s']:.0f} |")
+        out.append("")
+    pooled = [r for r in rows if "pooled" in r]
+    if pooled:
+        out += ["Pooled over every generation from a depth to T (the histogram stationary there):", "",
+                "| reading | Δ | t_D | width × T, realisations | pooled depths | var(u) at T | α | negative | "
+                "β(u ≥ 1.5) | β(u ≥ 2) |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+        for r in pooled:
+            q = r["pooled"]
+            out.append(f"| {r['reading']} | {r['delta']:g} | {r['t_d']:g} | {r['width']} × {r['depth_a']:g}a, "
+                       f"{r['realisations']} | {q['from_a']:g}-{r['depth_a']:g}a | {_pm(r['windows'][-1]['var_u'])} | "
+                       f"{_pm(r.get('alpha'), 2)} | {_pm(q['negative'], 2)} | {_pm(_beta(q.get('beta_1.5')))} | "
+                       f"{_pm(_beta(q.get('beta_2')))} |")
+        out.append("")
+    return "\n".join(out)
+
+
+def plot(path: str, png: str) -> str:
+    """var(u) per restart cycle against depth for every run of a ``--table`` OUT: a panel per (Δ, reading),
+    a line per t_D (error bars are in the table; the lines are the pooled values)."""
+    from matplotlib.figure import Figure
+    rows = [json.loads(line) for line in open(path) if line.strip()]
+    readings = list(dict.fromkeys(r["reading"] for r in rows))
+    deltas = sorted({r["delta"] for r in rows})
+    fig = Figure(figsize=(2.6 * len(readings), 2.3 * len(deltas)), dpi=110, layout="constrained")
+    ax = fig.subplots(len(deltas), len(readings), squeeze=False, sharex=True, sharey=True)
+    for i, d in enumerate(deltas):
+        for j, rd in enumerate(readings):
+            a = ax[i, j]
+            runs = sorted((r for r in rows if r["delta"] == d and r["reading"] == rd), key=lambda r: r["t_d"])
+            if not runs:
+                a.set_visible(False)
+                continue
+            for r in runs:
+                v = np.asarray(r["cycle_var_u"], dtype=float)
+                ok = np.isfinite(v) & (v < 1e6)
+                a.plot(np.asarray(r["cycle_depth_a"])[ok], v[ok], lw=0.9, label=f"t_D = {r['t_d']:g}a")
+            a.set_xscale("log")
+            a.set_yscale("log")
+            a.set_title(f"{rd}, Δ = {d:g}", fontsize=8)
+            if i == len(deltas) - 1:
+                a.set_xlabel("depth t (a)", fontsize=8)
+            if j == 0:
+                a.set_ylabel("var(u) per cycle", fontsize=8)
+    ax[0, 0].legend(fontsize=6, frameon=False)
+    fig.savefig(png)
+    return png
+
+
+def table(args) -> None:
+    size = TABLE_SIZES[args.size]
+    readings = args.readings.split(",") if args.readings else list(READINGS)
+    deltas = [float(x) for x in args.deltas.split(",")] if args.deltas else list(TABLE_DELTA)
+    tds = [float(x) for x in args.restart_depths.split(",")] if args.restart_depths else list(TABLE_TD)
+    backend = args.backend if args.backend != "numpy" or args.size != "gpu" else size["backend"]
+    device = args.device if args.device != "cpu" or args.size != "gpu" else size["device"]
+    width = args.table_width or size["width"]
+    depth = args.depth or size["depth"]
+    realisations = args.table_realisations or size["realisations"]
+    done = set()
+    try:                                    # resume: the runs already in OUT are not repeated
+        with open(args.out) as f:
+            done = {(r["reading"], r["delta"], r["t_d"], r["width"], r["depth_a"], r["realisations"],
+                     r.get("pooled", {}).get("from_a"))
+                    for r in map(json.loads, filter(str.strip, f))}
+    except FileNotFoundError:
+        pass
+    with open(args.out, "a") as f:
+        for reading in readings:
+            for delta in deltas:
+                for t_d in tds:
+                    if (reading, delta, t_d, width, depth, realisations, args.pool_from) in done:
+                        continue
+                    row = table_run(reading, delta, t_d, width, depth, realisations, backend, device,
+                                    args.precision, args.seed, size["batch"], pool_from=args.pool_from)
+                    f.write(json.dumps(row) + "\n")
+                    f.flush()
+                    last = row["windows"][-1]
+                    print(f"{reading:22s} Δ={delta:<5g} t_D={t_d:<4g} var(u)={_pm(last['var_u'])} "
+                          f"α={_pm(row.get('alpha'), 2)} ({verdict(row)}) neg={_pm(last['negative'], 2)} "
+                          f"β1.5={_pm(last.get('beta_1.5'))} [{row['wall_s']:.0f} s]", flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("out")
@@ -118,7 +358,29 @@ def main(argv=None):
     ap.add_argument("--bins", type=int, default=120)
     ap.add_argument("--u-max", type=float, default=6.0)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--table", action="store_true", help="the restart readings' stationarity table (OUT: JSON lines, "
+                    "appended)")
+    ap.add_argument("--markdown", action="store_true", help="print the tables of a --table OUT")
+    ap.add_argument("--plot", default=None, metavar="PNG", help="draw var(u) against depth of a --table OUT")
+    ap.add_argument("--size", choices=sorted(TABLE_SIZES), default="cpu", help="--table: problem size")
+    ap.add_argument("--readings", default=None, help=f"--table: comma-separated subset of {','.join(READINGS)}")
+    ap.add_argument("--deltas", default=None, help="--table: comma-separated Δ (default 0.05,0.1,0.2)")
+    ap.add_argument("--restart-depths", default=None, help="--table: comma-separated t_D (default 1,2,5,10,20,50)")
+    ap.add_argument("--table-width", type=int, default=None, help="--table: silo width (default: the size's)")
+    ap.add_argument("--depth", type=float, default=None, help="--table: depth T in a (default: the size's)")
+    ap.add_argument("--table-realisations", type=int, default=None, help="--table: realisations (default: the size's)")
+    ap.add_argument("--pool-from", type=float, default=None, help="--table: also pool the histograms of every "
+                    "generation from this depth (a) to T (for β of a stationary histogram)")
     args = ap.parse_args(argv)
+    if args.markdown:
+        print(markdown(args.out))
+        return
+    if args.plot:
+        print(plot(args.out, args.plot))
+        return
+    if args.table:
+        table(args)
+        return
     if args.analyse:
         for row in analyse(args.out):
             print(json.dumps(row))

@@ -66,8 +66,9 @@ def tail_log_sf(u, beta: float, scale: float) -> np.ndarray:
     return np.log(scale / beta) + special.gammaln(a) + lq
 
 
-def _fit(nll, start, u_min: float, n: int) -> TailFit:
-    """Minimise nll(β, s) over (ln β, ln s) from a few starts; errors from the Hessian in (β, s)."""
+def _fit(nll, start, u_min: float, n: int, betas=(0.8, 1.5, 2.5)) -> TailFit:
+    """Minimise nll(β, s) over (ln β, ln s) from a few starts (β in ``betas``, s = ``start``); errors from
+    the Hessian in (β, s)."""
     def f(z):
         v = nll(np.exp(z[0]), np.exp(z[1]))
         return v if np.isfinite(v) else 1e300
@@ -75,7 +76,7 @@ def _fit(nll, start, u_min: float, n: int) -> TailFit:
     # β in [0.1, 20], s within e^±12 of the start
     bounds = [(np.log(0.1), np.log(20.0)), (np.log(start) - 12.0, np.log(start) + 12.0)]
     best = None
-    for b0 in (0.8, 1.5, 2.5):       # a few starts: β and s are strongly correlated along a ridge
+    for b0 in betas:                 # a few starts: β and s are strongly correlated along a ridge
         r = optimize.minimize(f, [np.log(b0), np.log(start)], method="L-BFGS-B", bounds=bounds,
                               options={"ftol": 1e-15, "gtol": 1e-10, "maxiter": 500})
         if best is None or r.fun < best.fun:
@@ -116,11 +117,12 @@ def fit_tail_samples(u, u_min: float) -> TailFit:
     return _fit(nll, float(np.mean(u - u_min)) + 1e-3, u_min, u.size)
 
 
-def fit_tail_counts(counts, edges, u_min: float, over: int = 0) -> TailFit:
+def fit_tail_counts(counts, edges, u_min: float, over: int = 0, near: TailFit | None = None) -> TailFit:
     """Binned ML fit: ``counts[k]`` samples in [edges[k], edges[k+1]), ``over`` in [edges[-1], ∞).
 
     Only the bins whose lower edge is >= u_min (to 1e-12) are used; u_min is moved up to the first
-    such edge, which the result reports.
+    such edge, which the result reports.  ``near``: a fit of similar counts (e.g. the pooled fit, when
+    refitting jackknife sub-samples) to start from, instead of the three default starts.
     """
     counts = np.asarray(counts, dtype=np.float64)
     edges = np.asarray(edges, dtype=np.float64)
@@ -144,6 +146,8 @@ def fit_tail_counts(counts, edges, u_min: float, over: int = 0) -> TailFit:
 
     mid = 0.5 * (e[:-1] + np.where(np.isfinite(e[1:]), e[1:], e[:-1] + (e[1] - e[0] if e.size > 2 else 1.0)))
     start = float(np.sum(c * (mid - lo)) / max(n, 1)) + 1e-3
+    if near is not None:
+        return _fit(nll, near.scale, float(lo), n, betas=(near.beta,))
     return _fit(nll, start, float(lo), n)
 
 

@@ -5,7 +5,7 @@ from pathlib import Path
 from typing import Callable
 
 from grainstress.report import disorder_figures, layer_figures, notension_figures, pile_figures, scalar_figures
-from grainstress.report import tensorial_figures
+from grainstress.report import restart_figures, tensorial_figures
 from grainstress.report.figure import Figure
 
 # The paper's figures, in the paper's order.  A figure whose model is not
@@ -21,6 +21,9 @@ FIGURES: dict[str, Callable[[str, Path], Figure]] = {
     "corr3D": layer_figures.corr3D,
     "green": tensorial_figures.green,
     "histo3leg": tensorial_figures.histo3leg,
+    # not a figure of the paper: its claim of section numerics that the restarted network's histograms
+    # become stationary, under each reading of the restart (issue 17, part 1)
+    "restarts": restart_figures.restarts,
     # not a figure of the paper: its open question of section numerics (issue 17, part 4)
     "notension": notension_figures.notension,
 }

@@ -41,6 +41,29 @@ sends (1 - f)·F to site i + d and f·F to site i + d + 1 (the right part
 f·F, the left part the remainder).  Sites are the undisordered positions of
 the same generation, so the new points have ξ = η = 0.
 
+Other readings of the restart (scene key ``model.restart``, issue 17; the
+default above is ``"cic"``):
+
+* ``"cic_staggered"``: the m-th restart (m = 1, 2, ...) lays the new points at
+  ξ = φ_m = (m mod 2)/2 (:func:`staggered_phase`), i.e. on the regular
+  lattice shifted by a/2 from the previous restart's, and deposits by cloud in
+  cell relative to those sites, r = ξ - φ_m (:func:`site_offset`): each old
+  point sits about half-way between two new sites and gives each about half;
+* ``"nearest_conservative"``: the whole force to the nearest site,
+  d = floor(ξ + ½) (:func:`nearest_cell`, ties to the right);
+* ``"nearest"``: new site j takes the mean of the nearest old point on each
+  side, :func:`nearest_mean`, or the value of an old point exactly at j;
+  positions relative to the site are r = (i - j) + ξ_i (unwrapped index i,
+  :func:`relative_position`), the nearest on the left the largest r < 0, on
+  the right the smallest r > 0 (the first met in increasing i on ties); not
+  conservative.
+
+``restart_shear = "reset"`` lays the new points with F_x = 0;
+``restart_at = "depth"`` re-lays a realisation's generation n when its mean
+depth n·τ0 + mean(η) (:func:`mean_depth`, a sequential float64 sum) reaches
+(k + 1)·t_D after k restarts (:func:`depth_due`), and the new points keep
+that mean depth: η = mean(η).
+
 Speeds (section ``numerics``): θ uniform in ±Δπ/4, c0(x,t) = c0·tan(π/4 + θ).
 
 Sandpile (eq. ``eps``, :mod:`.pile`).  A point of generation n at (x, t)
@@ -127,6 +150,41 @@ def cell_fraction(xi, d):
 def deposit_right(f, value):
     """f·F: the part deposited on site i + d + 1."""
     return f * value
+
+
+def staggered_phase(m):
+    """φ_m = (m mod 2)/2: ξ of the points laid by the m-th restart of the ``cic_staggered`` reading."""
+    return real(0.5) * real(m % 2)
+
+
+def site_offset(xi, phase):
+    """r = ξ - φ: the offset of a point from its site of the re-laid lattice (at ξ = φ)."""
+    return xi - phase
+
+
+def nearest_cell(r):
+    """d = floor(r + ½): the nearest site i + d of a point at offset r (``nearest_conservative``)."""
+    return floor_int(r + real(0.5))
+
+
+def relative_position(offset, xi):
+    """r = (i - j) + ξ_i: x of old point i (unwrapped index) relative to new site j, in a."""
+    return real(offset) + xi
+
+
+def nearest_mean(left, right):
+    """The ``nearest`` reading's new value: the plain mean of the nearest old point on each side."""
+    return real(0.5) * (left + right)
+
+
+def mean_depth(n, eta_sum, width, tau0):
+    """n·τ0 + Σ η/W: the mean depth of a generation's points (float64; Σ η summed in increasing i)."""
+    return real(n) * tau0 + eta_sum / real(width)
+
+
+def depth_due(depth, k, t_d):
+    """A realisation with k restarts behind it restarts once its generation's mean depth reaches (k + 1)·t_D."""
+    return depth >= real(k + 1) * t_d
 
 
 def wrap(k, width):

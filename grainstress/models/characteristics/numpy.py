@@ -9,7 +9,12 @@ Every ``restart_generations`` generations the points are re-laid on the
 regular lattice (:meth:`CKernel.restart`), written in *gather* form: site j
 adds, in increasing order of the (unwrapped) index of the old points, the
 parts deposited on it; the Warp kernel sums in the same order, so both
-backends agree to the rounding of ``tan`` alone.
+backends agree to the rounding of ``tan`` alone.  The other readings of the
+restart (``model.restart``, ``restart_shear``, ``restart_at``; scene.py) are
+:meth:`CKernel.restart_variant`, in the same gather form; under
+``restart_at = "depth"`` each realisation keeps its count of restarts
+(``Net.k``) and restarts when its generation's mean depth reaches the next
+multiple of t_D.
 
 Sandpile (:func:`pile_inside`): a child receives w_g only if its own place
 (x, t) at birth lies inside the pile (the reading in
@@ -50,7 +55,8 @@ _O = bind_modules([chf, observe, pile], char_namespace("float64"))
 class Net:
     """One generation of a batch: offsets (ξ, η) from (i + n/2, nτ0) and forces; each (batch, width).
 
-    ``g`` = (g_x, g_t) of the response channel, or None; ``n`` the generation.
+    ``g`` = (g_x, g_t) of the response channel, or None; ``n`` the generation; ``k`` (batch,) the
+    restarts each realisation has had (kept by the restart variants only; None: none yet).
     """
 
     xi: np.ndarray
@@ -58,6 +64,7 @@ class Net:
     f: tuple
     g: Optional[tuple]
     n: int = 0
+    k: Optional[np.ndarray] = None
 
 
 class CKernel(ReferenceKernel):
@@ -109,7 +116,7 @@ class CKernel(ReferenceKernel):
         eta = F.child_eta(net.eta, eta_r, s, real(self.plan.tau0), arch).astype(real, copy=False)
         f = self._emit(net.f, c, self.body(net.n + 1, xi, eta), roll)
         g = None if net.g is None else self._emit(net.g, c, 0.0, roll)
-        return Net(xi, eta, f, g, net.n + 1), np.asarray(arch)
+        return Net(xi, eta, f, g, net.n + 1, net.k), np.asarray(arch)
 
     def _emit(self, fv, c, body, roll):
         """(F_x, F_t) of the children: body + right-going leg of parent i + left-going leg of parent i+1."""
@@ -129,17 +136,35 @@ class CKernel(ReferenceKernel):
 
         Site j scans the old points i' = j - 1 - d_max ... j - d_min (unwrapped, increasing) and adds
         the part each deposits on it; the window holds every contributor, and adding the zeros of the
-        others is exact, so the sum is the same whatever window contains the contributors.
+        others is exact, so the sum is the same whatever window contains the contributors.  A plan with
+        another reading of the restart goes to :meth:`restart_variant`.
         """
-        F, real, W = self.F, self.real, self.plan.width
+        if self.plan.restart_spec is not None:
+            return self.restart_variant(net)
+        F, real = self.F, self.real
         d = F.cell_offset(net.xi)
         f = F.cell_fraction(net.xi, d).astype(real, copy=False)
-        lo, hi = int(d.min()), int(d.max())
+        acc = self._gather(d, self._cic_parts(f, net.f + (net.g if net.g is not None else ())))
+        zero = np.zeros_like(net.xi)
+        f_new = (acc[0], acc[1])
+        g_new = (acc[2], acc[3]) if net.g is not None else None
+        return replace(net, xi=zero, eta=zero.copy(), f=f_new, g=g_new)
+
+    def _cic_parts(self, f, values) -> list:
+        """(left, right) = ((1 - f)·v, f·v) of every value, the left part the remainder v - f·v."""
+        F, real = self.F, self.real
         parts = []
-        for v in net.f + (net.g if net.g is not None else ()):
+        for v in values:
             right = F.deposit_right(f, v).astype(real, copy=False)
             parts.append((F.emit_rest(v, right).astype(real, copy=False), right))
-        acc = [np.zeros_like(net.xi) for _ in parts]
+        return parts
+
+    def _gather(self, d, parts) -> list:
+        """Site j's sum of the parts deposited on it: the left part of every old point i with
+        i + d_i = j, the right part of every one with i + d_i + 1 = j, in increasing unwrapped i."""
+        F, real, W = self.F, self.real, self.plan.width
+        lo, hi = int(d.min()), int(d.max())
+        acc = [np.zeros(d.shape, dtype=real) for _ in parts]
         j = self.cols[None, :]
         for o in range(min(hi - lo + 2, W)):
             i = F.wrap(j - 1 - hi + o, W)                                     # (1, W) old point per site
@@ -151,10 +176,79 @@ class CKernel(ReferenceKernel):
                 ri = np.take_along_axis(right, np.broadcast_to(i, d.shape), axis=1)
                 a += np.where(as_left, li, real(0.0))
                 a += np.where(as_right, ri, real(0.0))
-        zero = np.zeros_like(net.xi)
-        f_new = (acc[0], acc[1])
-        g_new = (acc[2], acc[3]) if net.g is not None else None
-        return replace(net, xi=zero, eta=zero.copy(), f=f_new, g=g_new)
+        return acc
+
+    def restart_variant(self, net: Net) -> Net:
+        """The restart under ``plan.restart_spec`` = (rule, reset F_x, by depth) (scene.py has the readings).
+
+        Per realisation b with k_b restarts behind it: whether it restarts now (always, or under
+        ``restart_at = "depth"`` when its generation's mean depth reaches (k_b + 1)·t_D), the phase φ of
+        the new lattice (``cic_staggered``: (k_b + 1 mod 2)/2, else 0) and the new η (the mean η under
+        "depth", else 0); a realisation that does not restart keeps its generation as it is.
+        """
+        p, F, real, W = self.plan, self.F, self.real, self.plan.width
+        rule, reset, by_depth = p.restart_spec
+        B = net.xi.shape[0]
+        k = net.k if net.k is not None else np.zeros(B, dtype=np.int64)
+        if by_depth:
+            eta_sum = np.cumsum(net.eta.astype(np.float64), axis=1)[:, -1]          # sequential, as Warp's
+            due = _O.depth_due(_O.mean_depth(net.n, eta_sum, W, p.tau0), k, p.restart_depth)
+            eta_new = (eta_sum / np.float64(W)).astype(real)
+        else:
+            due = np.ones(B, dtype=bool)
+            eta_new = np.zeros(B, dtype=real)
+        phase = (F.staggered_phase(k + 1).astype(real) if rule == "cic_staggered" else np.zeros(B, dtype=real))
+        r = F.site_offset(net.xi, phase[:, None]).astype(real, copy=False) if rule == "cic_staggered" else net.xi
+        values = net.f + (net.g if net.g is not None else ())
+        if rule == "nearest":
+            new = self._nearest(r, values)
+        elif rule == "nearest_conservative":
+            zero = np.zeros_like(net.xi)
+            new = self._gather(F.nearest_cell(r), [(v, zero) for v in values])
+        else:
+            d = F.cell_offset(r)
+            new = self._gather(d, self._cic_parts(F.cell_fraction(r, d).astype(real, copy=False), values))
+        if reset:                                            # F_x (and g_x) of the new points: 0
+            new[0] = np.zeros_like(net.xi)
+            if net.g is not None:
+                new[2] = np.zeros_like(net.xi)
+        keep = ~due[:, None]
+        pick = lambda old, v: np.where(keep, old, v).astype(real, copy=False)  # noqa: E731
+        xi = pick(net.xi, np.broadcast_to(phase[:, None], net.xi.shape))
+        eta = pick(net.eta, np.broadcast_to(eta_new[:, None], net.xi.shape))
+        f_new = (pick(net.f[0], new[0]), pick(net.f[1], new[1]))
+        g_new = (pick(net.g[0], new[2]), pick(net.g[1], new[3])) if net.g is not None else None
+        return replace(net, xi=xi, eta=eta, f=f_new, g=g_new, k=k + due)
+
+    def _nearest(self, r, values) -> list:
+        """The ``nearest`` reading: site j takes the mean of the nearest old point on each side (largest
+        r < 0, smallest r > 0, r = (i - j) + ξ_i), or the value of an old point at r = 0; old points
+        i = j - 1 - d_max ... j + 1 - d_min of the realisation (d = floor ξ) scanned in increasing unwrapped
+        i, the first winning a tie.  The window holds the nearest on each side of an ordered network; where
+        rounding has put coincident points (arching) out of order, it decides between them, as on Warp."""
+        F, real, W = self.F, self.real, self.plan.width
+        d = F.cell_offset(r)
+        lo, hi = d.min(axis=1)[:, None], d.max(axis=1)[:, None]          # (B, 1): each realisation's window
+        shape = r.shape
+        j = self.cols[None, :]
+        found = {s: np.zeros(shape, dtype=bool) for s in "lre"}
+        best = {s: np.zeros(shape, dtype=real) for s in "lr"}
+        picked = {s: [np.zeros(shape, dtype=real) for _ in values] for s in "lre"}
+        for o in range(int((hi - lo).max()) + 3):
+            inside = o < hi - lo + 3                                          # (B, 1)
+            i = np.broadcast_to(F.wrap(j - 1 - hi + o, W), shape)
+            ri = F.relative_position(o - 1 - hi, np.take_along_axis(r, i, axis=1)).astype(real, copy=False)
+            take = {"l": inside & (ri < 0) & (~found["l"] | (ri > best["l"])),
+                    "r": inside & (ri > 0) & (~found["r"] | (ri < best["r"])),
+                    "e": inside & (ri == 0) & ~found["e"]}
+            for s, m in take.items():
+                found[s] |= m
+                if s in best:
+                    best[s] = np.where(m, ri, best[s])
+                for a, v in zip(picked[s], values):
+                    a[...] = np.where(m, np.take_along_axis(v, i, axis=1), a)
+        return [np.where(found["e"], e, F.nearest_mean(left, right)).astype(real, copy=False)
+                for e, left, right in zip(picked["e"], picked["l"], picked["r"])]
 
     # -- one batch ------------------------------------------------------------
     def run_batch(self, r0: int, r1: int) -> BatchResult:

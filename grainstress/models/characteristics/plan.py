@@ -11,7 +11,9 @@ used by no other model), one uniform per point and generation, K columns per Phi
 
 Where the paper leaves a choice, this plan reads it so: the child of two crossing cones coincides with
 the later parent (x -> -x symmetric, depth increasing); the default restart deposits each point
-cloud-in-cell on its two nearest regular sites (both force components conserved); the response and
+cloud-in-cell on its two nearest regular sites (both force components conserved), and the scene may ask
+for another reading (``restart_rule``, ``restart_shear``, ``restart_at``: models/characteristics/scene.py;
+``restart_spec`` is what the kernels specialise on, None for the default); the response and
 the pressure profile are binned on x per generation; the histogram is of F_t/<F_t>_d with the exact
 nominal mean (``nominal_means``), negatives in the under-flow bin.  Sandpile (``[pile]``, eq. ``eps``;
 our reading, the paper runs a periodic silo only): a point receives w_g only if its actual position
@@ -42,6 +44,10 @@ class CPlan(ObservedPlan):
     delta: float
     restart_depth: float        # t_D in a (0: never)
     restart_generations: int    # n_D (0: never)
+    # the restart's reading (scene keys model.restart, restart_shear, restart_at; see models/characteristics/scene.py)
+    restart_rule: str = "cic"               # "cic" | "cic_staggered" | "nearest" | "nearest_conservative"
+    restart_shear: str = "average"          # "average" | "reset": F_x of the re-laid points
+    restart_at: str = "generations"         # "generations" (every n_D) | "depth" (per realisation)
     # sandpile (in generations) and pressure profile: see the module docstring
     pile_c: float = 0.0         # pile edge speed τ0/tan φ in columns per generation (0: no pile)
     pile_cap: int = 0           # generations cut off the apex
@@ -80,8 +86,25 @@ class CPlan(ObservedPlan):
         return super().instability_hint()
 
     def restarts_at(self, n: int) -> bool:
-        """Generation n (>= 1) is re-laid on the regular lattice."""
+        """Generation n (>= 1) is re-laid on the regular lattice (``restart_at = "depth"``: may be, each
+        realisation decides from its generation's mean depth)."""
+        if self.restart_at == "depth":
+            return self.restart_generations > 0 and n > 0
         return self.restart_generations > 0 and n > 0 and n % self.restart_generations == 0
+
+    @property
+    def restart_plain(self) -> bool:
+        """The default reading (cloud-in-cell on the generation's sites, F_x averaged, every n_D generations):
+        the kernels of the plain scheme; any other reading compiles the restart variants in."""
+        return (self.restart_rule, self.restart_shear, self.restart_at) == ("cic", "average", "generations")
+
+    @property
+    def restart_spec(self):
+        """What the restart variants are specialised on: None for the plain scheme, else
+        (rule, reset F_x, per-realisation depth test)."""
+        if self.restart_plain or not self.restart_generations:
+            return None
+        return (self.restart_rule, self.restart_shear == "reset", self.restart_at == "depth")
 
 
     @cached_property
@@ -110,8 +133,14 @@ class CPlan(ObservedPlan):
             out.append(f"speed c0*tan(pi/4+theta), theta uniform in +-Delta*pi/4, per point and generation "
                        f"(stream {STREAM_SPEED})")
         if self.restart_generations:
-            out.append(f"restart on the regular lattice every {self.restart_generations} generations "
-                       f"(t_D={self.restart_depth:g} a), cloud-in-cell deposit")
+            if self.restart_plain:
+                out.append(f"restart on the regular lattice every {self.restart_generations} generations "
+                           f"(t_D={self.restart_depth:g} a), cloud-in-cell deposit")
+            else:
+                when = (f"every {self.restart_generations} generations" if self.restart_at == "generations" else
+                        "when a realisation's mean generation depth reaches the next multiple of t_D")
+                out.append(f"restart on the regular lattice {when} (t_D={self.restart_depth:g} a), "
+                           f"reading {self.restart_rule}, F_x {self.restart_shear}")
         if self.response:
             out.append(f"response channel (g_x, g_t) (source point {self.response_source}, depths "
                        f"{list(self.response_depths)}, samples {self.response_samples}, binned on x, centroid)")
@@ -132,6 +161,7 @@ def plan_from_scene(scene: Scene) -> CPlan:
         **observed_fields(scene),
         c0=float(m.c0), delta=float(m.delta),
         restart_depth=float(m.restart_depth or 0.0), restart_generations=m.restart_generations,
+        **dict(zip(("restart_rule", "restart_shear", "restart_at"), m.restart_reading)),
         **pile,
     )
 

@@ -66,7 +66,8 @@ class CKernel:
         self.dev = wp.get_device(device)
         self.backend_version = wp.config.version
         self.real = plan.precision.numpy
-        self.k = ck.build(plan.precision, plan.random, plan.response, plan.overload.kind, bool(plan.pile_c))
+        self.k = ck.build(plan.precision, plan.random, plan.response, plan.overload.kind, bool(plan.pile_c),
+                          restart=plan.restart_spec)
         self.rng_calls = 0
         self.batch_budget_bytes = (int(min(4 << 30, 0.4 * getattr(self.dev, "free_memory", 8 << 30)))
                                    if device == "cuda" else 128 << 20)
@@ -95,6 +96,7 @@ class CKernel:
         d = self._zeros((W, B), wp.int32)
         frac = self._zeros((W, B), real)
         lohi = self._zeros((B, 2), wp.int32)
+        rv = self._restart_buffers(B) if p.restart_spec is not None else None
         RC = max(1, min(self.rows_per_chunk, p.height))
         rows = self._zeros((len(ck.ROW_SLOTS), RC, B), wp.float64)
         hist_rows = list(p.hist_depths)
@@ -134,15 +136,37 @@ class CKernel:
             wp.launch(k.step, dim=(W, B), inputs=[*cur, c, *nxt, arch, c0, tau0, rreal(p.grain_weight), W,
                                                   m, (m // 2) % W, 0.5 * (m % 2), *geo], device=self.dev)
             cur, nxt = nxt, cur
-            if p.restarts_at(n + 1):
+            if p.restarts_at(n + 1) and p.restart_spec is None:
                 wp.launch(k.cells, dim=(W, B), inputs=[cur[0], d, frac], device=self.dev)
                 wp.launch(k.window, dim=(B,), inputs=[d, lohi, W], device=self.dev)
                 wp.launch(k.deposit, dim=(W, B), inputs=[d, frac, lohi, *cur[2:], *nxt, W], device=self.dev)
+                cur, nxt = nxt, cur
+            elif p.restarts_at(n + 1):
+                self._restart_variant(n + 1, cur, nxt, d, frac, lohi, rv)
                 cur, nxt = nxt, cur
         self._finish(obs, counts, hub, rbuf, rxbuf, pbuf, B)
         res = BatchResult(r0, r1, _sorted_granules(obs), obs.samples, obs.fields)
         res.rng_calls = self.rng_calls - calls0
         return res
+
+    def _restart_buffers(self, B: int) -> list:
+        """Per realisation: restarts so far, restart now, the new lattice's phase and η (``k.due``)."""
+        real = ck.REAL[self.plan.precision]
+        return [self._zeros((B,), wp.int32), self._zeros((B,), wp.int32), self._zeros((B,), real),
+                self._zeros((B,), real)]
+
+    def _restart_variant(self, n: int, cur, nxt, d, frac, lohi, rv: list):
+        """Generation n re-laid under ``plan.restart_spec`` from ``cur`` into ``nxt`` (the reference's
+        ``restart_variant``); ``rv`` from :meth:`_restart_buffers`."""
+        p, k, W = self.plan, self.k, self.plan.width
+        B = rv[0].shape[0]
+        per = rv[1:]
+        wp.launch(k.due, dim=(B,), inputs=[cur[1], rv[0], *per, W, n, float(p.tau0), float(p.restart_depth)],
+                  device=self.dev)
+        wp.launch(k.cells_v, dim=(W, B), inputs=[cur[0], rv[2], d, frac], device=self.dev)
+        wp.launch(k.window, dim=(B,), inputs=[d, lohi, W], device=self.dev)
+        gather = k.nearest_v if p.restart_rule == "nearest" else k.deposit_v
+        wp.launch(gather, dim=(W, B), inputs=[d, frac, lohi, *per, *cur, *nxt, W], device=self.dev)
 
     # -- statistics ---------------------------------------------------------------
     def _observe(self, n, cur, arch, rows, slot, counts, hub, rbuf, rxbuf, pbuf):

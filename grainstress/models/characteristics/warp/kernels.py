@@ -25,6 +25,13 @@ points in increasing i.
   every contributor, each point's parts go to exactly one site each (the
   membership test uses the same d as the scan), and the order is that of the
   NumPy reference, so the sums are the same bits;
+* the restart's other readings (``restart`` = (rule, reset F_x, by depth),
+  ``CPlan.restart_spec``; compiled only when the scene asks for one:
+  :func:`_restart_variants`): ``due`` (B,) decides per realisation whether it
+  restarts now and with which phase and depth, ``cells_v`` the offsets r of
+  the points from their new sites, ``deposit_v`` the conservative deposits in
+  the gather form above, ``nearest_v`` the ``nearest`` reading (site j scans
+  its window and keeps the nearest old point on each side);
 * ``observe`` (B,): per-realisation statistics of one generation: sums and
   centred second moments of F_t, F_x and depth, arching fraction, centroid,
   histogram counts, binned response and pressure (points in increasing i,
@@ -79,13 +86,15 @@ def _types(precision: str):
 
 
 @lru_cache(maxsize=16)
-def build(precision: str, random: bool, response: bool, overload: str, pile: bool = False) -> types.SimpleNamespace:
+def build(precision: str, random: bool, response: bool, overload: str, pile: bool = False,
+          restart: tuple | None = None) -> types.SimpleNamespace:
     """The kernels of one specialisation, compiled together as one Warp module.
 
     ``pile``: the sandpile body is compiled in; its numbers (``pile_c``, cap, axis) are arguments.
+    ``restart``: ``CPlan.restart_spec``, None for the plain restart (nothing more compiled).
     """
-    name = "grainstress_warp_characteristics_" + hashlib.sha1(
-        repr((precision, random, response, overload, pile)).encode()).hexdigest()[:16]
+    key = (precision, random, response, overload, pile) + ((restart,) if restart is not None else ())
+    name = "grainstress_warp_characteristics_" + hashlib.sha1(repr(key).encode()).hexdigest()[:16]
     wp.set_module_options(MODULE_OPTIONS, module=name)
     kernel = wp.kernel(enable_backward=False, module=name)
     u_of = _uniform(precision)
@@ -94,8 +103,9 @@ def build(precision: str, random: bool, response: bool, overload: str, pile: boo
     step = _step(kernel, precision, random, response, pile, grain)
     cells, window, deposit = _restart(kernel, precision, response)
     observe = _observe(kernel, precision, response)
+    variants = _restart_variants(kernel, precision, response, restart) if restart is not None else {}
     return types.SimpleNamespace(module=name, top=top, speeds=speeds, step=step, cells=cells, window=window,
-                                 deposit=deposit, observe=observe, K=COLUMNS_PER_CALL[precision])
+                                 deposit=deposit, observe=observe, K=COLUMNS_PER_CALL[precision], **variants)
 
 
 def _uniform(precision: str):
@@ -292,6 +302,173 @@ def _restart(kernel, precision: str, response: bool):
             gt2[j, b] = bt
 
     return cells, window, deposit
+
+
+def _restart_variants(kernel, precision: str, response: bool, spec: tuple) -> dict:
+    """``due``, ``cells_v``, ``deposit_v`` and ``nearest_v``: the restart under the reading ``spec`` = (rule,
+    reset F_x, by depth), in the reference's arithmetic (``CKernel.restart_variant``)."""
+    real, Fp, O, f64 = _types(precision)
+    A = wp.array2d(dtype=real)
+    I2 = wp.array2d(dtype=wp.int32)
+    I1 = wp.array(dtype=wp.int32)
+    R1 = wp.array(dtype=real)
+    rule, reset, by_depth = spec
+    staggered, ngp = rule == "cic_staggered", rule == "nearest_conservative"
+
+    @kernel
+    def due(eta: A, k: I1, go: I1, phase: R1, eta_new: R1, W: int, n: int, tau0: f64, t_d: f64):
+        # per realisation: restart now (go), the new lattice's phase and η, and the count of restarts k
+        b = wp.tid()
+        g = int(1)
+        e = real(0.0)
+        if wp.static(by_depth):
+            s = f64(0.0)
+            for i in range(W):
+                s = s + f64(eta[i, b])
+            g = wp.where(O.depth_due(O.mean_depth(n, s, W, tau0), k[b], t_d), 1, 0)
+            e = real(s / f64(W))
+        ph = real(0.0)
+        if wp.static(staggered):
+            ph = Fp.staggered_phase(k[b] + 1)
+        go[b] = g
+        phase[b] = ph
+        eta_new[b] = e
+        k[b] = k[b] + g
+
+    @kernel
+    def cells_v(xi: A, phase: R1, d: I2, f: A):
+        # d and f of the deposit (nearest: d = floor r, and r itself in f)
+        i, b = wp.tid()
+        r = xi[i, b]
+        if wp.static(staggered):
+            r = Fp.site_offset(r, phase[b])
+        if wp.static(ngp):
+            d[i, b] = Fp.nearest_cell(r)
+            f[i, b] = real(0.0)
+        elif wp.static(rule == "nearest"):
+            d[i, b] = Fp.cell_offset(r)
+            f[i, b] = r
+        else:
+            di = Fp.cell_offset(r)
+            d[i, b] = di
+            f[i, b] = Fp.cell_fraction(r, di)
+
+    @wp.func
+    def part(v: real, f: real, right: bool):
+        rp = Fp.deposit_right(f, v)
+        return wp.where(right, rp, Fp.emit_rest(v, rp))
+
+    @wp.func
+    def keep(j: int, b: int, xi: A, eta: A, fx: A, ft: A, gx: A, gt: A,
+             xi2: A, eta2: A, fx2: A, ft2: A, gx2: A, gt2: A):
+        # a realisation that does not restart now keeps its generation
+        xi2[j, b] = xi[j, b]
+        eta2[j, b] = eta[j, b]
+        fx2[j, b] = fx[j, b]
+        ft2[j, b] = ft[j, b]
+        if wp.static(response):
+            gx2[j, b] = gx[j, b]
+            gt2[j, b] = gt[j, b]
+
+    @wp.func
+    def lay(j: int, b: int, ph: real, e: real, ax: real, at: real, bx: real, bt: real,
+            xi2: A, eta2: A, fx2: A, ft2: A, gx2: A, gt2: A):
+        # the new point j: at ξ = φ, η = e, with the re-laid forces (F_x = 0 under reset)
+        xi2[j, b] = ph
+        eta2[j, b] = e
+        ft2[j, b] = at
+        if wp.static(reset):
+            fx2[j, b] = real(0.0)
+        else:
+            fx2[j, b] = ax
+        if wp.static(response):
+            gt2[j, b] = bt
+            if wp.static(reset):
+                gx2[j, b] = real(0.0)
+            else:
+                gx2[j, b] = bx
+
+    @kernel
+    def deposit_v(d: I2, f: A, lohi: I2, go: I1, phase: R1, eta_new: R1, xi: A, eta: A, fx: A, ft: A, gx: A,
+                  gt: A, xi2: A, eta2: A, fx2: A, ft2: A, gx2: A, gt2: A, W: int):
+        j, b = wp.tid()
+        if go[b] == 0:
+            keep(j, b, xi, eta, fx, ft, gx, gt, xi2, eta2, fx2, ft2, gx2, gt2)
+        else:
+            lo = lohi[b, 0]
+            hi = lohi[b, 1]
+            ax = real(0.0)
+            at = real(0.0)
+            bx = real(0.0)
+            bt = real(0.0)
+            for o in range(wp.min(hi - lo + 2, W)):
+                i = Fp.wrap(j - 1 - hi + o, W)
+                di = d[i, b]
+                as_left = Fp.wrap(i + di, W) == j
+                as_right = Fp.wrap(i + di + 1, W) == j
+                if wp.static(ngp):                       # the whole force to the nearest site, no right part
+                    if as_left:
+                        ax = ax + fx[i, b]
+                        at = at + ft[i, b]
+                        if wp.static(response):
+                            bx = bx + gx[i, b]
+                            bt = bt + gt[i, b]
+                else:
+                    if as_left or as_right:
+                        fi = f[i, b]
+                        ax = ax + part(fx[i, b], fi, as_right)
+                        at = at + part(ft[i, b], fi, as_right)
+                        if wp.static(response):
+                            bx = bx + part(gx[i, b], fi, as_right)
+                            bt = bt + part(gt[i, b], fi, as_right)
+            lay(j, b, phase[b], eta_new[b], ax, at, bx, bt, xi2, eta2, fx2, ft2, gx2, gt2)
+
+    @kernel
+    def nearest_v(d: I2, r: A, lohi: I2, go: I1, phase: R1, eta_new: R1, xi: A, eta: A, fx: A, ft: A, gx: A,
+                  gt: A, xi2: A, eta2: A, fx2: A, ft2: A, gx2: A, gt2: A, W: int):
+        # site j: the nearest old point on each side (largest r < 0, smallest r > 0; the first on a tie), or
+        # the first at r = 0, scanning i = j - 1 - hi ... j + 1 - lo (unwrapped, increasing)
+        j, b = wp.tid()
+        if go[b] == 0:
+            keep(j, b, xi, eta, fx, ft, gx, gt, xi2, eta2, fx2, ft2, gx2, gt2)
+        else:
+            lo = lohi[b, 0]
+            hi = lohi[b, 1]
+            il = int(-1)
+            ir = int(-1)
+            ie = int(-1)
+            rl = real(0.0)
+            rr = real(0.0)
+            for o in range(hi - lo + 3):
+                i = Fp.wrap(j - 1 - hi + o, W)
+                ri = Fp.relative_position(o - 1 - hi, r[i, b])
+                if ri < real(0.0) and (il < 0 or ri > rl):
+                    il = i
+                    rl = ri
+                if ri > real(0.0) and (ir < 0 or ri < rr):
+                    ir = i
+                    rr = ri
+                if ri == real(0.0) and ie < 0:
+                    ie = i
+            ax = real(0.0)
+            at = real(0.0)
+            bx = real(0.0)
+            bt = real(0.0)
+            if ie >= 0:
+                ax = fx[ie, b]
+                at = ft[ie, b]
+                if wp.static(response):
+                    bx = gx[ie, b]
+                    bt = gt[ie, b]
+            else:
+                ax = Fp.nearest_mean(fx[il, b], fx[ir, b])
+                at = Fp.nearest_mean(ft[il, b], ft[ir, b])
+                if wp.static(response):
+                    bx = Fp.nearest_mean(gx[il, b], gx[ir, b])
+                    bt = Fp.nearest_mean(gt[il, b], gt[ir, b])
+            lay(j, b, phase[b], eta_new[b], ax, at, bx, bt, xi2, eta2, fx2, ft2, gx2, gt2)
+
+    return {"due": due, "cells_v": cells_v, "deposit_v": deposit_v, "nearest_v": nearest_v}
 
 
 def _observe(kernel, precision: str, response: bool):
