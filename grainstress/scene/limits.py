@@ -32,6 +32,7 @@ never rounds its forces to zero:
 from __future__ import annotations
 
 import math
+import struct
 
 import numpy as np
 from grainstress.models import registry
@@ -165,8 +166,22 @@ def _load_checks(s):
     values += [(f"load.overload.{k}", v) for k, v in s.load.overload.model_dump().items()
                if isinstance(v, float)]
     for key, v in values:
-        if v != 0.0 and not low <= abs(v) <= high:
-            side = "below the smallest" if abs(v) < low else "above the largest"
+        kind = _magnitude(v)
+        if kind == "zero":
+            continue
+        small = kind == "subnormal" or abs(v) < low
+        if small or abs(v) > high:
+            side = "below the smallest" if small else "above the largest"
             yield (f"{key}: |{v!r}| is {side} load that {s.run.precision} represents here, [{low:.3g}, {high:.3g}] "
-                   f"(weights{' or their squares would underflow to zero' if abs(v) < low else ' would overflow'}); "
+                   f"(weights{' or their squares would underflow to zero' if small else ' would overflow'}); "
                    f"rescale the load, the model is linear in it")
+
+
+def _magnitude(v: float) -> str:
+    """"zero", "subnormal" or "normal", read from the bits of the float64: a process that has loaded Warp or
+    Taichi may run with the CPU's denormals-are-zero flag set, under which a subnormal compares equal to 0.0
+    (a subnormal load would then pass a comparison as if it were absent)."""
+    bits = struct.unpack("<Q", struct.pack("<d", float(v)))[0] & ~(1 << 63)
+    if bits == 0:
+        return "zero"
+    return "subnormal" if bits >> 52 == 0 else "normal"
