@@ -54,13 +54,14 @@ def _overrides(items: List[str]) -> dict:
         import tomllib
     else:  # pragma: no cover
         import tomli as tomllib
+    from grainstress.scene.parsing import exact_float
     out = {}
     for item in items:
         if "=" not in item:
             _fail(f"--set: expected key=value, got {item!r}")
         key, value = item.split("=", 1)
         try:
-            out[key.strip()] = tomllib.loads(f"v = {value}")["v"]
+            out[key.strip()] = tomllib.loads(f"v = {value}", parse_float=exact_float)["v"]
         except tomllib.TOMLDecodeError:
             out[key.strip()] = value
         except RecursionError:

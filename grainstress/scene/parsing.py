@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import math
 import re
+import struct
 import sys
+from decimal import Decimal
 from pathlib import Path
 from typing import Any
 
@@ -72,12 +74,36 @@ def parse_toml(text: str) -> dict:
     if len(text) > MAX_SCENE_BYTES:
         raise SceneError([f"(toml): {len(text)} characters; a scene is at most {MAX_SCENE_BYTES}"])
     try:
-        return tomllib.loads(text)
+        return tomllib.loads(text, parse_float=exact_float)
     except tomllib.TOMLDecodeError as err:
         raise SceneError([f"(toml): malformed TOML: {err}"]) from None
     except RecursionError:
         raise SceneError([f"(toml): tables or arrays nested too deeply (a scene nests at most "
                           f"{MAX_NESTING} levels)"]) from None
+
+
+_SMALLEST_SUBNORMAL = Decimal(2) ** -1074
+
+
+def exact_float(text: str) -> float:
+    """The float64 nearest the TOML float literal ``text``, subnormals included, whatever the CPU's mode.
+
+    ``float(text)`` rounds a subnormal literal (``1e-320``) to 0.0 in a process whose CPU runs with
+    flush-to-zero, as Taichi's CPU backend leaves it after ``ti.init``; the scene would then read a tiny
+    load as an absent one and run without it. A literal that parses to zero but is not zero is therefore
+    rebuilt from its decimal value by integer arithmetic and the bits of the float64 (no floating-point
+    operation touches it), so that :mod:`grainstress.scene.limits` sees it and refuses it by name.
+    """
+    value = float(text)
+    if value != 0.0 or math.isnan(value):
+        return value
+    exact = Decimal(text.replace("_", ""))
+    if exact == 0:
+        return value
+    # the subnormal's integer significand m, value = m * 2**-1074 (round half to even, as float() does)
+    m = int((abs(exact) / _SMALLEST_SUBNORMAL).to_integral_value())
+    bits = min(m, (1 << 52) - 1) | ((1 << 63) if exact < 0 else 0)
+    return struct.unpack("<d", struct.pack("<Q", bits))[0]
 
 
 def plain(data: Any, path: str = "", depth: int = 0) -> Any:
