@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from grainstress.report import build_report
+from grainstress.report import build_report, cone_figures
 
 
 @pytest.fixture(scope="module")
@@ -229,3 +229,61 @@ def test_notension_rules_remove_negatives_reshape_P_and_keep_the_two_peaks(figs)
             assert 0.9 * c0t < abs(float(d[f"peak_{side}_{rule}"])) < 1.15 * c0t, (rule, side)
             height = float(d[f"peak_height_{side}_{rule}"])
             assert height > 0.015 and abs(float(d[f"centre_{rule}"])) < 0.25 * height
+
+
+def test_coeff1_figure_simulation_follows_the_lattice_second_order(figs):
+    """Figure coeff1 (issue 17 §2; 512 realisations per point at CI size, 16 sub-ensembles).  Each simulated
+    cone shift lies within 4 standard errors (spread of the sub-ensembles) of the lattice's second order at
+    the same depths, plus σ² of it for the next order in the noise (|v| up to 0.95; NOTES reading 35); the k → 0 second
+    order lies below eq. coeff1 / 2π by its next order, 0.29 ε² (asserted: between 0.1 ε² and 0.5 ε²), and
+    eq. coeff1 as printed is 2π times eq. coeff1 / 2π to second order in σ/σ_c."""
+    d = figs[0]["coeff1"].data
+    for M in (2, 4, 8):
+        sim, sem, born = d[f"sim_M{M}"], d[f"sim_sem_M{M}"], d[f"born_t_M{M}"]
+        sig = np.array(cone_figures.SIGMA[M])
+        assert (np.abs(sim - born) <= 4 * sem + sig ** 2 * born).all(), (M, sim, sem, born)
+        eps = d[f"eps_M{M}"][0]
+        gap = 1.0 - d[f"born0_M{M}"] / d[f"coeff1_2pi_M{M}"]
+        assert ((0.1 * eps ** 2 <= gap) & (gap <= 0.5 * eps ** 2)).all(), (M, gap, eps)
+        np.testing.assert_allclose(d[f"coeff1_M{M}"] / d[f"coeff1_2pi_M{M}"], 2 * np.pi, rtol=0.05)
+
+
+def test_tail_figure_local_exponent_falls_with_depth_and_meets_the_mean_field_far_above_beta(figs, full):
+    """Figure tail (issue 17 §3; N = 2, q_max = 0.8, present at every size; CI: 2^21 sites at each depth,
+    16 independent groups).  The reasoning and tolerances of tests/validation/test_bounded_q_far_tail.py:
+    t is the Bonferroni quantile of Student's t (15 dof) at α = 1e-3 over the windows shown; the mean field
+    of eq. recu lies between β_∞ - t·err and the deepest histogram's β_loc + t·err; β_∞ equals it within
+    t·err + NEXT_ORDER (0.04, the extrapolation's neglected 1/d term, from the 2^24-site run of
+    benchmarks/RESULTS.md §4c, which measured it on the windows with S > 2e-3: at --full only those are
+    held to it); where S > 1e-2 β_loc falls with depth by more than 3 combined errors and the deepest is
+    more than 5 errors above the mean field; the mean field's own β_loc falls toward β from above and is
+    still above 1.7 at S = 1e-9."""
+    from scipy import stats
+
+    from grainstress.theory import beta_tail
+    from tests.validation.test_bounded_q_far_tail import NEXT_ORDER
+
+    d = figs[0]["tail"].data
+    k = "N2_q0.8"
+    ok = d[f"inf_usable_{k}"]
+    n = int(ok.sum())
+    assert n >= 5, n
+    t = stats.t.ppf(1 - 1e-3 / (2 * n), int(d[f"groups_{k}"]) - 1)
+    beta, err, S = d[f"beta_loc_{k}"], d[f"beta_loc_err_{k}"], d[f"S_hi_{k}"][-1]
+    inf, ierr, mf = d[f"beta_inf_{k}"], d[f"beta_inf_err_{k}"], d[f"mf_window_{k}"]
+    assert np.all(inf[ok] - t * ierr[ok] < mf[ok]), np.c_[inf, ierr, mf][ok]
+    assert np.all(mf[ok] < beta[-1][ok] + t * err[-1][ok]), np.c_[beta[-1], err[-1], mf][ok]
+    near = ok & (S > 2e-3) if full else ok
+    assert np.all(np.abs(inf - mf)[near] < t * ierr[near] + NEXT_ORDER), np.c_[inf, ierr, mf][near]
+    big = ok & (S > 1e-2)
+    assert big.sum() >= 3
+    for j in range(beta.shape[0] - 1):                    # depths d/4 -> d/2 -> d
+        diff = (beta[j] - beta[j + 1])[big]
+        assert np.all(diff > 3 * np.hypot(err[j], err[j + 1])[big]), (j, diff)
+    assert np.all((beta[-1] - mf)[big] > 5 * err[-1][big])
+    b0 = float(d[f"beta_{k}"])
+    assert b0 == pytest.approx(beta_tail(2, 0.8)) == pytest.approx(1.4748, abs=1e-4)
+    Sm, bm = d[f"mf_S_{k}"], d[f"mf_beta_loc_{k}"]
+    sel = (Sm < 1e-2) & (Sm > 1e-30)
+    assert np.all(np.diff(bm[sel]) < 0) and np.all(bm[sel] > b0)
+    assert np.interp(9.0, -np.log10(Sm), bm) > 1.7

@@ -5,7 +5,8 @@ from pathlib import Path
 from typing import Callable
 
 from grainstress.report import disorder_figures, layer_figures, notension_figures, pile_figures, scalar_figures
-from grainstress.report import restart_figures, tensorial_figures
+from grainstress.report import cone_figures, restart_figures, tensorial_figures
+from grainstress.report import tail_figures
 from grainstress.report.figure import Figure
 
 # The paper's figures, in the paper's order.  A figure whose model is not
@@ -17,6 +18,8 @@ FIGURES: dict[str, Callable[[str, Path], Figure]] = {
     "pep": pile_figures.pep,
     "Gwdfig": disorder_figures.Gwdfig,
     "Gsdfig": disorder_figures.Gsdfig,
+    # not a figure of the paper: eq. coeff1 where its approximation holds (issue 17, part 2)
+    "coeff1": cone_figures.coeff1,
     "Cvectfig": disorder_figures.Cvectfig,
     "corr3D": layer_figures.corr3D,
     "green": tensorial_figures.green,
@@ -26,6 +29,8 @@ FIGURES: dict[str, Callable[[str, Path], Figure]] = {
     "restarts": restart_figures.restarts,
     # not a figure of the paper: its open question of section numerics (issue 17, part 4)
     "notension": notension_figures.notension,
+    # not a figure of the paper: how far out in the tail β of bounded q shows (issue 17, part 3)
+    "tail": tail_figures.tail,
 }
 PENDING: dict[str, str] = {}
 

@@ -9,6 +9,8 @@ or the three-leg rule.  This module gives, for that lattice:
 * :func:`paper_disorder`, :func:`lattice_sigma` — which continuum (σ, ℓ_t) a lattice noise
   (rms σ_lat, constant over blocks of ``corr_rows`` rows, independent per column) stands for
   (reading 21 of ``grainstress/theory/NOTES.md``);
+* :func:`coeff1_on_lattice`, :func:`born_cone_speed` — eqs. ``coeff1``/``ctes2`` at a lattice noise
+  (independent per column or band-limited) and the lattice's own k → 0 cone speed at second order;
 * :func:`random_symmetric_response` — the averaged response of the random symmetric model to
   second order in the noise: the same Born term as the paper's self-energy (eq. ``sevect``), with
   the lattice propagator in place of the continuum H(q, τ) ≈ τ;
@@ -70,6 +72,76 @@ def lattice_sigma(sigma_over_sigma_c: float, c0sq: float, corr_rows: int) -> flo
     return float(3.0 * sigma_over_sigma_c / np.sqrt((L - 1) * (L - 2) * c0sq * LAMBDA ** 3))
 
 
+def noise_q2(width: int | None = None, modes: int | None = None) -> float:
+    """Q = ∫ q² C̃_x(q) dq/2π / σ², the mean squared wavenumber of the noise across the row (1/column²).
+
+    Noise independent per column (``modes`` None): π²/3, the paper's Λ³/(3π) at Λ = π.  Band-limited
+    noise (law ``band``, M modes 2πn/W): the mean of (2πn/W)² over n = 1..M, which is the
+    continuum's Λ³/(3π)·(π/Λ) only as M → ∞ (M = 4: 1.41 times more).  Eqs. ``coeff1``/``ctes2``
+    need only σ²Λ³ = 3π σ_x² Q, with σ_x² the noise's x-integral (1 column for independent columns).
+    """
+    if modes is None:
+        return float(np.pi ** 2 / 3.0)
+    n = np.arange(1, int(modes) + 1)
+    return float(np.mean((2.0 * np.pi * n / int(width)) ** 2))
+
+
+def coeff1_on_lattice(c0sq: float, sigma_lat: float, corr_rows: int, tan_psi: float = 1.0,
+                      width: int | None = None, modes: int | None = None) -> dict[str, float]:
+    """Eqs. ``coeff1`` and ``ctes2`` for the lattice noise of a random symmetric scene, in lattice units.
+
+    The scene's η = c0²(1 + v) moves c = c0/tan ψ columns per row; v has rms ``sigma_lat``,
+    constant over blocks of L = ``corr_rows`` rows (ℓ_t = 3(L - 1)/4 rows and σ²ℓ_t = (2/3)(L - 1)(L - 2)σ_lat²
+    per unit x-integral, :func:`paper_disorder`), independent per column or band-limited with ``modes``
+    across ``width`` columns (:func:`noise_q2`).  With S = σ²ℓ_t·(π/2)·Q:
+
+        c_R² = c² - c⁴ S   (eq. coeff1 at k = 0),   γ = c⁴ S ℓ_t / 3   (eq. ctes2, with its c0⁴),
+        (σ/σ_c)² = c² S,   ε = c Λ ℓ_t   (Λ = π, or 2πM/W for the band).
+
+    Eq. coeff1's H(q, τ) ≈ τ needs ε ≪ 1; the next order is relative O(ε²).  Returns ``c``, ``c_R``
+    (NaN past σ_c), ``gamma`` (column²/row), ``sigma_over_sigma_c``, ``eps``, ``Lambda``, ``ell_t``.
+    """
+    L = int(corr_rows)
+    c = float(np.sqrt(c0sq)) / tan_psi
+    ell_t = 0.75 * (L - 1)
+    s2l = (2.0 / 3.0) * (L - 1) * max(L - 2, 0) * sigma_lat * sigma_lat
+    S = s2l * 0.5 * np.pi * noise_q2(width, modes)
+    cr2 = c * c - c ** 4 * S
+    lam = np.pi if modes is None else 2.0 * np.pi * int(modes) / int(width)
+    return {"c": c, "c_R": float(np.sqrt(cr2)) if cr2 > 0 else float("nan"), "gamma": float(c ** 4 * S * ell_t / 3.0),
+            "sigma_over_sigma_c": float(c * np.sqrt(S)), "eps": float(c * lam * ell_t), "Lambda": float(lam),
+            "ell_t": ell_t}
+
+
+def born_cone_speed(c0sq: float, sigma_lat: float, corr_rows: int, tan_psi: float = 1.0,
+                    width: int | None = None, modes: int | None = None) -> float:
+    """The k → 0 cone speed c_R (columns per row) of the lattice's second-order (Born) averaged response.
+
+    The same Born term as :func:`random_symmetric_response`, summed as a self-energy per row: pairs of
+    rows s + 1 apart share a block of L = ``corr_rows`` rows with weight (L - 1 - s)/L (block phase
+    averaged), so at k → 0 the F_x ← F_t element of the row map, -i r η sin k, gains
+    -(r c0² σ)² sin k Σ_s (L - 1 - s)/L · J_0(s), i.e.
+
+        c_R²/c² = 1 - i r c0² σ_lat² Σ_{s=0}^{L-2} (L - 1 - s)/L · J_0(s),   c = c0/tan ψ,
+
+    with J_0(s) = ⟨sin q [M0(q)^s]_tx⟩ over the noise's wavenumbers q (all of (-π, π] for noise
+    independent per column, on a grid of ``width`` or 4096 points; ±2πn/W, n ≤ M, for the band).
+    As c Λ ℓ_t → 0, J_0(s) → -i r s Q (:func:`noise_q2`) and c_R²/c² → 1 - c² σ_lat² Q (L - 1)(L - 2)/6:
+    eq. ``coeff1`` at the mapped disorder (:func:`coeff1_on_lattice`) divided by 2π (NOTES reading 35).
+    """
+    r = 1.0 / tan_psi
+    L = int(corr_rows)
+    if modes is None:
+        q = 2.0 * np.pi * np.fft.fftfreq(width or 4096)
+    else:
+        q = 2.0 * np.pi * np.arange(1, int(modes) + 1) / int(width)
+    P = _powers(c0sq, r, q, max(L, 1))
+    J0 = (np.sin(q)[None, :] * P[:, :, 0, 1]).mean(axis=1)
+    s = np.arange(0, max(L - 1, 0))
+    shift = (-1j * r * c0sq * sigma_lat ** 2 * ((L - 1 - s) / L * J0[s]).sum()).real
+    return float(np.sqrt(c0sq) * r * np.sqrt(1.0 + shift))
+
+
 def _powers(c0sq: float, r: float, k: np.ndarray, smax: int) -> np.ndarray:
     """M0(k)^s for s = 0..smax, shape (smax + 1, len(k), 2, 2): the Lax–Friedrichs row of η = c0², η' = 1.
 
@@ -87,7 +159,8 @@ def _powers(c0sq: float, r: float, k: np.ndarray, smax: int) -> np.ndarray:
 
 
 def random_symmetric_response(c0sq: float, sigma_lat: float, corr_rows: int, t: int, width: int,
-                              tan_psi: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                              tan_psi: float = 1.0, modes: int | None = None
+                              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Averaged response of the random symmetric model on the lattice, to second order in the noise.
 
     Scene: η = c0²(1 + v), η' = 1, d_t = d_x = 1, v of rms ``sigma_lat`` (any law) constant over
@@ -103,6 +176,10 @@ def random_symmetric_response(c0sq: float, sigma_lat: float, corr_rows: int, t: 
     ``corr_rows`` <= 2 leaves the response bare.  This is the paper's Born term (eq. ``sevect``)
     with the lattice propagator; the paper's H(q, τ) ≈ τ would give J(s) ≈ -i s π²/3 instead.
 
+    ``modes`` = M: the band-limited noise of law ``band`` (spectrum σ²/2M on the wavenumbers
+    ±2πn/W, n = 1..M) in place of noise independent per column.  The intermediate wavenumber is then
+    k - p for the noise's p, so J depends on k: J_k(s) = Σ_{±n} sin(k - q_n)[M0(k - q_n)^s]_tx / 2M.
+
     Returns x (columns, -width/2 .. width/2 - 1, sorted), R0 and R2 (shape (width,)), as site
     weights: Σ R0 = 1 and Σ R2 = 0.  Only the sites of the source's parity, x + t even, are
     reached (the staggered sub-lattice of d = 1).
@@ -110,7 +187,12 @@ def random_symmetric_response(c0sq: float, sigma_lat: float, corr_rows: int, t: 
     r = 1.0 / tan_psi
     k = 2.0 * np.pi * np.fft.fftfreq(width)
     P = _powers(c0sq, r, k, t)
-    J = (np.sin(k)[None, :] * P[:, :, 0, 1]).mean(axis=1)          # J(s), s = 0..t
+    SJ = np.sin(k)[None, :] * P[:, :, 0, 1]                          # sin q [M0(q)^s]_tx, (t + 1, W)
+    if modes is None:                   # independent columns: every intermediate q alike, J(s)
+        J = SJ.mean(axis=1)[:, None]
+    else:                               # band: intermediate k ∓ q_n, J_k(s) of shape (t + 1, W)
+        i = np.arange(width)
+        J = sum(SJ[:, (i - n) % width] + SJ[:, (i + n) % width] for n in range(1, modes + 1)) / (2.0 * modes)
     Att, Atx = P[:, :, 0, 0], P[:, :, 0, 1]
     L = int(corr_rows)
     R2k = np.zeros(width, complex)
@@ -119,7 +201,7 @@ def random_symmetric_response(c0sq: float, sigma_lat: float, corr_rows: int, t: 
         if m0 >= n:
             continue
         ms = np.arange(m0, n)
-        R2k += Atx[t - 1 - n] * (J[n - ms - 1][:, None] * Att[ms]).sum(axis=0)
+        R2k += Atx[t - 1 - n] * (J[n - ms - 1] * Att[ms]).sum(axis=0)
     R2k *= -(r * c0sq * sigma_lat) ** 2 * np.sin(k)
     x = np.arange(width)
     x = np.where(x >= width // 2, x - width, x)

@@ -67,10 +67,25 @@ class TKernel(ReferenceKernel):
         out = {}
         for c in p.coefs:
             for d in c.draws:
-                if d not in out:
+                if d not in out and c.law == "band":      # the M phases of the block: (B, M)
+                    out[d] = self._band_uniforms(rs, t // p.corr_rows, d, c.modes)
+                elif d not in out:
                     u = self._uniforms(rs, t // p.corr_rows, d, STREAM_COEF, nb)
                     out[d] = u if lx == 1 else np.repeat(u, lx, axis=1)[:, :W]
         return out
+
+    def _band_uniforms(self, rs: np.ndarray, block: int, d: int, modes: int) -> np.ndarray:
+        """The phases u_n of a band noise, (B, modes); antithetic pairs share pair k's draw, the odd one
+        shifted by 1/2 (cos 2π(φ + u + 1/2) = -cos 2π(φ + u))."""
+        if not self.plan.antithetic:
+            return self._uniforms(rs, block, d, STREAM_COEF, modes)
+        u = self._uniforms(rs // 2, block, d, STREAM_COEF, modes)
+        return np.mod(u + self.real(0.5) * (rs % 2).astype(self.real)[:, None], self.real(1.0))
+
+    def _band_phases(self, modes: int) -> np.ndarray:
+        """(n x mod W)/W for n = 1..modes and every column x, shape (modes, W): exact integers, then one division."""
+        n = np.arange(1, modes + 1)[:, None]
+        return ((n * self.cols[None, :]) % self.plan.width / self.plan.width).astype(self.real)
 
     # -- the top row ----------------------------------------------------------
     def top(self, rs: np.ndarray):
@@ -124,6 +139,9 @@ class TKernel(ReferenceKernel):
             v = F.noise_uniform(u[d[0]], real(c.sigma))
         elif c.law == "gaussian":
             v = F.noise_gaussian(u[d[0]], u[d[1]], real(c.sigma), real(c.zmax))
+        elif c.law == "band":
+            modes = F.band_mode(self._band_phases(c.modes)[None], u[d[0]][:, :, None])   # (B, M, W)
+            v = F.noise_band(modes.sum(axis=1), real(c.sigma), real(c.modes))
         else:
             v = F.noise_angle(u[d[0]], real(c.sigma))
         return F.coefficient(real(c.mean), real(c.scale), v)

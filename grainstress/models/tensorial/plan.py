@@ -26,7 +26,9 @@ Random streams (the 4th Philox counter word; the counter is
   coefficient that ``shares`` another one uses that one's slot.  With
   correlation lengths ℓ_x = ``corr_columns``, ℓ_t = ``corr_rows`` the noise of
   grain (t, i) is the draw of the *block* (t // ℓ_t, i // ℓ_x): the Philox row
-  word is t // ℓ_t and the column index is i // ℓ_x (so ℓ = 1 is per grain).
+  word is t // ℓ_t and the column index is i // ℓ_x (so ℓ = 1 is per grain).  A ``band``
+  coefficient reads its M phases u_n at column indices n = 0..M-1 of its draw (one set per
+  block of rows and realisation; :func:`formulae.noise.noise_band`).
 
 Stream 0 (the q draws) is never used by a tensorial model.
 
@@ -71,6 +73,7 @@ class Coef:
     zmax: float = 0.0
     slot: int = -1
     centre: int = 0
+    modes: int = 0             # band law: Fourier modes n = 1..modes (formulae/noise.py: noise_band)
 
     @property
     def is_zero(self) -> bool:
@@ -91,7 +94,8 @@ class Coef:
         if self.kind == "side":
             return f"{self.name}={self.mean:g}*sign(x-{self.centre})"
         return (f"{self.name}={self.mean:g}+{self.scale:g}*v[{self.law}, sigma={self.sigma:g}"
-                f"{f', clip={self.zmax:g}' if self.law == 'gaussian' else ''}, slot {self.slot}]")
+                f"{f', clip={self.zmax:g}' if self.law == 'gaussian' else ''}"
+                f"{f', modes 1..{self.modes}' if self.law == 'band' else ''}, slot {self.slot}]")
 
 
 def resolve_coef(name: str, c, width: int) -> Coef:
@@ -101,7 +105,8 @@ def resolve_coef(name: str, c, width: int) -> Coef:
         return Coef(name, "side", float(c.value), centre=width // 2 if c.centre is None else c.centre)
     return Coef(name, "random", float(c.mean), scale=float(c.amplitude), law=c.distribution,
                 sigma=float(c.sigma), zmax=float(c.zmax) if c.distribution == "gaussian" else 0.0,
-                slot=SLOTS[c.shares if c.shares is not None else name])
+                slot=SLOTS[c.shares if c.shares is not None else name],
+                modes=int(c.modes or 0) if c.distribution == "band" else 0)
 
 
 @dataclass(frozen=True)
@@ -134,6 +139,8 @@ class TPlan(ObservedPlan):
     pressure_depths: tuple[int, ...] = ()
     # no-tension rule (formulae/emission.py): "" (none: the kernels compile without it), "open_legs", "arch"
     no_tension: str = ""
+    # band law: realisations 2k, 2k + 1 draw the phases of pair k, the second shifted by 1/2 (v -> -v)
+    antithetic: bool = False
 
     legs = 3                   # three children per parent (used for batch sizing and row shifts)
 
@@ -174,6 +181,11 @@ class TPlan(ObservedPlan):
         return math.sqrt(max(c["eta"].mean * c["eta_prime"].mean, 0.0))
 
 
+    def features(self) -> set[str]:
+        """Optional effects a backend must implement (the ``features`` of the tensorial registry entry):
+        ``band-limited noise`` (a coefficient of law ``band``) runs on NumPy only."""
+        return {"band-limited noise"} if any(c.law == "band" for c in self.coefs) else set()
+
     def effects(self) -> list[str]:
         """The effects compiled into the kernels, for ``validate`` and provenance."""
         if self.p_law == "uniform":
@@ -189,6 +201,8 @@ class TPlan(ObservedPlan):
         if self.noise_slots:
             out.append(f"noise slots {list(self.noise_slots)} (stream {STREAM_COEF}), correlation "
                        f"{self.corr_columns} columns x {self.corr_rows} rows")
+        if self.antithetic:
+            out.append("antithetic pairs: realisations 2k and 2k+1 see the band noises v and -v")
         if self.random_p:
             out.append(f"p per grain (stream {STREAM_P})")
         if self.no_tension == "open_legs":
@@ -243,6 +257,7 @@ def plan_from_scene(scene: Scene) -> TPlan:
         fields=obs.fields,
         **pile_fields(scene, a=1.0),
         no_tension=m.no_tension or "",
+        antithetic=bool(getattr(m, "antithetic", False)),
     )
 
 

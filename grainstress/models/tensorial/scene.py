@@ -45,7 +45,9 @@ from grainstress.models.tensorial.stability import Point, box_points, violation
 from grainstress.models.section import Section
 
 COEFFICIENTS = ("eta", "eta_prime", "mu", "mu_prime")
-Law = Literal["uniform", "gaussian", "angle"]
+Law = Literal["uniform", "gaussian", "angle", "band"]
+MODES_DOC = ("distribution = 'band': the number M of Fourier modes of the band-limited noise, wavenumbers "
+             "2*pi*n/width for n = 1..M (cutoff Lambda = 2*pi*M/width)")
 DEFAULT_CLIP = 3.0
 _BIG = 1e6
 
@@ -62,7 +64,10 @@ class Random(Section):
 
     ``scale`` defaults to ``mean`` (relative noise c = mean·(1 + v), eq. ``CRR``);
     give it when mean = 0 (e.g. μ = c0·v: mean = 0, scale = c0).  ``sigma`` is
-    the standard deviation of v (uniform, gaussian) or the paper's Δ (angle).
+    the standard deviation of v (uniform, gaussian, band) or the paper's Δ (angle).
+    ``band`` is the band-limited field of :func:`grainstress.models.tensorial.formulae.noise.noise_band`:
+    ``modes`` random-phase Fourier modes across the row, smooth over width/modes columns, drawn
+    once per block of ``corr_rows`` rows (issue 17, part 2: the noise of eq. ``coeff1``'s regime).
     ``shares`` names another random coefficient whose uniforms this one reuses,
     so that both see the same noise (the double-scalar model's η and η').
     """
@@ -74,6 +79,7 @@ class Random(Section):
     scale: Optional[float] = Field(default=None, ge=-_BIG, le=_BIG)
     clip: Optional[float] = Field(default=None, gt=0.0, le=10.0)
     shares: Optional[Literal["eta", "eta_prime", "mu", "mu_prime"]] = None
+    modes: Optional[int] = Field(default=None, ge=1, le=1 << 20, description=MODES_DOC)
 
     @property
     def amplitude(self) -> float:
@@ -90,11 +96,14 @@ class Random(Section):
             return -h, h
         if self.distribution == "gaussian":
             return -self.sigma * self.zmax, self.sigma * self.zmax
+        if self.distribution == "band":         # |Σ of M unit cosines| <= M: |v| <= σ√(2M)
+            h = self.sigma * math.sqrt(2.0 * (self.modes or 1))
+            return -h, h
         a = 0.25 * math.pi * self.sigma
         return math.tan(0.25 * math.pi - a) ** 2 - 1.0, math.tan(0.25 * math.pi + a) ** 2 - 1.0
 
     def v_mean(self) -> float:
-        """E[v]: 0 for uniform and clipped gaussian; (tan(π/4+a) - tan(π/4-a))/(2a) - 2, a = Δπ/4, for angle."""
+        """E[v]: 0 for uniform, clipped gaussian and band; (tan(π/4+a) - tan(π/4-a))/(2a) - 2, a = Δπ/4, for angle."""
         if self.distribution != "angle" or self.sigma == 0.0:
             return 0.0
         a = 0.25 * math.pi * self.sigma
@@ -151,6 +160,10 @@ class _Lattice(Section):
     corr_rows: int = Field(default=1, ge=1, le=1 << 24)
     corr_columns: int = Field(default=1, ge=1, le=1 << 26)
     no_tension: NoTension = Field(default=None, description=NO_TENSION_DOC)
+    antithetic: bool = Field(default=False, description=(
+        "distribution = 'band': realisations 2k and 2k + 1 see opposite noises v and -v (every phase shifted by "
+        "1/2), so that the first order in the noise cancels within each pair of a granule; the ensemble's law is "
+        "unchanged"))
 
     @field_validator("no_tension", mode="before")
     @classmethod
@@ -188,6 +201,7 @@ class _Preset(_Lattice):
     c0: float = Field(gt=0.0, le=1e3, description="the bare cone c0 = tan φ")
     distribution: Law = "uniform"
     clip: Optional[float] = Field(default=None, gt=0.0, le=10.0, description="gaussian: |z| <= clip")
+    modes: Optional[int] = Field(default=None, ge=1, le=1 << 20, description=MODES_DOC)
 
 
 class RandomSymmetric(_Preset):
@@ -198,7 +212,8 @@ class RandomSymmetric(_Preset):
 
     def coefficients(self) -> dict:
         c2 = self.c0 * self.c0
-        return {"eta": Random(mean=c2, sigma=self.sigma, distribution=self.distribution, clip=self.clip),
+        return {"eta": Random(mean=c2, sigma=self.sigma, distribution=self.distribution, clip=self.clip,
+                              modes=self.modes),
                 "eta_prime": Constant(value=1.0), "mu": Constant(value=0.0), "mu_prime": Constant(value=0.0)}
 
 
@@ -213,7 +228,7 @@ class MuModel(_Preset):
         out = {"eta": Constant(value=self.c0 * self.c0), "eta_prime": Constant(value=1.0),
                "mu": Constant(value=0.0), "mu_prime": Constant(value=0.0)}
         out[self.on] = Random(mean=0.0, scale=self.c0, sigma=self.sigma, distribution=self.distribution,
-                              clip=self.clip)
+                              clip=self.clip, modes=self.modes)
         return out
 
 
@@ -228,7 +243,7 @@ class DoubleScalar(_Preset):
     sigma2: float = Field(ge=0.0, le=10.0, description="amplitude of v2 (the η noise)")
 
     def coefficients(self) -> dict:
-        law = dict(distribution=self.distribution, clip=self.clip)
+        law = dict(distribution=self.distribution, clip=self.clip, modes=self.modes)
         return {"mu": Random(mean=0.0, scale=self.c0, sigma=self.sigma1, **law),
                 "mu_prime": Random(mean=0.0, scale=self.c0, sigma=self.sigma1, shares="mu", **law),
                 "eta_prime": Random(mean=1.0, sigma=self.sigma2, **law),
@@ -370,6 +385,18 @@ def _coefficient_checks(s):
                 if c.distribution == "angle" and c.sigma >= 1.0:
                     probs.append(f"{amp}: must be < 1 for distribution = 'angle' (theta = ±sigma·pi/4 must "
                                  f"stay inside ±pi/4), got {c.sigma!r}")
+                mkey = "model.modes" if key == "model" else f"{key}.modes"
+                if c.distribution == "band":
+                    top = (W - 1) // 2
+                    if c.modes is None or c.modes > top:
+                        probs.append(f"{mkey}: must be in [1, {top}] for distribution = 'band' (wavenumbers "
+                                     f"2*pi*n/width below the lattice's pi, silo.width = {W}), got {c.modes}")
+                    if m.corr_columns != 1:
+                        probs.append(f"model.corr_columns: must be 1 for distribution = 'band' (the band-limited "
+                                     f"field sets its own smoothness across the row), got {m.corr_columns}")
+                elif c.modes is not None:
+                    probs.append(f"{mkey}: only applies to distribution = 'band', got distribution = "
+                                 f"{c.distribution!r}")
                 if c.clip is not None and c.distribution != "gaussian":
                     probs.append(f"{key}.clip: only applies to distribution = 'gaussian', got distribution = "
                                  f"{c.distribution!r}")
@@ -381,8 +408,8 @@ def _coefficient_checks(s):
                         probs.append(f"{key}.shares: must name a random coefficient that draws its own noise, "
                                      f"got {c.shares!r} (kind {t.kind!r}"
                                      f"{', itself shared' if t.kind == 'random' else ''})")
-                    elif (t.distribution, t.zmax) != (c.distribution, c.zmax):
-                        probs.append(f"{key}.shares: must name a coefficient of the same distribution and clip, "
+                    elif (t.distribution, t.zmax, t.modes) != (c.distribution, c.zmax, c.modes):
+                        probs.append(f"{key}.shares: must name a coefficient of the same distribution, clip and modes, "
                                      f"got {c.shares!r} ({t.distribution}, clip {t.zmax:g}) for "
                                      f"{c.distribution}, clip {c.zmax:g}")
             if c.kind == "side" and c.centre is not None and c.centre >= W:
@@ -393,6 +420,9 @@ def _coefficient_checks(s):
                     yield msg
         if m.corr_columns > W:
             yield f"model.corr_columns: must be <= silo.width = {W}, got {m.corr_columns}"
+        if m.antithetic and not any(c.kind == "random" and c.distribution == "band" for c in coefs.values()):
+            yield ("model.antithetic: only applies to a noise of distribution = 'band' (its phases shift by 1/2 to "
+                   "give -v), got none")
         if m.kind == "double_scalar" and m.spread_x != m.spread_t:
             yield (f"model.spread_x: must equal model.spread_t = {m.spread_t!r} (the double-scalar "
                    f"decoupling of eq. msc1 is exact on the lattice only then), got {m.spread_x!r}")

@@ -22,7 +22,7 @@ BAD = [
     ("tan_psi-zero", {"kind": "three_leg", "p": 0.2, "tan_psi": 0}, "model.tan_psi: must be > 0.0, got 0"),
     ("eta-missing", {"kind": "de_gennes"}, "model.eta: is required"),
     ("unknown-distribution", {"kind": "de_gennes", "eta": {**RAND, "distribution": "gauss"}},
-     "model.eta.distribution: must be one of 'uniform', 'gaussian' or 'angle', got 'gauss'"),
+     "model.eta.distribution: must be one of 'uniform', 'gaussian', 'angle' or 'band', got 'gauss'"),
     ("unknown-coefficient-kind", {"kind": "de_gennes", "eta": {"kind": "noisy", "mean": 0.5}},
      "model.eta: unknown 'kind' 'noisy'; allowed: 'constant', 'random', 'side'"),
     ("sigma-negative", {"kind": "random_symmetric", "c0": 0.5, "sigma": -0.2}, "model.sigma: must be >= 0.0, got -0.2"),

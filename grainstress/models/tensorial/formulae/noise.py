@@ -9,7 +9,11 @@ laws (``scale`` = mean gives the relative form c = mean·(1 + v) of eq. ``CRR``)
 * ``angle``:    the paper's recipe (section ``numerics``): θ uniform in
   [-Δπ/4, Δπ/4] and c0(x,t) = c0·tan(π/4 + θ), i.e. for η = c0²(1 + v),
   1 + v = tan²(π/4 + θ) and v = 4 tanθ/(1 - tanθ)².  Here σ is Δ; v has a
-  positive mean of order Δ² (the footnote after eq. ``ctes2``).
+  positive mean of order Δ² (the footnote after eq. ``ctes2``);
+* ``band``:     a band-limited field across the row, v(x) = σ√(2/M) Σ_{n=1..M} cos 2π(n x/W + u_n)
+  with M uniform phases per block of rows: its spectrum is flat on the M wavenumbers
+  2πn/W (cutoff Λ = 2πM/W), zero elsewhere, so it is smooth over W/M columns; variance σ²,
+  |v| ≤ σ√(2M).  It is the noise for which eq. ``coeff1``'s H(q, τ) ≈ τ can hold (c0Λℓ_t ≪ 1).
 
 The three-leg model draws its middle-leg fraction p = p_M·u (fig. ``threeleg``).
 
@@ -46,6 +50,16 @@ def noise_angle(u, delta):
     """v = tan²(π/4 + θ) - 1 with θ = Δ(π/4)(2u - 1) uniform in ±Δπ/4."""
     c = tan(real(QUARTER_PI) * (real(1.0) + delta * (real(2.0) * u - real(1.0))))
     return c * c - real(1.0)
+
+
+def band_mode(phase, u):
+    """One mode of the band-limited noise, cos 2π(phase + u); ``phase`` = (n x mod W)/W, exact in any precision."""
+    return cos(real(TWO_PI) * (phase + u))
+
+
+def noise_band(mode_sum, sigma, modes):
+    """v = σ√(2/M)·Σ_n band_mode: variance σ² for independent uniform phases."""
+    return sigma * sqrt(real(2.0) / modes) * mode_sum
 
 
 def coefficient(mean, scale, v):
