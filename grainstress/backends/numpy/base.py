@@ -29,7 +29,10 @@ class ReferenceKernel:
         """Vertical force of the top row: ``body`` (width,) + the overload.  Shape (B, W), C order
         (so that reductions over it sum in the same order whatever the batch)."""
         p, real = self.plan, self.real
-        w = np.ascontiguousarray(np.broadcast_to(body, (len(rs), p.width)), dtype=real)
+        # a fresh, writable (B, W) array: ascontiguousarray would return the read-only broadcast view itself
+        # when B = 1 (a (1, W) view is already contiguous), and the overload is added in place below
+        w = np.empty((len(rs), p.width), dtype=real)
+        w[...] = body
         ov = p.overload
         if ov.kind == "uniform":
             w += real(ov.added)
