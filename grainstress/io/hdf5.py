@@ -116,6 +116,13 @@ def _commit(path: Path, build) -> None:
         raise
 
 
+def commit_image(path: str | Path, fill) -> None:
+    """Write the HDF5 file that ``fill(f)`` builds to ``path``: built in memory, then written and renamed as
+    :func:`_commit` does (a full disk or a size limit is a ResultsFileError, never a crash in HDF5's driver).
+    Used by the sweep file (:mod:`grainstress.io.sweep_file`)."""
+    _commit(Path(path), lambda: _image(fill))
+
+
 def _write_bytes(tmp: Path, image: bytes) -> None:
     """Write the image to ``tmp`` (plain buffered I/O: ENOSPC or EFBIG is an OSError, nothing worse)."""
     with open(tmp, "wb") as fh:

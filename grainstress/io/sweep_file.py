@@ -9,33 +9,28 @@ tensorial sweep on 2 cores (about 25 ms a variable), where h5py takes
 milliseconds.  Only what results hold is supported: numbers, booleans
 (stored as int8 with the attribute ``dtype = "bool"``, which xarray decodes)
 and strings (variable-length UTF-8), with string, number or list-of-string
-attributes.  The file is written to ``PATH.partial`` and renamed over
-``PATH`` (atomic on POSIX): a killed writer leaves the previous file.
+attributes.  The file is built in memory and written to ``PATH.partial``, then renamed over
+``PATH`` (atomic on POSIX), as the results files are (:func:`grainstress.io.hdf5.commit_image`): a
+killed writer leaves the previous file, and a full disk or a file-size limit is a
+``ResultsFileError`` naming the path (HDF5's own disk driver crashed the process there).
 """
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import h5py
 import numpy as np
 import xarray as xr
 
+from grainstress.io.hdf5 import commit_image
+
 COMPRESS_FROM = 4096          # elements: larger numeric variables are gzip-compressed
 _PHONY = "This is a netCDF dimension but not a netCDF variable."
 
 
 def write_dataset(ds: xr.Dataset, path: str | Path) -> None:
-    """Write ``ds`` to ``path`` atomically (through ``PATH.partial``)."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".partial")
-    try:
-        with h5py.File(tmp, "w") as f:
-            _fill(f, ds)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    """Write ``ds`` to ``path`` atomically (built in memory, then through ``PATH.partial``)."""
+    commit_image(path, lambda f: _fill(f, ds))
 
 
 def read_header(path: str | Path) -> tuple[dict, dict]:

@@ -231,3 +231,30 @@ def test_nothing_is_left_by_a_run_that_succeeds(tmp_path, scene):
     assert cli("run", scene, "-o", tmp_path / "r.h5", "-q").exit_code == 0
     assert {p.name for p in tmp_path.iterdir()} == {"tiny.toml", "r.h5", "r.png"}
     assert os.stat(tmp_path / "r.h5").st_size > 0
+
+
+def test_full_disk_while_writing_a_sweep_file_is_clean_and_resumable(tmp_path, monkeypatch):
+    """The sweep file goes through the results files' writer (built in memory, then plain I/O): a full disk
+    met while it is written is a one-line error naming the file, not a crash in HDF5's disk driver; the
+    points already run stay in ``OUT.parts`` and ``--resume`` finishes the sweep."""
+    from tests.sweep._helpers import scene as sweep_scene
+
+    toml = tmp_path / "three_leg.toml"
+    toml.write_text(sweep_scene().to_toml())
+    real, calls = hdf5._write_bytes, {"sweep": 0}
+
+    def write(tmp, image):
+        if tmp.name.startswith("s.h5") and tmp.parent == tmp_path:      # the sweep file, not a point's
+            calls["sweep"] += 1
+            real(tmp, image[: len(image) // 2])
+            raise OSError(errno.ENOSPC, "No space left on device")
+        real(tmp, image)
+
+    monkeypatch.setattr(hdf5, "_write_bytes", write)
+    args = ("sweep", toml, "--vary", "model.p.p_max=0.5:1.0:2", "-o", tmp_path / "s.h5", "-q")
+    result = cli(*args)
+    assert calls["sweep"] >= 1            # the write after the first point, and the retry on the way out
+    assert_refused(result, 2, ("s.h5", "No space left on device"), tmp_path, {"three_leg.toml", "s.h5.parts"})
+    monkeypatch.undo()
+    assert cli(*args, "--resume").exit_code == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.h5", "three_leg.toml"]
