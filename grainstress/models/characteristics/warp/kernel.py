@@ -5,7 +5,7 @@ Same contract as :class:`grainstress.models.characteristics.numpy.CKernel`
 granule summaries have the keys, shapes and meaning of the reference's
 ``CharObservers``.
 
-Parallelism (kernels in :mod:`.characteristics_kernels`):
+Parallelism (kernels in :mod:`.kernels`; every launch names its arguments, :func:`grainstress.backends.warp.launch.inputs`):
 
 * the generation step is data-parallel over (point, realisation): child i
   reads its two parents, so it is a pure gather, with no race;
@@ -44,9 +44,16 @@ from grainstress.observables.granules import granule_counts, granule_moments, n_
 from grainstress.observables.moments import GRANULE, Moments
 from grainstress.backends.numpy.observe import RowObservers
 from grainstress.backends.contract import BatchResult
+from grainstress.backends.warp.launch import inputs
 from grainstress.models.characteristics.warp import kernels as ck
 
 _DEVICES = ("cpu", "cuda")
+_STATE = ("xi", "eta", "fx", "ft", "gx", "gt")      # one generation's arrays, as the kernels name them
+
+
+def _named(state: list, suffix: str = "") -> dict:
+    """A generation's six arrays by their kernel names (``suffix`` "2": the generation written)."""
+    return {f"{n}{suffix}": a for n, a in zip(_STATE, state)}
 
 
 class CKernel:
@@ -109,12 +116,14 @@ class CKernel:
         rxbuf = self._zeros((max(nr, 1), W if nr else 1, B), wp.float64)
         npd = len(p.pressure_depths)
         pbuf = self._zeros((max(npd, 1), W if npd else 1, B), wp.float64)
-        geo = [float(p.tau0), float(p.pile_c), float(p.pile_cap), float(p.pile_center)]   # pile (float64)
+        geo = dict(pc=float(p.pile_c), cap=float(p.pile_cap), centre=float(p.pile_center))   # pile (float64)
         seed = wp.uint32(p.seed)
         ov = p.overload
         ov_add, ov_amp, ov_col = ov.added, ov.amplitude, ov.point_column
-        wp.launch(k.top, dim=(W, B), inputs=[*cur, seed, r0, rreal(p.grain_weight), rreal(ov_add), rreal(ov_amp),
-                                             ov_col, p.response_source, W, *geo], device=self.dev)
+        wp.launch(k.top, dim=(W, B), device=self.dev,
+                  inputs=inputs(k.top, **_named(cur), seed=seed, r0=r0, wg=rreal(p.grain_weight),
+                                ov_add=rreal(ov_add), ov_amp=rreal(ov_amp), ov_col=ov_col, source=p.response_source,
+                                W=W, tau0=float(p.tau0), **geo))
         if ov.random:
             self.rng_calls += 1
         obs = RowObservers(p, r0, r1)          # the accumulator and granule cutter of the reference
@@ -130,16 +139,21 @@ class CKernel:
             if n == p.height - 1:
                 break
             if p.random:
-                wp.launch(k.speeds, dim=(nblk, B), inputs=[c, seed, r0, n, c0, delta, W], device=self.dev)
+                wp.launch(k.speeds, dim=(nblk, B), device=self.dev,
+                          inputs=inputs(k.speeds, c=c, seed=seed, r0=r0, n=n, c0=c0, delta=delta, W=W))
                 self.rng_calls += 1
             m = n + 1                                                  # the children's generation
-            wp.launch(k.step, dim=(W, B), inputs=[*cur, c, *nxt, arch, c0, tau0, rreal(p.grain_weight), W,
-                                                  m, (m // 2) % W, 0.5 * (m % 2), *geo], device=self.dev)
+            wp.launch(k.step, dim=(W, B), device=self.dev,
+                      inputs=inputs(k.step, **_named(cur), c=c, **_named(nxt, "2"), arch=arch, c0=c0, tau0=tau0,
+                                    wg=rreal(p.grain_weight), W=W, gen=m, half=(m // 2) % W, h=0.5 * (m % 2),
+                                    tau0_64=float(p.tau0), **geo))
             cur, nxt = nxt, cur
             if p.restarts_at(n + 1) and p.restart_spec is None:
-                wp.launch(k.cells, dim=(W, B), inputs=[cur[0], d, frac], device=self.dev)
-                wp.launch(k.window, dim=(B,), inputs=[d, lohi, W], device=self.dev)
-                wp.launch(k.deposit, dim=(W, B), inputs=[d, frac, lohi, *cur[2:], *nxt, W], device=self.dev)
+                wp.launch(k.cells, dim=(W, B), inputs=inputs(k.cells, xi=cur[0], d=d, f=frac), device=self.dev)
+                wp.launch(k.window, dim=(B,), inputs=inputs(k.window, d=d, lohi=lohi, W=W), device=self.dev)
+                old = {n: a for n, a in _named(cur).items() if n not in ("xi", "eta")}
+                wp.launch(k.deposit, dim=(W, B), device=self.dev,
+                          inputs=inputs(k.deposit, d=d, f=frac, lohi=lohi, **old, **_named(nxt, "2"), W=W))
                 cur, nxt = nxt, cur
             elif p.restarts_at(n + 1):
                 self._restart_variant(n + 1, cur, nxt, d, frac, lohi, rv)
@@ -160,13 +174,18 @@ class CKernel:
         ``restart_variant``); ``rv`` from :meth:`_restart_buffers`."""
         p, k, W = self.plan, self.k, self.plan.width
         B = rv[0].shape[0]
-        per = rv[1:]
-        wp.launch(k.due, dim=(B,), inputs=[cur[1], rv[0], *per, W, n, float(p.tau0), float(p.restart_depth)],
-                  device=self.dev)
-        wp.launch(k.cells_v, dim=(W, B), inputs=[cur[0], rv[2], d, frac], device=self.dev)
-        wp.launch(k.window, dim=(B,), inputs=[d, lohi, W], device=self.dev)
-        gather = k.nearest_v if p.restart_rule == "nearest" else k.deposit_v
-        wp.launch(gather, dim=(W, B), inputs=[d, frac, lohi, *per, *cur, *nxt, W], device=self.dev)
+        per = dict(go=rv[1], phase=rv[2], eta_new=rv[3])
+        wp.launch(k.due, dim=(B,), device=self.dev,
+                  inputs=inputs(k.due, eta=cur[1], k=rv[0], **per, W=W, n=n, tau0=float(p.tau0),
+                                t_d=float(p.restart_depth)))
+        wp.launch(k.cells_v, dim=(W, B), device=self.dev,
+                  inputs=inputs(k.cells_v, xi=cur[0], phase=rv[2], d=d, f=frac))
+        wp.launch(k.window, dim=(B,), inputs=inputs(k.window, d=d, lohi=lohi, W=W), device=self.dev)
+        nearest = p.restart_rule == "nearest"
+        gather = k.nearest_v if nearest else k.deposit_v
+        wp.launch(gather, dim=(W, B), device=self.dev,
+                  inputs=inputs(gather, d=d, **{"r" if nearest else "f": frac}, lohi=lohi, **per, **_named(cur),
+                                **_named(nxt, "2"), W=W))
 
     # -- statistics ---------------------------------------------------------------
     def _observe(self, n, cur, arch, rows, slot, counts, hub, rbuf, rxbuf, pbuf):
@@ -180,11 +199,11 @@ class CKernel:
         mean_d = float(p.nominal_means[n]) if hd >= 0 else 1.0
         umax = float(p.hist_umax) if p.hist_bins else 1.0
         bpu = p.hist_bins / p.hist_umax if p.hist_bins else 1.0
-        wp.launch(self.k.observe, dim=(rows.shape[2],),
-                  inputs=[*cur, arch, W, n, float(p.tau0), slot, rows, int(p.profile), hd, mean_d, umax, bpu,
-                          p.hist_bins, counts, hub, rd, (n // 2) % W, 0.5 * (n % 2), p.response_source, rbuf, rxbuf,
-                          pd, pbuf],
-                  device=self.dev)
+        wp.launch(self.k.observe, dim=(rows.shape[2],), device=self.dev,
+                  inputs=inputs(self.k.observe, **_named(cur), arch=arch, W=W, n=n, tau0=float(p.tau0), slot=slot,
+                                rows=rows, profile=int(p.profile), hd=hd, mean_d=mean_d, umax=umax, bpu=bpu,
+                                bins=p.hist_bins, counts=counts, hub=hub, rd=rd, half=(n // 2) % W, h=0.5 * (n % 2),
+                                source=p.response_source, rbuf=rbuf, rxbuf=rxbuf, pd=pd, pbuf=pbuf))
 
     def _flush(self, obs: RowObservers, pending: list, rows, B: int):
         """Merge the per-realisation row statistics of ``pending`` generations into granule moments."""

@@ -242,11 +242,59 @@ def _step(kernel, precision: str, random: bool, response: bool, pile: bool, grai
     return step
 
 
+def _cic_gather(precision: str, response: bool, ngp: bool = False):
+    """``gather``: the forces that the cloud-in-cell deposit (or, ``ngp``, the nearest-site deposit) brings
+    to new site j of realisation b, scanning the old points i = j - 1 - hi ... (the window ``lohi``).
+    Returns (F_x, F_t, g_x, g_t) in the order the reference sums them."""
+    real, Fp, O, f64 = _types(precision)
+    A = wp.array2d(dtype=real)
+    I2 = wp.array2d(dtype=wp.int32)
+
+    @wp.func
+    def part(v: real, f: real, right: bool):
+        rp = Fp.deposit_right(f, v)
+        return wp.where(right, rp, Fp.emit_rest(v, rp))
+
+    def gather(j: int, b: int, d: I2, f: A, lohi: I2, fx: A, ft: A, gx: A, gt: A, W: int):
+        lo = lohi[b, 0]
+        hi = lohi[b, 1]
+        ax = real(0.0)
+        at = real(0.0)
+        bx = real(0.0)
+        bt = real(0.0)
+        for o in range(wp.min(hi - lo + 2, W)):
+            i = Fp.wrap(j - 1 - hi + o, W)
+            di = d[i, b]
+            as_left = Fp.wrap(i + di, W) == j
+            as_right = Fp.wrap(i + di + 1, W) == j
+            if wp.static(ngp):                       # the whole force to the nearest site, no right part
+                if as_left:
+                    ax = ax + fx[i, b]
+                    at = at + ft[i, b]
+                    if wp.static(response):
+                        bx = bx + gx[i, b]
+                        bt = bt + gt[i, b]
+            else:
+                if as_left or as_right:
+                    fi = f[i, b]
+                    ax = ax + part(fx[i, b], fi, as_right)
+                    at = at + part(ft[i, b], fi, as_right)
+                    if wp.static(response):
+                        bx = bx + part(gx[i, b], fi, as_right)
+                        bt = bt + part(gt[i, b], fi, as_right)
+        return ax, at, bx, bt
+
+    # Warp keys a function by its qualified name: the two deposits must not share one within a module
+    gather.__qualname__ = gather.__name__ = "gather_ngp" if ngp else "gather_cic"
+    return wp.func(gather)
+
+
 def _restart(kernel, precision: str, response: bool):
     """``cells``, ``window`` and ``deposit``: the restart's cloud-in-cell deposit in gather form."""
     real, Fp, O, f64 = _types(precision)
     A = wp.array2d(dtype=real)
     I2 = wp.array2d(dtype=wp.int32)
+    gather = _cic_gather(precision, response)
 
     @kernel
     def cells(xi: A, d: I2, f: A):
@@ -266,33 +314,11 @@ def _restart(kernel, precision: str, response: bool):
         lohi[b, 0] = lo
         lohi[b, 1] = hi
 
-    @wp.func
-    def part(v: real, f: real, right: bool):
-        rp = Fp.deposit_right(f, v)
-        return wp.where(right, rp, Fp.emit_rest(v, rp))
-
     @kernel
     def deposit(d: I2, f: A, lohi: I2, fx: A, ft: A, gx: A, gt: A,
                 xi2: A, eta2: A, fx2: A, ft2: A, gx2: A, gt2: A, W: int):
         j, b = wp.tid()
-        lo = lohi[b, 0]
-        hi = lohi[b, 1]
-        ax = real(0.0)
-        at = real(0.0)
-        bx = real(0.0)
-        bt = real(0.0)
-        for o in range(wp.min(hi - lo + 2, W)):
-            i = Fp.wrap(j - 1 - hi + o, W)
-            di = d[i, b]
-            as_left = Fp.wrap(i + di, W) == j
-            as_right = Fp.wrap(i + di + 1, W) == j
-            if as_left or as_right:
-                fi = f[i, b]
-                ax = ax + part(fx[i, b], fi, as_right)
-                at = at + part(ft[i, b], fi, as_right)
-                if wp.static(response):
-                    bx = bx + part(gx[i, b], fi, as_right)
-                    bt = bt + part(gt[i, b], fi, as_right)
+        ax, at, bx, bt = gather(j, b, d, f, lohi, fx, ft, gx, gt, W)
         xi2[j, b] = real(0.0)
         eta2[j, b] = real(0.0)
         fx2[j, b] = ax
@@ -307,6 +333,12 @@ def _restart(kernel, precision: str, response: bool):
 def _restart_variants(kernel, precision: str, response: bool, spec: tuple) -> dict:
     """``due``, ``cells_v``, ``deposit_v`` and ``nearest_v``: the restart under the reading ``spec`` = (rule,
     reset F_x, by depth), in the reference's arithmetic (``CKernel.restart_variant``)."""
+    return {**_restart_schedule(kernel, precision, spec), **_restart_gathers(kernel, precision, response, spec)}
+
+
+def _restart_schedule(kernel, precision: str, spec: tuple) -> dict:
+    """``due`` (per realisation: restart now, the new lattice's phase and η) and ``cells_v`` (the cell of
+    every old point on the new lattice) under the reading ``spec``."""
     real, Fp, O, f64 = _types(precision)
     A = wp.array2d(dtype=real)
     I2 = wp.array2d(dtype=wp.int32)
@@ -353,10 +385,19 @@ def _restart_variants(kernel, precision: str, response: bool, spec: tuple) -> di
             d[i, b] = di
             f[i, b] = Fp.cell_fraction(r, di)
 
-    @wp.func
-    def part(v: real, f: real, right: bool):
-        rp = Fp.deposit_right(f, v)
-        return wp.where(right, rp, Fp.emit_rest(v, rp))
+    return {"due": due, "cells_v": cells_v}
+
+
+def _restart_gathers(kernel, precision: str, response: bool, spec: tuple) -> dict:
+    """``deposit_v`` (cloud-in-cell or nearest-site deposit) and ``nearest_v`` (the mean of the nearest old
+    point on each side) under the reading ``spec``; a realisation not due keeps its generation."""
+    real, Fp, O, f64 = _types(precision)
+    A = wp.array2d(dtype=real)
+    I2 = wp.array2d(dtype=wp.int32)
+    I1 = wp.array(dtype=wp.int32)
+    R1 = wp.array(dtype=real)
+    rule, reset, by_depth = spec
+    gather = _cic_gather(precision, response, ngp=rule == "nearest_conservative")
 
     @wp.func
     def keep(j: int, b: int, xi: A, eta: A, fx: A, ft: A, gx: A, gt: A,
@@ -395,32 +436,7 @@ def _restart_variants(kernel, precision: str, response: bool, spec: tuple) -> di
         if go[b] == 0:
             keep(j, b, xi, eta, fx, ft, gx, gt, xi2, eta2, fx2, ft2, gx2, gt2)
         else:
-            lo = lohi[b, 0]
-            hi = lohi[b, 1]
-            ax = real(0.0)
-            at = real(0.0)
-            bx = real(0.0)
-            bt = real(0.0)
-            for o in range(wp.min(hi - lo + 2, W)):
-                i = Fp.wrap(j - 1 - hi + o, W)
-                di = d[i, b]
-                as_left = Fp.wrap(i + di, W) == j
-                as_right = Fp.wrap(i + di + 1, W) == j
-                if wp.static(ngp):                       # the whole force to the nearest site, no right part
-                    if as_left:
-                        ax = ax + fx[i, b]
-                        at = at + ft[i, b]
-                        if wp.static(response):
-                            bx = bx + gx[i, b]
-                            bt = bt + gt[i, b]
-                else:
-                    if as_left or as_right:
-                        fi = f[i, b]
-                        ax = ax + part(fx[i, b], fi, as_right)
-                        at = at + part(ft[i, b], fi, as_right)
-                        if wp.static(response):
-                            bx = bx + part(gx[i, b], fi, as_right)
-                            bt = bt + part(gt[i, b], fi, as_right)
+            ax, at, bx, bt = gather(j, b, d, f, lohi, fx, ft, gx, gt, W)
             lay(j, b, phase[b], eta_new[b], ax, at, bx, bt, xi2, eta2, fx2, ft2, gx2, gt2)
 
     @kernel
@@ -468,7 +484,7 @@ def _restart_variants(kernel, precision: str, response: bool, spec: tuple) -> di
                     bt = Fp.nearest_mean(gt[il, b], gt[ir, b])
             lay(j, b, phase[b], eta_new[b], ax, at, bx, bt, xi2, eta2, fx2, ft2, gx2, gt2)
 
-    return {"due": due, "cells_v": cells_v, "deposit_v": deposit_v, "nearest_v": nearest_v}
+    return {"deposit_v": deposit_v, "nearest_v": nearest_v}
 
 
 def _observe(kernel, precision: str, response: bool):

@@ -139,43 +139,36 @@ def _top_kernel(spec: Spec, kernel):
     return top
 
 
-def _row_kernel(spec: Spec, c: int, kernel):
-    real, N, W, K, D = REAL[spec.precision], spec.legs, spec.width, spec.K, spec.draws
-    S, LY, NS, periodic, resp = spec.strip, spec.segment, spec.nstrips, spec.periodic, spec.response
-    Params = PARAMS[spec.precision]
-    A2 = wp.array2d(dtype=real)
-    N2 = wp.array2d(dtype=wp.int64)
-    AV = site.acc_type(spec)
-    TV = wp.types.vector(length=N, dtype=real)
-    WM = philox.words_type(D)
-    load_words = philox.layer_loader(D, spec.rng)
-    amounts = site.parent(spec)
-    _, store = site.layout(spec)
-    observe, write = site.observer(spec), site.writer(spec)
+def _strip_geometry(spec: Spec, c: int) -> types.SimpleNamespace:
+    """Compile-time constants of row class ``c`` for one strip of S children (x0 .. x0 + S - 1).
 
+    ``OXB``, ``OYA``, ``OYB``: the largest x offset and the y offsets of the legs; ``HALO``: the halo
+    slot (x0 - 1 first, or x0 + S last) and ``HLANE`` its lane in its Philox block; ``PL``: the legs
+    that reach the next line (the ring, ``NPL`` of them); child n takes leg k from slot n + ``DS[k]``
+    (0 or 1) of this line (``CUR[k]``) or from the ring, column ``RI[k]``.
+    """
+    N, S, K = spec.legs, spec.strip, spec.K
     off = class_offsets(spec, c)
     dxs, dys = [o[0] for o in off], [o[1] for o in off]
     OXB, OYA, OYB = max(dxs), min(dys), max(dys)
     assert OXB - min(dxs) == 1 and OYB - OYA == 1, off
-    HALO = 0 if OXB == 1 else S          # the halo slot: x0 - 1 (first) or x0 + S (last)
-    HLANE = K - 1 if OXB == 1 else 0     # its lane in its Philox block (W % K == 0, x0 % K == 0)
-    PL = [k for k in range(N) if dys[k] == OYB]           # legs that reach the next line: the ring
-    NPL = len(PL)
-    RM = wp.types.matrix(shape=(S + 1, NPL), dtype=real)
-    # child n of the strip takes leg k from slot n + DS[k] (DS = OXB - dx_k: 0 or 1), of this line
-    # (CUR[k]: dy_k = OYA) or from the ring (the previous line, its column RI[k])
-    DS = [OXB - dxs[k] for k in range(N)]
-    CUR = [dys[k] == OYA for k in range(N)]
-    RI = [PL.index(k) if k in PL else 0 for k in range(N)]
+    PL = [k for k in range(N) if dys[k] == OYB]
+    return types.SimpleNamespace(
+        OXB=OXB, OYA=OYA, OYB=OYB, HALO=0 if OXB == 1 else S, HLANE=K - 1 if OXB == 1 else 0,
+        PL=PL, NPL=len(PL), DS=[OXB - dxs[k] for k in range(N)], CUR=[dys[k] == OYA for k in range(N)],
+        RI=[PL.index(k) if k in PL else 0 for k in range(N)])
 
-    @wp.func
-    def wrap(a: int):
-        return ((a % W) + W) % W
+
+def _first_line(spec: Spec, geo: types.SimpleNamespace, wrap, amounts, load_words, RM, WM):
+    """``first_line``: the ring of a segment's halo line, the next-line legs of its S + 1 parents."""
+    real, W, K, D, S = REAL[spec.precision], spec.width, spec.K, spec.draws, spec.strip
+    periodic, resp, Params = spec.periodic, spec.response, PARAMS[spec.precision]
+    A2 = wp.array2d(dtype=real)
+    OXB, HALO, HLANE, PL, NPL = geo.OXB, geo.HALO, geo.HLANE, geo.PL, geo.NPL
 
     @wp.func
     def first_line(wa: A2, ga: A2, b: int, r: wp.uint32, t: int, x0: int, jp: int, hxw: int, hv: bool,
                    prm: Params):
-        """The ring of the segment's halo line: the next-line legs of its S + 1 parents."""
         ring = RM()
         ringg = RM()
         jpw = wrap(jp)
@@ -195,6 +188,35 @@ def _row_kernel(spec: Spec, c: int, kernel):
                 if wp.static(resp):
                     ringg[wp.static(sl), p] = Tg[wp.static(PL[p])]
         return ring, ringg, (S // K + 1) * D
+
+    return first_line
+
+
+def _row_kernel(spec: Spec, c: int, kernel):
+    """``row``: the children of one line class c, one thread per (realisation, segment, strip), the legs of
+    the previous line kept in a ring (:func:`_strip_geometry`)."""
+    real, N, W, K, D = REAL[spec.precision], spec.legs, spec.width, spec.K, spec.draws
+    S, LY, NS, periodic, resp = spec.strip, spec.segment, spec.nstrips, spec.periodic, spec.response
+    Params = PARAMS[spec.precision]
+    A2 = wp.array2d(dtype=real)
+    N2 = wp.array2d(dtype=wp.int64)
+    AV = site.acc_type(spec)
+    TV = wp.types.vector(length=N, dtype=real)
+    WM = philox.words_type(D)
+    load_words = philox.layer_loader(D, spec.rng)
+    amounts = site.parent(spec)
+    _, store = site.layout(spec)
+    observe, write = site.observer(spec), site.writer(spec)
+    geo = _strip_geometry(spec, c)
+    OXB, OYA, OYB, HALO, HLANE = geo.OXB, geo.OYA, geo.OYB, geo.HALO, geo.HLANE
+    PL, NPL, DS, CUR, RI = geo.PL, geo.NPL, geo.DS, geo.CUR, geo.RI
+    RM = wp.types.matrix(shape=(S + 1, NPL), dtype=real)
+
+    @wp.func
+    def wrap(a: int):
+        return ((a % W) + W) % W
+
+    first_line = _first_line(spec, geo, wrap, amounts, load_words, RM, WM)
 
     @kernel
     def row(wa: A2, wb: A2, ga: A2, gb: A2, r0: int, t: int, tl: int, prm: Params, mu: wp.float64,
