@@ -336,14 +336,16 @@ def _restart_variants(kernel, precision: str, response: bool, spec: tuple) -> di
     return {**_restart_schedule(kernel, precision, spec), **_restart_gathers(kernel, precision, response, spec)}
 
 
+def _restart_arrays(real):
+    """The array types of the restart readings' kernels: (state, cells, per-realisation int and real)."""
+    return wp.array2d(dtype=real), wp.array2d(dtype=wp.int32), wp.array(dtype=wp.int32), wp.array(dtype=real)
+
+
 def _restart_schedule(kernel, precision: str, spec: tuple) -> dict:
     """``due`` (per realisation: restart now, the new lattice's phase and η) and ``cells_v`` (the cell of
     every old point on the new lattice) under the reading ``spec``."""
     real, Fp, O, f64 = _types(precision)
-    A = wp.array2d(dtype=real)
-    I2 = wp.array2d(dtype=wp.int32)
-    I1 = wp.array(dtype=wp.int32)
-    R1 = wp.array(dtype=real)
+    A, I2, I1, R1 = _restart_arrays(real)
     rule, reset, by_depth = spec
     staggered, ngp = rule == "cic_staggered", rule == "nearest_conservative"
 
@@ -392,10 +394,7 @@ def _restart_gathers(kernel, precision: str, response: bool, spec: tuple) -> dic
     """``deposit_v`` (cloud-in-cell or nearest-site deposit) and ``nearest_v`` (the mean of the nearest old
     point on each side) under the reading ``spec``; a realisation not due keeps its generation."""
     real, Fp, O, f64 = _types(precision)
-    A = wp.array2d(dtype=real)
-    I2 = wp.array2d(dtype=wp.int32)
-    I1 = wp.array(dtype=wp.int32)
-    R1 = wp.array(dtype=real)
+    A, I2, I1, R1 = _restart_arrays(real)
     rule, reset, by_depth = spec
     gather = _cic_gather(precision, response, ngp=rule == "nearest_conservative")
 
