@@ -36,6 +36,8 @@
 #             one process on narrow32 and narrow, f32/f64, then the ceiling with Philox-7 (5 files)
 #   endtoend  issue 19: `python -m benchmarks endtoend --gpu`: `grainstress run` on 4e6 x 32 x 1024 (histogram)
 #             and on 32768 x 1024 x 1024 (every observer) against the kernel benchmark of the shapes (5 files)
+#   tail      issue 17, part 3: `python -m benchmarks.far_tail --size gpu`: the local tail exponent of bounded q
+#             (N = 2, 3; q_max = 0.8, 0.7) from 1.0e10 sites at depth, with the mean field (4 files, < 2 minutes)
 # Order for the next session: probe (or probe2), t4, q3, cudatests, i7, i6.
 set -uo pipefail
 what=${1:-kernels}
@@ -151,6 +153,25 @@ layout)  # issue 14: before/after rates in one call (the old tree first, then th
     done
   done
   ;;
+close14)  # issue 14 in one short call (for a session with little device time left): the old/new Warp auto rates
+  # on narrow32 and narrow (q-model and tensorial), then the CUDA equivalence suites; every result lands in $OUT
+  # as it is made, so that a call cut short by the device budget still brings back what it measured
+  keep=/tmp/grainstress-gpu
+  rm -rf /tmp/base /tmp/new && mkdir -p /tmp/base /tmp/new && tar -C /tmp/base -xzf .baseline/old.tar.gz
+  tar -C /tmp/new -xzf .baseline/new.tar.gz
+  for tree in base new; do
+    (cd "/tmp/$tree" && PYTHONPATH="$keep/site:/tmp/$tree" timeout 90 python3 -m benchmarks kernels --size gpu \
+      --repeat 3 --devices cuda --backends warp --schemes none --models q,tensorial --shapes narrow32,narrow \
+      --out "/tmp/k_$tree" 2>&1 | grep "G/s" | sed "s/^/$tree: /" | tee -a "$OUT/layout.txt")
+    cp "/tmp/k_$tree/kernels.json" "$OUT/kernels_$tree.json" 2>/dev/null
+  done
+  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 300 python3 -m pytest -q -p no:cacheprovider \
+    tests/models/q/test_warp_equivalence.py tests/models/q/test_warp_features_equivalence.py \
+    tests/models/tensorial/test_warp_equivalence.py tests/models/tensorial/test_taichi_equivalence.py \
+    tests/models/q/test_taichi_cuda.py tests/models/characteristics/test_warp_matches_numpy.py \
+    tests/backends/test_warp_reduce_layout.py -k "not cpu_layout" > "$OUT/cuda_tests.txt" 2>&1
+  tail -25 "$OUT/cuda_tests.txt"
+  ;;
 cuda14)  # issue 14: the CUDA equivalence suites of every model after the move
   GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 500 python3 -m pytest -q -p no:cacheprovider \
     tests/models/q/test_warp_equivalence.py tests/models/q/test_warp_features_equivalence.py \
@@ -179,6 +200,11 @@ premerge)  # issue 19: the device-side pre-merge and the prefetch thread: CUDA b
   timeout 150 python3 -m benchmarks premerge --gpu --columns 32 --rows 256 --realisations 1048576 --batch 262144 \
     --profile --out "$OUT/premerge_profile" 2>&1 | tail -14
   ;;
+tail)  # issue 17, part 3: the far tail of bounded q, 1.0e10 sites at depth for each of N = 2, 3 x q_max = 0.8, 0.7
+  # (benchmarks/far_tail.py --size gpu, ~40-60 s on an H100; SIGTERM at 100 s writes the finished cases; 3 files + env.txt)
+  timeout -k 10 100 python3 -m benchmarks.far_tail --size gpu --out "$OUT/far_tail" 2>&1 | grep -v "^Module\|^Warp"
+  cat "$OUT/far_tail/far_tail.md" 2>/dev/null | head -40
+  ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail)"; exit 2 ;;
 esac

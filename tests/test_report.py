@@ -14,8 +14,8 @@ def figs(tmp_path_factory, full):
 def test_report_writes_every_figure_and_the_page(figs):
     figs, out = figs
     page = (out / "report.md").read_text()
-    for name in ("repscalar", "CFCfig", "CSCfig", "pep", "Gwdfig", "Gsdfig", "Cvectfig", "corr3D", "green", "histo3leg",
-                 "notension"):
+    from grainstress.report import FIGURES
+    for name in FIGURES:
         assert f"## {name}" in page
     for f in figs.values():
         assert f.path.stat().st_size > 5000

@@ -9,6 +9,8 @@ Here:
   (test_exptail_gamma_law.py);
 * bounded q — the tail exponent β = log N / log(N q_M) of the mean-field fixed point
   (test_bounded_q_tail.py);
+* bounded q, far tail — the local exponent d ln(-ln S)/d ln u deep in the silo falls with depth onto the
+  mean field's, which approaches β only as 1/ln S (test_bounded_q_far_tail.py; GPU size with --full);
 * ``power`` q — P(u) ~ u^(Nγ-1) at small u (test_small_w_power_law.py);
 * centroid wandering ⟨[x]²⟩ ∝ t^(1/2), exact lattice value (test_centroid_wandering.py);
 * ``CFC``/``CSC`` (figures ``CFCfig``, ``CSCfig``) — the scalar correlation is structureless and its
