@@ -9,8 +9,9 @@ or the three-leg rule.  This module gives, for that lattice:
 * :func:`paper_disorder`, :func:`lattice_sigma` — which continuum (σ, ℓ_t) a lattice noise
   (rms σ_lat, constant over blocks of ``corr_rows`` rows, independent per column) stands for
   (reading 21 of ``grainstress/theory/NOTES.md``);
-* :func:`coeff1_on_lattice`, :func:`born_cone_speed` — eqs. ``coeff1``/``ctes2`` at a lattice noise
-  (independent per column or band-limited) and the lattice's own k → 0 cone speed at second order;
+* :func:`coeff1_on_lattice`, :func:`born_cone_speed`, :func:`born_small_k` — eqs. ``coeff1``/``ctes2`` at a
+  lattice noise (independent per column or band-limited), the lattice's own k → 0 cone speed at second
+  order, and its cone shift and extra damping at one small k;
 * :func:`random_symmetric_response` — the averaged response of the random symmetric model to
   second order in the noise: the same Born term as the paper's self-energy (eq. ``sevect``), with
   the lattice propagator in place of the continuum H(q, τ) ≈ τ;
@@ -140,6 +141,51 @@ def born_cone_speed(c0sq: float, sigma_lat: float, corr_rows: int, tan_psi: floa
     s = np.arange(0, max(L - 1, 0))
     shift = (-1j * r * c0sq * sigma_lat ** 2 * ((L - 1 - s) / L * J0[s]).sum()).real
     return float(np.sqrt(c0sq) * r * np.sqrt(1.0 + shift))
+
+
+def born_small_k(c0sq: float, sigma_lat: float, corr_rows: int, tan_psi: float, width: int, modes: int,
+                 k_index: int = 1, rows: int | None = None) -> tuple[float, float]:
+    """(δc/c, γ_extra): the cone shift and the extra damping of the lattice's second-order averaged response
+    at the wavenumber k = 2π·``k_index``/``width``, band noise of ``modes`` modes, as t → ∞.
+
+    The Born term of :func:`random_symmetric_response` at one k, R2(k, t) = -(r c0² σ)² sin k Σ_n
+    [M0(k)^{t-1-n}]_tx Σ_{m in n's block} J_k(n-m-1) [M0(k)^m]_tt, grows secularly as
+    t·Re(a λ₊^t) with λ₊ the forward eigenvalue of M0(k): a is the second-order change of ln λ₊ per row,
+    fitted by least squares on the last two thirds of ``rows`` (default six damping times
+    3/(γ0Λ²) of the bare lattice).  δc/c = -Im(a)/(c k) and γ_extra = -Re(a)/k² (column²/row), to be
+    read against eq. ``ctes2``'s γ (:func:`coeff1_on_lattice`) for k ≪ Λ.
+    """
+    r = 1.0 / tan_psi
+    L = int(corr_rows)
+    k = 2.0 * np.pi * k_index / width
+    qs = 2.0 * np.pi * np.concatenate([k_index - np.arange(1, modes + 1), k_index + np.arange(1, modes + 1)]) / width
+    lam = 2.0 * np.pi * modes / width
+    T = int(rows or 6.0 / (2.0 * bare_gamma(c0sq, tan_psi) * lam * lam))
+    Mk = _powers(c0sq, r, np.array([k]), 1)[1, 0]
+    ev, V = np.linalg.eig(Mk)
+    t = np.arange(T + 1)
+    Pk = np.einsum("ij,tj,jk->tik", V, ev[None, :] ** t[:, None], np.linalg.inv(V))     # M0(k)^t, exact powers
+    Pq = _powers(c0sq, r, qs, max(L, 1))
+    J = (np.sin(qs)[None, :] * Pq[:, :, 0, 1]).sum(axis=1) / (2.0 * modes)          # J_k(s), s = 0..L
+    Att, Atx = Pk[:, 0, 0], Pk[:, 0, 1]
+    inner = np.zeros(T + 1, complex)
+    for n in range(1, T):
+        m0 = (n // L) * L
+        if m0 < n:
+            ms = np.arange(m0, n)
+            inner[n] = (J[n - ms - 1] * Att[ms]).sum()
+    from scipy.signal import fftconvolve
+    R2 = np.zeros(T + 1)
+    R2[1:] = (-(r * c0sq * sigma_lat) ** 2 * np.sin(k) * fftconvolve(Atx, inner)[:T]).real
+    lp = ev[np.argmax(np.angle(ev))]
+    tt = np.arange(T // 3, T + 1)
+    e = lp ** tt
+    (a1, a2, _, _), *_ = np.linalg.lstsq(np.stack([(tt * e).real, -(tt * e).imag, e.real, -e.imag], axis=1),
+                                         R2[tt], rcond=None)
+    (b1, b2), *_ = np.linalg.lstsq(np.stack([e.real, -e.imag], axis=1), Att[tt].real, rcond=None)
+    a = (a1 + 1j * a2) / (b1 + 1j * b2)          # per unit amplitude of the bare wave
+    c = np.sqrt(c0sq) * r
+    return float(-a.imag / (c * k)), float(-a.real / (k * k))
 
 
 def _powers(c0sq: float, r: float, k: np.ndarray, smax: int) -> np.ndarray:

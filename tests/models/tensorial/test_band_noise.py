@@ -115,3 +115,20 @@ def test_simulated_cone_shift_is_the_lattice_second_order_not_coeff1_as_printed(
     allow = 4 * p["sim_sem"] + p["born_t"] * SIGMA[8][-1] ** 2
     assert abs(p["sim"] - p["born_t"]) <= allow, p
     assert p["coeff1"] - p["sim"] >= 10 * p["sim_sem"], p
+
+
+@pytest.mark.parametrize("L", [9, 17, 33])
+def test_lattice_second_order_damping_is_ctes2_over_two_pi_with_the_lattice_moment(L):
+    """At one small k (k/Λ = 1/32, ε = 0.114) the secular fit of the Born term gives the cone shift of
+    :func:`born_cone_speed` (two computations of one quantity) and an extra damping that is eq. ``ctes2``/2π
+    with the mapping's moment Σ w s² of the pairs (s = rows between them, w = (L-1-s)/L) replaced by
+    Σ w s(s+2): the ratio n(n-1)(n+4)/12 over n²(n-1)/12 = (L + 3)/(L - 1), n = L - 1.  Tolerance: the
+    next order, ε²/2 (as above; measured 0.0028 and 0.001)."""
+    c0sq, sig, tp, M, eps = 0.6, 0.3, 2.0, 32, 0.114
+    c = np.sqrt(c0sq) / tp
+    W = int(round(2 * np.pi * M * c * 0.75 * (L - 1) / eps))
+    dc, gamma = lt.born_small_k(c0sq, sig, L, tp, W, M)
+    th = lt.coeff1_on_lattice(c0sq, sig, L, tp, W, M)
+    assert abs(dc / (1.0 - lt.born_cone_speed(c0sq, sig, L, tp, W, M) / c) - 1.0) <= 0.5 * eps ** 2
+    ratio = gamma / (th["gamma"] / (2 * np.pi))
+    assert abs(ratio / ((L + 3) / (L - 1)) - 1.0) <= 0.5 * eps ** 2, ratio
