@@ -211,7 +211,8 @@ class WarpHost:
     def _fold(self, levels, n):
         """Sum the strips of the first n rows of ``levels[0]`` into ``levels[-1]`` (fixed order)."""
         for x, y in zip(levels[:-1], levels[1:]):
-            wp.launch(reduce.fold, dim=(n,) + tuple(y.shape[1:]), inputs=[x, y], device=self.wp_device)
+            wp.launch(reduce.fold, dim=(n,) + tuple(y.shape[1:]), inputs=launch.inputs(reduce.fold, X=x, Y=y),
+                      device=self.wp_device)
         return levels[-1]
 
     def _reduce_rows(self, b, t: int, n: int, top: bool = False):
@@ -226,18 +227,21 @@ class WarpHost:
         if s.profile:
             for key, s1, s2, shift in self.profile_slots:
                 wp.launch(reduce.shifted, dim=(n, G), device=dev,
-                          inputs=[rows, sl[s1], sl[s2], c[shift], first, W, B, b[key][0], b[key][1], 0])
+                          inputs=launch.inputs(reduce.shifted, X=rows, a1=sl[s1], a2=sl[s2], shift=c[shift],
+                                               t_off=first, sites=W, nb=B, mean=b[key][0], m2=b[key][1], col=0))
         if s.response:
             # the centroid and its square from one read of the CX sums (twopass4x2: twopass4's bits)
             wp.launch(reduce.twopass4x2, dim=(n, G), device=dev,
-                      inputs=[rows, sl["CX"], 0, sl["CX"], 1, first, B, b["cen"][0], b["cen"][1], 0,
-                              b["cen2"][0], b["cen2"][1], 0])
+                      inputs=launch.inputs(reduce.twopass4x2, X=rows, a0=sl["CX"], sq0=0, a1=sl["CX"], sq1=1,
+                                           t_off=first, nb=B, mean0=b["cen"][0], m20=b["cen"][1], col0=0,
+                                           mean1=b["cen2"][0], m21=b["cen2"][1], col1=0))
         self._row_extras(b, first, n)
         if s.outflow and not top:
             for key, (left, right) in self.outflow_slots:
                 wp.launch(reduce.twopass4x2, dim=(n, G), device=dev,
-                          inputs=[rows, sl[left], 0, sl[right], 0, t, B, b[key][0], b[key][1], 0,
-                                  b[key][0], b[key][1], 1])
+                          inputs=launch.inputs(reduce.twopass4x2, X=rows, a0=sl[left], sq0=0, a1=sl[right], sq1=0,
+                                               t_off=t, nb=B, mean0=b[key][0], m20=b[key][1], col0=0,
+                                               mean1=b[key][0], m21=b[key][1], col1=1))
 
     def _row_extras(self, b, first: int, n: int):
         """A subclass's own granule moments of the chunk's rows (none here)."""
@@ -249,8 +253,9 @@ class WarpHost:
             return
         p = self.plan
         wp.launch(self.k.corr, dim=(b["B"], p.corr_max_lag + 2), device=self.wp_device,
-                  inputs=[b[self.state], row % 2, p.nominal_means[row], self.corr_rows.index(d), p.corr_max_lag,
-                          b["cbuf"], float(p.width)])
+                  inputs=launch.inputs(self.k.corr, w=b[self.state], par=row % 2, mu=p.nominal_means[row],
+                                       cd=self.corr_rows.index(d), max_lag=p.corr_max_lag, cbuf=b["cbuf"],
+                                       width=float(p.width)))
 
     def _reduce_hist(self, b):
         """Granule moments of the per-depth histogram sums (``hist_slots``)."""
@@ -258,7 +263,8 @@ class WarpHost:
         hub = self._fold(b["hub"], nhd)
         for key, a, shift in self.hist_slots:
             wp.launch(reduce.shifted, dim=(nhd, G), device=self.wp_device,
-                      inputs=[hub, a, a + 1, c[shift], 0, self.plan.width, B, b[key][0], b[key][1], 0])
+                      inputs=launch.inputs(reduce.shifted, X=hub, a1=a, a2=a + 1, shift=c[shift], t_off=0,
+                                           sites=self.plan.width, nb=B, mean=b[key][0], m2=b[key][1], col=0))
 
     def _reduce_depths(self, b, keys):
         """Granule moments (two-pass, over realisations) of the per-depth rows: output key -> its buffer."""
@@ -269,7 +275,7 @@ class WarpHost:
             buf, depths, cols = of[key]
             if depths:
                 wp.launch(reduce.twopass3, dim=(len(depths), cols, b["G"]), device=self.wp_device,
-                          inputs=[b[buf], b["B"], b[key][0], b[key][1]])
+                          inputs=launch.inputs(reduce.twopass3, X=b[buf], nb=b["B"], mean=b[key][0], m2=b[key][1]))
 
     # -- the batch's result ------------------------------------------------------------
     def _download(self, b):

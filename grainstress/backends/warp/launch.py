@@ -14,9 +14,23 @@ def names(kernel) -> list[str]:
     return [a.label for a in kernel.adj.args]
 
 
+_ORDER: dict = {}      # kernel -> its parameter names (kernels live as long as the process)
+
+
 def inputs(kernel, **named) -> list:
-    """The positional ``inputs`` of ``wp.launch(kernel, ...)`` from its arguments given by name."""
-    order = names(kernel)
+    """The positional ``inputs`` of ``wp.launch(kernel, ...)`` from its arguments given by name.
+
+    Called on every launch (per row in the row-stepped kernels), so the names are looked up once per
+    kernel and the good case is one list comprehension: as many names as parameters, each of them found.
+    """
+    order = _ORDER.get(kernel)
+    if order is None:
+        order = _ORDER[kernel] = tuple(names(kernel))
+    if len(named) == len(order):
+        try:
+            return [named[n] for n in order]
+        except KeyError:
+            pass
     missing = [n for n in order if n not in named]
     unknown = [n for n in named if n not in order]
     if missing or unknown:

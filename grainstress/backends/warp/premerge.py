@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
+from grainstress.backends.warp.launch import inputs
 from grainstress.observables.moments import GRANULE, Moments, blocks
 
 wp.set_module_options({"fuse_fp": False, "enable_backward": False})
@@ -172,7 +173,8 @@ class Premerger:
             nhd, bins = cshape[1], cshape[2] - 2
             fr = self._buf("frac", (G, nhd * bins), wp.float64)
             z = self._buf("zero", (G, nhd * bins), wp.float64)
-            wp.launch(fractions, dim=(G, nhd), inputs=[c2, bins, fr, z], device=dev)
+            wp.launch(fractions, dim=(G, nhd), device=dev,
+                      inputs=inputs(fractions, counts=c2, bins=bins, frac=fr, zero=z))
             entries["hist_frac"] = Pending(fr.reshape((G, nhd, bins)), z.reshape((G, nhd, bins)), 0)
         todo = []
         for key, v in entries.items():
@@ -181,7 +183,8 @@ class Premerger:
                 s2, _ = _flat(v.m2)
                 if key in request.std_max:
                     out = self._buf(("std", key), (1, m.shape[1]), wp.float64)
-                    wp.launch(std_max, dim=m.shape[1], inputs=[s2, G, B, wp.int64(v.per), out], device=dev)
+                    wp.launch(std_max, dim=m.shape[1], device=dev,
+                              inputs=inputs(std_max, m2=s2, ng=G, nb=B, per=wp.int64(v.per), out=out))
                     std[key] = (out, shape, v.sel)
                 src = (id(v.mean), id(v.m2), v.per)
                 if src not in merged:
@@ -193,13 +196,15 @@ class Premerger:
                     os_ = self._buf(("os", len(merged)), (nbk, m.shape[1]), wp.float64)
                     unit = 1 if key == "hist_frac" else 0
                     wp.launch(chan_blocks, dim=(nbk, m.shape[1]), device=dev,
-                              inputs=[sm, ss, starts, levels, B, wp.int64(max(v.per, 1)), unit, om, os_])
+                              inputs=inputs(chan_blocks, mean=sm, m2=ss, starts=starts, levels=levels, nb=B,
+                                            per=wp.int64(max(v.per, 1)), unit=unit, out_mean=om, out_m2=os_))
                     merged[src] = (om, os_)
                 todo.append((key, "m", src, shape, v))
             else:
                 c2, shape = _flat(v)
                 oc = self._buf(("c", key), (nbk, c2.shape[1]), wp.int64)
-                wp.launch(sum_blocks, dim=(nbk, c2.shape[1]), inputs=[c2, starts, levels, oc], device=dev)
+                wp.launch(sum_blocks, dim=(nbk, c2.shape[1]), device=dev,
+                          inputs=inputs(sum_blocks, counts=c2, starts=starts, levels=levels, out=oc))
                 todo.append((key, "c", oc, shape, None))
         host = {src: (a.numpy().copy(), b.numpy().copy()) for src, (a, b) in merged.items()}
         for key, kind, ref, shape, v in todo:

@@ -73,13 +73,14 @@ class QKernel:
         if sp.hist_slots:
             buf.HC.fill(0)
         H, hc = sp.H, buf.rows_per_chunk
-        args = (buf.S, buf.T, buf.PR, buf.PH, buf.PC, buf.RS, buf.FW, buf.HC, buf.RC, buf.DX, nb, r0, p.seed)
+        args = dict(S=buf.S, T=buf.T, PR=buf.PR, PH=buf.PH, PC=buf.PC, RS=buf.RS, FW=buf.FW, HC=buf.HC, RC=buf.RC,
+                    DX=buf.DX, nb=nb, r0=r0, seed=p.seed)
         threads = runtime.cpu_threads() if self.device == "cpu" else 1
         if design == "sweep":
             spread = spread_for(nb, threads, self.device)
             for t0 in range(0, H, hc):
                 t1 = min(H, t0 + hc)
-                prog.sweep(*args, t0, t1, spread)
+                prog.sweep(**args, t0=t0, t1=t1, spread=spread)
                 if sp.NPR:
                     prog.reduce_rows(buf.PR, buf.AD, nb, t0, t1 - t0)
         else:
@@ -88,11 +89,11 @@ class QKernel:
             for t0 in range(0, H, hc):
                 t1 = min(H, t0 + hc)
                 for t in range(t0, t1):
-                    prog.row(*args, t, t - t0, spread)
+                    prog.row(**args, t=t, tt=t - t0, spread=spread)
                 if sp.NPR:
                     prog.reduce_rows(buf.PR, buf.AD, nb, t0, t1 - t0)
         if sp.hist_slots or sp.corr_slots or sp.resp_slots or sp.pres_slots:
-            prog.finish(buf.PH, buf.PC, buf.RS, buf.AH, buf.AC, buf.AR, nb)
+            prog.finish(PH=buf.PH, PC=buf.PC, RS=buf.RS, AH=buf.AH, AC=buf.AC, AR=buf.AR, nb=nb)
         calls = int(self._per_real(buf.RC, design)[:nb].sum())
         self.rng_calls += calls
         res = BatchResult(r0, r1, self._granules(buf, nb), *self._rows_kept(buf, design, r0, r1))

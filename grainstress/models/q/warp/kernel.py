@@ -185,7 +185,8 @@ class QKernel(WarpHost):
         d = row + 1
         if d in self.pres_rows:
             wp.launch(self.k.press, dim=(b["B"], self.plan.width), device=self.wp_device,
-                      inputs=[b["w"], row % 2, self.pres_rows.index(d), b["pbuf"]])
+                      inputs=launch.inputs(self.k.press, w=b["w"], par=row % 2, pd=self.pres_rows.index(d),
+                                           pbuf=b["pbuf"]))
 
     def _collect(self, b, r0: int, r1: int, fbuf, nf: int) -> BatchResult:
         p, s = self.plan, self.spec

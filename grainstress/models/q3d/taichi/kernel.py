@@ -77,18 +77,20 @@ class Q3Kernel:
 
         def observe(row: int, par: int):
             d = row + 1
-            prog.observe(b["S"], b["PR"], b["PH"], b["HC"], b["RS"], nb, par, row, p.nominal_means[row],
-                         float(_L.layer_shift(code, row)), self.hist_rows.index(d) if d in self.hist_rows else -1,
-                         self.resp_rows.index(d) if d in self.resp_rows else -1, bpu)
+            prog.observe(S=b["S"], PR=b["PR"], PH=b["PH"], HC=b["HC"], RS=b["RS"], nb=nb, par=par, t=row,
+                         mu=p.nominal_means[row], s1=float(_L.layer_shift(code, row)),
+                         hd=self.hist_rows.index(d) if d in self.hist_rows else -1,
+                         rd=self.resp_rows.index(d) if d in self.resp_rows else -1, bpu=bpu)
             if d in self.corr_rows:
                 di, dj, n = self._lag
-                prog.lags(b["S"], b["PC"], di, dj, nb, n, par, p.nominal_means[row], self.corr_rows.index(d))
+                prog.lags(S=b["S"], PC=b["PC"], di=di, dj=dj, nb=nb, nlag=n, par=par, mu=p.nominal_means[row],
+                          cd=self.corr_rows.index(d))
 
         prog.top(b["S"], nb, r0, p.seed)
         observe(0, 0)
         for t in range(H - 1):
             par = t % 2
-            prog.emit(b["S"], b["T"], nb, r0, p.seed, t, par)
+            prog.emit(S=b["S"], T=b["T"], nb=nb, r0=r0, seed=p.seed, t=t, par=par)
             prog.gathers[t % period](b["S"], b["T"], nb, par)
             observe(t + 1, 1 - par)
         K = p.precision.columns_per_call

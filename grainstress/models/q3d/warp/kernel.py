@@ -24,6 +24,7 @@ import warp as wp
 from grainstress.backends.contract import BatchResult
 from grainstress.backends.warp import layers, reduce
 from grainstress.backends.warp.host import WarpHost
+from grainstress.backends.warp.launch import inputs
 from grainstress.formulae.lattice3d import ROW_PERIOD
 from grainstress.observables import radial
 from grainstress.observables.granules import n_granules
@@ -124,11 +125,13 @@ class Q3Kernel(WarpHost):
         sums = np.zeros((n_row, H, B)) if n_row else None
         dim = (B, s.nsegments, s.nstrips)
         mid = p.nominal_means
-        common = lambda d: [self.hist_rows.index(d) if d in self.hist_rows else -1,  # noqa: E731
-                            self.resp_rows.index(d) if d in self.resp_rows else -1,
-                            b["rows"][0], b["hub"][0], b["counts"], b["rbuf"], b["ncalls"]]
+        common = lambda d: dict(hd=self.hist_rows.index(d) if d in self.hist_rows else -1,  # noqa: E731
+                                rd=self.resp_rows.index(d) if d in self.resp_rows else -1,
+                                rows=b["rows"][0], hub=b["hub"][0], counts=b["counts"], rbuf=b["rbuf"],
+                                ncalls=b["ncalls"])
         wp.launch(k.top, dim=dim, device=dev,
-                  inputs=[b["w"][0], b["g"][0], r0, self.prm, mid[0], self._shift(0)] + common(1))
+                  inputs=inputs(k.top, wa=b["w"][0], ga=b["g"][0], r0=r0, prm=self.prm, mu=mid[0],
+                                s1=self._shift(0), **common(1)))
         c0 = 0                                  # first row of the chunk in b["rows"]
         self._after_row(b, 0)
         for t in range(H - 1):
@@ -139,8 +142,9 @@ class Q3Kernel(WarpHost):
             kern = k.rows[k.kernel_of_class[t % ROW_PERIOD[p.lattice]]]
             par = t % 2
             wp.launch(kern, dim=dim, device=dev,
-                      inputs=[b["w"][par], b["w"][1 - par], b["g"][par], b["g"][1 - par], r0, t, d - 1 - c0,
-                              self.prm, mid[d - 1], self._shift(t + 1)] + common(d))
+                      inputs=inputs(kern, wa=b["w"][par], wb=b["w"][1 - par], ga=b["g"][par], gb=b["g"][1 - par],
+                                    r0=r0, t=t, tl=d - 1 - c0, prm=self.prm, mu=mid[d - 1],
+                                    s1=self._shift(t + 1), **common(d)))
             self._after_row(b, t + 1)
         self._fold_chunk(b, c0, H - c0, sums)
         return self._collect(b, r0, r1, sums)
@@ -151,8 +155,8 @@ class Q3Kernel(WarpHost):
         if d in self.corr_rows:
             di, dj, n = self._lag
             wp.launch(self.k.lags, dim=(b["B"], n + 1, self.plan.width), device=self.wp_device,
-                      inputs=[b["w"][row % 2], self.plan.nominal_means[row], di, dj, n, self.corr_rows.index(d),
-                              b["lags"][0]])
+                      inputs=inputs(self.k.lags, w=b["w"][row % 2], mu=self.plan.nominal_means[row], di=di, dj=dj,
+                                    nlag=n, cd=self.corr_rows.index(d), out=b["lags"][0]))
 
     def _fold_chunk(self, b, c0: int, n: int, sums):
         """Fold the per-thread row sums of rows c0..c0+n-1 to one per realisation, into ``sums``."""
@@ -174,10 +178,10 @@ class Q3Kernel(WarpHost):
             kw["hist_counts"] = b["counts"].numpy().copy()
         if self.resp_rows:
             wp.launch(reduce.twopass3, dim=(len(self.resp_rows), p.width * p.width, b["G"]), device=dev,
-                      inputs=[b["rbuf"], B, b["resp"][0], b["resp"][1]])
+                      inputs=inputs(reduce.twopass3, X=b["rbuf"], nb=B, mean=b["resp"][0], m2=b["resp"][1]))
             sites, off = self._csr
             wp.launch(layers.radial, dim=(len(self.resp_rows), p.response_radii, B), device=dev,
-                      inputs=[b["rbuf"], sites, off, b["radial"]])
+                      inputs=inputs(layers.radial, rbuf=b["rbuf"], sites=sites, off=off, out=b["radial"]))
             order = [self.resp_rows.index(d) for d in p.response_depths]
             shape = (b["G"], len(order), p.width, p.width)
             kw["response"] = tuple(x.numpy()[:, order].reshape(shape).copy() for x in b["resp"])

@@ -82,22 +82,24 @@ class TKernel:
         threads = runtime.cpu_threads() if self.device == "cpu" else 1
         spread = spread_for(nb, threads, self.device)
         H, hc = sp.H, buf.rows_per_chunk
-        obs = (buf.PR, buf.PH, buf.PHC, buf.PC, buf.RS, buf.PP, buf.FW)
+        obs = dict(PR=buf.PR, PH=buf.PH, PHC=buf.PHC, PC=buf.PC, RS=buf.RS, PP=buf.PP, FW=buf.FW)
         if prog.design == "rows":
             prog.top(buf.S, buf.RC, nb, r0, p.seed)
         for t0 in range(0, H, hc):
             t1 = min(H, t0 + hc)
             if prog.design == "sweep":
-                prog.sweep(buf.S, buf.CB, *obs, buf.RC, buf.DX, nb, r0, p.seed, t0, t1, spread)
+                prog.sweep(S=buf.S, CB=buf.CB, **obs, RC=buf.RC, DX=buf.DX, nb=nb, r0=r0, seed=p.seed, t0=t0, t1=t1,
+                           spread=spread)
             else:
                 for t in range(t0, t1):
-                    prog.observe(buf.S, *obs, buf.DX, nb, r0, t, t - t0)
+                    prog.observe(S=buf.S, **obs, DX=buf.DX, nb=nb, r0=r0, t=t, tt=t - t0)
                     if t < H - 1:
-                        prog.step(buf.S, buf.CB, buf.PR, buf.RC, nb, r0, p.seed, t, t - t0)
+                        prog.step(S=buf.S, CB=buf.CB, PR=buf.PR, RC=buf.RC, nb=nb, r0=r0, seed=p.seed, t=t, tt=t - t0)
             if sp.NPR:
                 prog.reduce_rows(buf.PR, buf.AD, nb, t0, t1 - t0)
         if sp.hist_slots or sp.corr_slots or sp.resp_slots or sp.pres_slots:
-            prog.finish(buf.PH, buf.PHC, buf.PC, buf.RS, buf.PP, buf.AH, buf.HC, buf.AS, buf.AC, buf.AR, buf.AP, nb)
+            prog.finish(PH=buf.PH, PHC=buf.PHC, PC=buf.PC, RS=buf.RS, PP=buf.PP, AH=buf.AH, HC=buf.HC, AS=buf.AS,
+                        AC=buf.AC, AR=buf.AR, AP=buf.AP, nb=nb)
         calls = int(buf.RC.to_numpy()[:nb].sum())
         self.rng_calls += calls
         res = BatchResult(r0, r1, self._granules(sp, buf, nb), *self._rows_kept(sp, buf, r0, r1))

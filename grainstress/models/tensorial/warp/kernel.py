@@ -140,7 +140,8 @@ class TKernel(WarpHost):
         wp.launch(k.top, dim=top_dim, device=dev,
                   inputs=launch.inputs(k.top, f=b["f"], g=b["g"], r0=r0, prm=self.prm, **observed))
         if p.response:
-            wp.launch(k.peak_row, dim=B, inputs=[b["g"], 0, 0, b["pk"], self.prm], device=dev)
+            wp.launch(k.peak_row, dim=B, device=dev,
+                      inputs=launch.inputs(k.peak_row, g=b["g"], par=0, tl=0, pk=b["pk"], prm=self.prm))
         self._reduce_rows(b, 0, 1, top=True)
         self._corr(b, 0)
 
@@ -148,8 +149,8 @@ class TKernel(WarpHost):
         if s.scheme == ROWS:
             emit = self._record_rows(b, r0, observed)
             if p.response:
-                peak = wp.launch(k.peak_row, dim=B, inputs=[b["g"], 0, 0, b["pk"], self.prm], device=dev,
-                                 record_cmd=True)
+                peak = wp.launch(k.peak_row, dim=B, device=dev, record_cmd=True,
+                                 inputs=launch.inputs(k.peak_row, g=b["g"], par=0, tl=0, pk=b["pk"], prm=self.prm))
                 after_row = partial(self._replay_peak, peak)
         for t, t1 in self._chunks(b["rc"], self.corr_rows):
             if s.scheme != ROWS:
@@ -174,7 +175,9 @@ class TKernel(WarpHost):
         """The response peaks (m, X, V of each half, their separation) of the chunk's rows."""
         if self.spec.response:
             wp.launch(tr.peaks, dim=(n, b["G"]), device=self.wp_device,
-                      inputs=[b["pk"], first, b["B"], *b["pm"], *b["px"], *b["pv"], *b["ps"]])
+                      inputs=launch.inputs(tr.peaks, P=b["pk"], t_off=first, nb=b["B"],
+                                           pm=b["pm"][0], pm2=b["pm"][1], px=b["px"][0], px2=b["px"][1],
+                                           pv=b["pv"][0], pv2=b["pv"][1], ps=b["ps"][0], ps2=b["ps"][1]))
 
     def _collect(self, b, r0: int, r1: int, fbuf, nf: int) -> BatchResult:
         p, s = self.plan, self.spec
@@ -182,7 +185,8 @@ class TKernel(WarpHost):
         if s.hist:
             self._reduce_hist(b)
             wp.launch(tr.fractions, dim=(len(self.hist_rows), p.hist_bins + 2, G), device=self.wp_device,
-                      inputs=[b["sxz"], B, float(W), b["hx"][0], b["hx"][1]])
+                      inputs=launch.inputs(tr.fractions, C=b["sxz"], nb=B, width=float(W), mean=b["hx"][0],
+                                           m2=b["hx"][1]))
         self._reduce_depths(b, ("resp", "resps", "pres", "corr"))
         host, counts, calls = self._download(b)
         table = {}

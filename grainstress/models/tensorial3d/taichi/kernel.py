@@ -58,14 +58,14 @@ class T3Kernel:
              "counts": z((max(1, len(p.hist_depths)), B, p.hist_bins + 2), ti.i32)}
         if p.response:
             geom = Tensor3Observers(p, 0, 1).geometry()[:3]
-            b["geom"] = []
-            for a in geom:
+            b["geom"] = {}
+            for name, a in zip(("X", "Y", "R2"), geom):
                 arr = z((W, W))
                 arr.from_numpy(np.ascontiguousarray(a))
-                b["geom"].append(arr)
+                b["geom"][name] = arr
         else:
             one = z((1, 1))
-            b["geom"] = [one, one, one]
+            b["geom"] = {"X": one, "Y": one, "R2": one}
         self._bufs = b
         return b
 
@@ -73,18 +73,18 @@ class T3Kernel:
         """The per-row reductions of row t (as the Warp host's ``_reduce``)."""
         p, k, B, W = self.plan, self.k, b["B"], self.plan.width
         d = t + 1
-        one = b["geom"]
+        geom = b["geom"]                    # X, Y, R2 (unread by modes 0 and 1)
         if p.profile or d in p.hist_depths:
-            k.lines(f, B, 0, b["mean"], *one, b["lines"])
-            k.fold(b["lines"], B, float(W * W), t, b["lmean"], b["mean"])
-            k.lines(f, B, 1, b["mean"], *one, b["lines"])
-            k.fold(b["lines"], B, 1.0, t, b["lm2"], b["scratch"])
+            k.lines(f=f, B=B, mode=0, mean=b["mean"], **geom, out=b["lines"])
+            k.fold(lin=b["lines"], B=B, count=float(W * W), row=t, out=b["lmean"], mean=b["mean"])
+            k.lines(f=f, B=B, mode=1, mean=b["mean"], **geom, out=b["lines"])
+            k.fold(lin=b["lines"], B=B, count=1.0, row=t, out=b["lm2"], mean=b["scratch"])
         if d in p.hist_depths:
-            k.hist(f, B, float(p.nominal_means[t]), p.hist_bins / p.hist_umax, p.hist_bins, p.hist_depths.index(d),
-                   b["counts"])
+            k.hist(f=f, B=B, nominal=float(p.nominal_means[t]), bpu=p.hist_bins / p.hist_umax, bins=p.hist_bins,
+                   hd=p.hist_depths.index(d), counts=b["counts"])
         if p.response:
-            k.lines(g, B, 2, b["mean"], *b["geom"], b["lines"])
-            k.fold(b["lines"], B, 1.0, t, b["resp"], b["scratch"])
+            k.lines(f=g, B=B, mode=2, mean=b["mean"], **geom, out=b["lines"])
+            k.fold(lin=b["lines"], B=B, count=1.0, row=t, out=b["resp"], mean=b["scratch"])
 
     def _read(self, b: dict, f, n: int) -> np.ndarray:
         """The first n components of layer ``f`` on the host, (n, B, W, W) (one copy of what is read)."""
@@ -103,8 +103,9 @@ class T3Kernel:
         calls = B * W * s.blocks
         ov = p.overload
         real = np.float32 if p.precision.single else np.float64
-        k.top(b["f"][0], b["g"][0], B, r0, int(H > 1), p.seed, real(p.grain_weight), real(ov.added),
-              real(ov.amplitude), self.c, n["p_max"], n["c0sq"], n["eta_amp"], p.response_source, p.response_source_y)
+        k.top(f=b["f"][0], g=b["g"][0], B=B, r0=r0, drawn=int(H > 1), seed=p.seed, wg=real(p.grain_weight),
+              ov_add=real(ov.added), ov_amp=real(ov.amplitude), c=self.c, p_max=n["p_max"], c0sq=n["c0sq"],
+              eta_amp=n["eta_amp"], src_i=p.response_source, src_j=p.response_source_y)
         self.rng_calls += calls * ((ov.random) + (bool(s.random) and H > 1))
         cur = 0
         for t in range(H):
@@ -118,8 +119,9 @@ class T3Kernel:
             if t == H - 1:
                 break
             drawn = int(bool(s.random) and t + 1 <= H - 2)
-            k.step(f, b["f"][1 - cur], g, b["g"][1 - cur], B, t, r0, drawn, p.seed, real(p.grain_weight), self.c,
-                   n["dt0"], n["tre0"], n["p_max"], n["c0sq"], n["eta_amp"])
+            k.step(fs=f, fd=b["f"][1 - cur], gs=g, gd=b["g"][1 - cur], B=B, t=t, r0=r0, drawn=drawn, seed=p.seed,
+                   wg=real(p.grain_weight), c=self.c, dt0=n["dt0"], tre0=n["tre0"], p_max=n["p_max"], c0sq=n["c0sq"],
+                   eta_amp=n["eta_amp"])
             self.rng_calls += calls * drawn
             cur = 1 - cur
         lmean, lm2 = b["lmean"].to_numpy(), b["lm2"].to_numpy()

@@ -19,6 +19,7 @@ import numpy as np
 import warp as wp
 
 from grainstress.backends.contract import BatchResult
+from grainstress.backends.warp.launch import inputs
 from grainstress.models.tensorial3d.numpy_observe import Tensor3Observers, row_granules
 from grainstress.models.tensorial3d.plan import T3Plan
 from grainstress.models.tensorial3d.warp.kernels import build
@@ -68,9 +69,10 @@ class T3Kernel:
         one = z((1, 1))
         if p.response:
             X, Y, R2 = Tensor3Observers(p, 0, 1).geometry()[:3]
-            b["geom"] = [wp.array(np.ascontiguousarray(a), dtype=wp.float64, device=dev) for a in (X, Y, R2)]
+            b["geom"] = {n: wp.array(np.ascontiguousarray(a), dtype=wp.float64, device=dev)
+                         for n, a in (("X", X), ("Y", Y), ("R2", R2))}
         else:
-            b["geom"] = [one, one, one]
+            b["geom"] = {"X": one, "Y": one, "R2": one}
         self._bufs = b
         return b
 
@@ -79,18 +81,22 @@ class T3Kernel:
         """The per-row reductions of row t: moments of the loaded layer, the histogram, the response's sums."""
         p, k, B, W, dev = self.plan, self.k, b["B"], self.plan.width, self.wp_device
         d = t + 1
-        one = b["geom"]
+        geom = b["geom"]                    # X, Y, R2 (unread by modes 0 and 1)
+        lines = lambda f, mode: inputs(k.lines, f=f, mode=mode, mean=b["mean"], **geom, out=b["lines"])  # noqa: E731
+        fold = lambda count, out, mean: inputs(k.fold, lin=b["lines"], count=count, row=t, out=out,  # noqa: E731
+                                               mean=mean)
         if p.profile or d in p.hist_depths:
-            wp.launch(k.lines, dim=(B, W), inputs=[f, 0, b["mean"], *one, b["lines"]], device=dev)
-            wp.launch(k.fold, dim=(3, B), inputs=[b["lines"], float(W * W), t, b["lmean"], b["mean"]], device=dev)
-            wp.launch(k.lines, dim=(B, W), inputs=[f, 1, b["mean"], *one, b["lines"]], device=dev)
-            wp.launch(k.fold, dim=(3, B), inputs=[b["lines"], 1.0, t, b["lm2"], b["scratch"]], device=dev)
+            wp.launch(k.lines, dim=(B, W), inputs=lines(f, 0), device=dev)
+            wp.launch(k.fold, dim=(3, B), inputs=fold(float(W * W), b["lmean"], b["mean"]), device=dev)
+            wp.launch(k.lines, dim=(B, W), inputs=lines(f, 1), device=dev)
+            wp.launch(k.fold, dim=(3, B), inputs=fold(1.0, b["lm2"], b["scratch"]), device=dev)
         if d in p.hist_depths:
-            wp.launch(k.hist, dim=(B, W), inputs=[f, float(p.nominal_means[t]), p.hist_bins / p.hist_umax,
-                                                   p.hist_bins, p.hist_depths.index(d), b["counts"]], device=dev)
+            wp.launch(k.hist, dim=(B, W), device=dev,
+                      inputs=inputs(k.hist, f=f, nominal=float(p.nominal_means[t]), bpu=p.hist_bins / p.hist_umax,
+                                    bins=p.hist_bins, hd=p.hist_depths.index(d), counts=b["counts"]))
         if p.response:
-            wp.launch(k.lines, dim=(B, W), inputs=[g, 2, b["mean"], *b["geom"], b["lines"]], device=dev)
-            wp.launch(k.fold, dim=(3, B), inputs=[b["lines"], 1.0, t, b["resp"], b["scratch"]], device=dev)
+            wp.launch(k.lines, dim=(B, W), inputs=lines(g, 2), device=dev)
+            wp.launch(k.fold, dim=(3, B), inputs=fold(1.0, b["resp"], b["scratch"]), device=dev)
 
     def run_batch(self, r0: int, r1: int) -> BatchResult:
         p, k, s = self.plan, self.k, self.spec
@@ -100,7 +106,8 @@ class T3Kernel:
         obs = Tensor3Observers(p, r0, r1)
         grid = (B, W, s.blocks)
         calls = B * W * s.blocks
-        wp.launch(k.top, dim=grid, inputs=[b["f"][0], b["g"][0], r0, int(H > 1), self.prm], device=dev)
+        wp.launch(k.top, dim=grid, device=dev,
+                  inputs=inputs(k.top, f=b["f"][0], g=b["g"][0], r0=r0, drawn=int(H > 1), prm=self.prm))
         self.rng_calls += calls * ((p.overload.random) + (bool(s.random) and H > 1))
         cur = 0
         for t in range(H):
@@ -114,8 +121,9 @@ class T3Kernel:
             if t == H - 1:
                 break
             drawn = int(bool(s.random) and t + 1 <= H - 2)
-            wp.launch(k.step, dim=grid, inputs=[f, b["f"][1 - cur], g, b["g"][1 - cur], t, r0, drawn, self.prm],
-                      device=dev)
+            wp.launch(k.step, dim=grid, device=dev,
+                      inputs=inputs(k.step, fs=f, fd=b["f"][1 - cur], gs=g, gd=b["g"][1 - cur], t=t, r0=r0,
+                                    drawn=drawn, prm=self.prm))
             self.rng_calls += calls * drawn
             cur = 1 - cur
         lmean, lm2 = b["lmean"].numpy(), b["lm2"].numpy()
