@@ -20,12 +20,21 @@ def bits(x: float) -> int:
     return struct.unpack("<Q", struct.pack("<d", x))[0]
 
 
+@pytest.fixture(scope="module")
+def ieee_bits():
+    """The bits of float(literal) in a fresh interpreter (no library has changed its CPU mode there): the IEEE
+    reference, whatever this process has loaded."""
+    code = ("import struct, sys\nassert float('5e-324') != 0.0\n"
+            "for t in sys.argv[1:]: print(struct.unpack('<Q', struct.pack('<d', float(t.replace('_', ''))))[0])")
+    out = subprocess.run([sys.executable, "-c", code, *LITERALS], capture_output=True, text=True, timeout=60,
+                         check=True)
+    return dict(zip(LITERALS, map(int, out.stdout.split())))
+
+
 @pytest.mark.parametrize("text", LITERALS)
-def test_exact_float_matches_ieee_parsing_bit_for_bit(text):
-    # in this process (no flush-to-zero unless Taichi ran first) float() is the IEEE reference
-    if float("5e-324") == 0.0:
-        pytest.skip("this process flushes subnormals; the subprocess test covers it")
-    assert bits(exact_float(text)) == bits(float(text.replace("_", "")))
+def test_exact_float_matches_ieee_parsing_bit_for_bit(text, ieee_bits):
+    # in this process too, flush-to-zero or not (Taichi may have been initialised by an earlier test)
+    assert bits(exact_float(text)) == ieee_bits[text]
 
 
 def test_nan_literal_stays_nan():
@@ -47,12 +56,12 @@ except Exception as err:
 """
 
 
-def test_subnormal_load_is_refused_where_the_cpu_flushes_to_zero():
+def test_subnormal_load_is_refused_where_the_cpu_flushes_to_zero(ieee_bits):
     pytest.importorskip("taichi")
     scene = TINY + '[load]\noverload = { kind = "uniform", B0 = 1e-320 }\n'
     out = subprocess.run([sys.executable, "-c", CHILD % scene], env=ENV, capture_output=True, text=True,
                          timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     lines = out.stdout.strip().splitlines()
-    assert int(lines[-2]) == bits(1e-320)  # the parsed load keeps its bits
+    assert int(lines[-2]) == ieee_bits["1e-320"]  # the parsed load keeps its bits
     assert lines[-1].startswith("SceneError") and "load.overload.B0" in lines[-1], lines[-1]
