@@ -57,8 +57,11 @@ def ensure(device: str) -> str:
     import contextlib
     import io
 
-    # ti.init prints "[Taichi] Starting on arch=..." unconditionally; keep stdout clean
-    with contextlib.redirect_stdout(io.StringIO()) if not _VERBOSE else contextlib.nullcontext():
+    from grainstress.backends.fpenv import kept
+
+    # ti.init prints "[Taichi] Starting on arch=..." unconditionally; keep stdout clean.  It also sets
+    # flush-to-zero in this thread: kept() gives the thread IEEE subnormals back (backends/fpenv.py)
+    with kept(), contextlib.redirect_stdout(io.StringIO()) if not _VERBOSE else contextlib.nullcontext():
         ti.init(arch=arch, default_fp=ti.f64, default_ip=ti.i32, fast_math=False,
                 log_level=ti.WARN, offline_cache=True)
     got = ti.lang.impl.current_cfg().arch
