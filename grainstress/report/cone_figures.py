@@ -16,7 +16,8 @@ Theory: the lattice's second-order (Born) response at the same depths and estima
 (:func:`~grainstress.theory.lattice_disorder.born_cone_speed`), and eq. ``coeff1`` at the mapped disorder
 as printed and divided by 2π (:func:`~grainstress.theory.lattice_disorder.coeff1_on_lattice`; NOTES reading 35).
 x axis: σ/σ_c as printed (σ_c from eq. ``coeff1`` at c_R = 0).  Right: the largest reachable σ/σ_c of a
-noise that keeps η ≥ 0 (|v| < 1), against ε: σ_c lies where eq. ``coeff1`` does not hold.
+noise that keeps η ≥ 0 (|v| < 1), against ε: σ_c lies where eq. ``coeff1`` does not hold.  Third
+panel: the lattice's second-order extra damping at small k against eq. ``ctes2``/2π, over the block length.
 Units: x in columns, t in rows, speeds in columns per row.
 """
 from __future__ import annotations
@@ -71,6 +72,16 @@ def point(base, modes: int, sigma: float) -> dict[str, float]:
             "coeff1": float(1.0 - th["c_R"] / c), "coeff1_2pi": float(1.0 - c2pi / c), "wall": sim["wall"]}
 
 
+def damping_ratio(L: int, eps: float = 0.114, modes: int = 32) -> float:
+    """The lattice's second-order extra damping at k = Λ/``modes`` over eq. ``ctes2``/2π, for blocks of L rows
+    at ε = cΛℓ_t (:func:`grainstress.theory.lattice_disorder.born_small_k`; c0² = 0.6, tan ψ = 2, σ = 0.3: the
+    ratio does not depend on σ at second order)."""
+    c = np.sqrt(C0SQ) / 2.0
+    W = int(round(2 * np.pi * modes * c * 0.75 * (L - 1) / eps))
+    _, gamma = lt.born_small_k(C0SQ, 0.3, L, 2.0, W, modes)
+    return float(gamma / (lt.coeff1_on_lattice(C0SQ, 0.3, L, 2.0, W, modes)["gamma"] / (2 * np.pi)))
+
+
 def reachable(eps: np.ndarray, modes: int = 1) -> np.ndarray:
     """The largest σ/σ_c (as printed) of band noise with ``modes`` modes and |v| ≤ 1 (σ = 1/√(2M)) at
     ε = cΛℓ_t, for blocks of many rows ((L - 1)(L - 2) → (4ℓ_t/3)²): (σ/σ_c)² = 2π c²σ²Q(4ℓ_t/3)²/6 with
@@ -83,8 +94,8 @@ def reachable(eps: np.ndarray, modes: int = 1) -> np.ndarray:
 def coeff1(size: str, out: Path) -> Figure:
     R = 65536 if size == "full" else 512
     base = scene("coeff1", size, None, **{"ensemble.realisations": R})
-    fig, ax = axes(2)
-    a, b = ax[0, 0], ax[0, 1]
+    fig, ax = axes(3)
+    a, b, dr = ax[0, 0], ax[0, 1], ax[0, 2]
     data, rows = {}, []
     colours = dict(zip(MODES, ("C0", "C1", "C3")))
     for M in MODES:
@@ -121,6 +132,19 @@ def coeff1(size: str, out: Path) -> Figure:
     b.set_xlabel("ε = c Λ ℓ_t (eq. coeff1 needs ε ≪ 1)")
     b.set_ylabel("largest reachable σ/σ_c")
     b.legend(fontsize=7, frameon=False)
+    blocks = (9, 17, 33, 65) if size == "full" else (9, 17, 33)
+    ratios = [damping_ratio(L) for L in blocks]
+    Ls = np.array(blocks, float)
+    dr.plot(1.0 / (Ls - 1.0), ratios, "o", label="lattice second order, k = Λ/32 (ε = 0.114)")
+    xl = np.linspace(0.0, 1.0 / (Ls.min() - 1.0) * 1.1, 50)
+    dr.plot(xl, 1.0 + 4.0 * xl, "k-", lw=0.8, label="(L + 3)/(L - 1): the lattice moment Σ w s(s+2)")
+    dr.axhline(1.0, color="k", ls="--", lw=0.8, label="eq. ctes2 / 2π")
+    dr.axhline(2 * np.pi, color="grey", ls=":", lw=0.8, label="eq. ctes2 as printed (2π)")
+    dr.set_xlabel("1/(L - 1), L = rows per noise block")
+    dr.set_ylabel("extra damping γ / (eq. ctes2 / 2π)")
+    dr.set_ylim(0.0, 7.0)
+    dr.legend(fontsize=7, frameon=False)
+    data["damping_L"], data["damping_ratio"] = Ls, np.array(ratios)
     path = save(fig, out / "coeff1.png")
     top = rows[-1]
     data["reach_eps"], data["reach_M1"] = eps, reachable(eps, 1)
@@ -134,7 +158,11 @@ def coeff1(size: str, out: Path) -> Figure:
         f"{top['sim']:.2e} ± {top['sim_sem']:.1e}, second order {top['born_t']:.2e} (k → 0: {top['born0']:.2e}), "
         f"eq. coeff1 {top['coeff1']:.2e}, /2π {top['coeff1_2pi']:.2e}. As ε → 0 the lattice's second order "
         "tends to eq. coeff1 / 2π, with a next order of 0.29 ε²: the self-energy of eq. sevect carries a 2π "
-        "that its own noise normalisation does not give (NOTES reading 35). Right: the largest σ/σ_c a noise "
+        "that its own noise normalisation does not give (NOTES reading 35). Centre: the largest σ/σ_c a noise "
         "with η ≥ 0 everywhere reaches, against ε: σ/σ_c ≈ 1 needs ε ≈ 1 even with one mode at |v| → 1 "
-        "(as printed; 2.5 times further with the 2π removed), so σ_c lies outside the regime of eq. coeff1."),
+        "(as printed; 2.5 times further with the 2π removed), so σ_c lies outside the regime of eq. coeff1. "
+        "Right: the lattice second order's extra damping (the width D_R) at k = Λ/32 over eq. ctes2 / 2π "
+        f"against the block length L: {', '.join(f'{r:.3f}' for r in ratios)} for L = "
+        f"{', '.join(map(str, blocks))}, on (L + 3)/(L - 1) -> 1 (NOTES reading 35); the simulated widths at "
+        "these depths do not reach the k << Λ regime."),
         data, figure=fig)
