@@ -15,6 +15,8 @@ Tolerances: the verdict's (Bonferroni at α = 1e-3 per comparison, grainstress/c
 import numpy as np
 import pytest
 
+from grainstress import run as grainstress_run
+
 from .helpers import assert_all_pass, run, scaled, verdicts, with_plan
 
 
@@ -77,3 +79,28 @@ def test_mu_model_open_sides_outflow_is_the_averaged_equation():
     assert_all_pass(res, {"outflow of F_t, left side", "outflow of F_t, right side", "profile <F_t>(d), open sides",
                           "response R(x, d=41)"})
     assert verdicts(scaled(res, "outflow", 1.2))["outflow of F_t, right side"] is False
+
+
+def test_band_noise_is_the_lattice_second_order_with_its_modes(monkeypatch):
+    """The built-in scene coeff1 (band-limited noise, 8 modes, 9-row blocks, antithetic pairs; issue 17 §2) at
+    8192 realisations: the second order with the band's spectrum passes; without its second order (the bare
+    response) or read as noise independent per column (same rms, every wavenumber) R(x, d=97) fails
+    (measured max |pull| 0.98 against 5.4 and 8.0, the bound 4.32).  The pairs make the errors from the spread
+    between realisations conservative for these linear statistics (their first orders cancel in a pair)."""
+    from grainstress.scene import builtin_scene
+
+    res = grainstress_run(builtin_scene("coeff1").replace(**{"ensemble.realisations": 8192}))
+    assert_all_pass(res, {"response R(x, d=97)", "cone speed c_R, d=97", "peak width, right peak, d=97"})
+    from grainstress.theory import lattice_disorder as ld
+    second_order = ld.random_symmetric_response
+
+    def bare(*args, modes=None, **kw):
+        x, R0, R2 = second_order(*args, modes=modes, **kw)
+        return x, R0, 0.0 * R2
+
+    def white(*args, modes=None, **kw):
+        return second_order(*args, modes=None, **kw)
+
+    for wrong in (bare, white):
+        monkeypatch.setattr(ld, "random_symmetric_response", wrong)
+        assert verdicts(res)["response R(x, d=97)"] is False, wrong.__name__

@@ -84,30 +84,34 @@ def _peaks(ds, plan, mean) -> list[Comparison]:
 
 
 def _second_order_noise(plan):
-    """(c0², rms of v, v_ext/v_max) when the second-order lattice theory applies, else None."""
+    """(c0², rms of v, v_ext/v_max, band modes or None) when the second-order lattice theory applies, else
+    None (the band law: :func:`grainstress.theory.lattice_disorder.random_symmetric_response` with modes)."""
     from scipy import stats
 
     c = plan.coef
     eta = c["eta"]
     if (plan.corr_rows < 2 or plan.corr_columns != 1 or not plan.periodic or plan.spread_t != 1.0
-            or plan.spread_x != 1.0 or plan.random_p or eta.kind != "random" or eta.law not in ("uniform", "gaussian")
+            or plan.spread_x != 1.0 or plan.random_p or eta.kind != "random" or eta.law not in ("uniform", "gaussian", "band")
             or eta.scale != eta.mean or eta.mean <= 0.0 or c["eta_prime"].kind != "constant"
             or c["eta_prime"].mean != 1.0 or not c["mu"].is_zero or not c["mu_prime"].is_zero):
         return None
     if eta.law == "uniform":
         rms, v_ext = eta.sigma, np.sqrt(3.0) * eta.sigma
+    elif eta.law == "band":                 # σ√(2/M) Σ_M cos: variance σ², |v| <= σ√(2M)
+        rms, v_ext = eta.sigma, np.sqrt(2.0 * eta.modes) * eta.sigma
     else:                                   # σ·clip(z, ±z_max): E[clip²] in closed form
         z = eta.zmax
         var = (2 * stats.norm.cdf(z) - 1) - 2 * z * stats.norm.pdf(z) + 2 * z * z * stats.norm.sf(z)
         rms, v_ext = eta.sigma * np.sqrt(var), eta.sigma * z
     v_max = plan.tan2 / eta.mean - 1.0
-    return eta.mean, float(rms), float(v_ext / v_max) if v_max > 0 else np.inf
+    return (eta.mean, float(rms), float(v_ext / v_max) if v_max > 0 else np.inf,
+            eta.modes if eta.law == "band" else None)
 
 
 def _second_order(ds, plan) -> list[Comparison]:
     from grainstress.theory import lattice_disorder as ld
 
-    c0sq, rms, frac = _second_order_noise(plan)
+    c0sq, rms, frac, modes = _second_order_noise(plan)
     kappa = frac * frac
     W, L = plan.width, plan.corr_rows
     dof = moments_dof(ds, "response")
@@ -116,7 +120,7 @@ def _second_order(ds, plan) -> list[Comparison]:
         t = int(dep) - 1
         if t < 1:
             continue
-        x, R0, R2 = ld.random_symmetric_response(c0sq, rms, L, t, W, plan.tan_psi)
+        x, R0, R2 = ld.random_symmetric_response(c0sq, rms, L, t, W, plan.tan_psi, modes=modes)
         cols = (plan.response_source + x.astype(int)) % W
         th = R0 + R2
         keep = np.abs(th) > 1e-4 * np.abs(th).max()

@@ -163,7 +163,7 @@ class _Lattice(Section):
     antithetic: bool = Field(default=False, description=(
         "distribution = 'band': realisations 2k and 2k + 1 see opposite noises v and -v (every phase shifted by "
         "1/2), so that the first order in the noise cancels within each pair of a granule; the ensemble's law is "
-        "unchanged"))
+        "unchanged, and errors from the spread between realisations stay conservative for linear statistics"))
 
     @field_validator("no_tension", mode="before")
     @classmethod
