@@ -194,8 +194,9 @@ def Gwdfig(size: str, out: Path) -> Figure:
         f"second order {V_p:.2f}, no disorder {V_b:.2f} (= (1 - c0²)t), eq. Gvw with γ + γ0 "
         f"({gam:.4f} + {g0:.2f}) {V_g:.2f}. The lattice does pull the peaks inside the cone, by what its own "
         f"second-order (Born) term predicts, but eqs. coeff1 and ctes2 overstate the shift {ratio:.0f}-fold and "
-        f"the extra variance {wratio:.0f}-fold (their H(q,τ) ≈ τ needs c0Λℓ_t << 1; the lattice has c0Λ = "
-        f"{C0 * np.pi:.1f} per row). No negative values (lowest site: {min_pull:.1f} standard errors); even the "
+        f"the extra variance {wratio:.0f}-fold: a factor 2π of each is the normalisation of eq. sevect (NOTES "
+        f"reading 35, figure coeff1), the rest is the lattice (their H(q,τ) ≈ τ needs c0Λℓ_t << 1; the lattice "
+        f"has c0Λ = {C0 * np.pi:.1f} per row). No negative values (lowest site: {min_pull:.1f} standard errors); even the "
         f"paper's own curve, with the lattice's γ0 added, dips only to -{abs(sc_g[xi_g > 0].min()):.4f} "
         f"(centre, dashed).")
     data = {"x": xth, "R_scaled": Rth, "xi_minus": xi_th,
