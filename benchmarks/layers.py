@@ -38,52 +38,62 @@ def slow_layers(silos, width, rows, max_sites):
     return silos, rows
 
 
-def _time_in_process(backend, device, precision, shape, repeat, max_sites):
+def _time_in_process(scene_of, backend, device, precision, shape, repeat, max_sites):
     from .shapes import time_kernel
 
     silos, width, rows = shape
     run_silos, run_rows = (silos, rows) if device != "cpu" else \
         slow_layers(silos, width, rows, max_sites * (4 if backend != "numpy" else 1))
-    best, _ = time_kernel(layer_scene(run_silos, width, run_rows, precision, backend, device), run_silos, repeat)
+    best, _ = time_kernel(scene_of(run_silos, width, run_rows, precision, backend, device), run_silos, repeat)
     return run_silos * run_rows / rows, best
 
 
-def _time(backend, device, precision, shape, repeat, max_sites):
+def _time(scene_of, backend, device, precision, shape, repeat, max_sites):
+    args = (scene_of, backend, device, precision, shape, repeat, max_sites)
     if backend == "taichi":   # Taichi holds one architecture per process: a fresh child per row
         import multiprocessing as mp
         with mp.get_context("spawn").Pool(1) as pool:
-            return pool.apply(_time_in_process, (backend, device, precision, shape, repeat, max_sites))
-    return _time_in_process(backend, device, precision, shape, repeat, max_sites)
+            return pool.apply(_time_in_process, args)
+    return _time_in_process(*args)
 
 
-def layer_rows(size: str, wanted, repeat: int, max_sites: float, devices, row, fmt, on_gpu: bool) -> list[dict]:
-    """Time every q3d backend x device x precision, and the JAX peer on a GPU, on the size's layer shapes."""
+def model_rows(model: str, kind: str, scene_of, peer, shapes: dict, wanted, repeat: int, max_sites: float,
+               devices, row, fmt, on_gpu: bool) -> list[dict]:
+    """The rows of one 2+1-D model: every backend x device x precision of ``kind``'s registry entry on the
+    layer ``shapes`` ({name: (silos, width, rows)}), scenes from ``scene_of`` (a module-level function, so
+    that a Taichi child can take it), and on a GPU the JAX peer ``peer(silos, width, rows, precision,
+    repeat)``; rows carry ``"model": model`` and the columns as ``WxW``."""
     from grainstress.models.registry import MODELS
-
-    from . import peers
 
     out = []
 
     def add(name, shape, backend, device, precision, silos, sec, err=None):
         silos_full, width, rows = shape
         r = row(name, (silos_full, width * width, rows), backend, device, precision, silos, sec, err)
-        r.update(model="q3d", columns=f"{width}x{width}")
+        r.update(model=model, columns=f"{width}x{width}")
         out.append(r)
-        print("q3d " + fmt(r), flush=True)
+        print(f"{model} " + fmt(r), flush=True)
 
-    for name, shape in LAYER_SHAPES[size].items():
+    for name, shape in shapes.items():
         for precision in ("float32", "float64"):
-            for backend in [b for b in ("numpy", "warp", "taichi") if b in wanted and b in MODELS["q3d"].kernels]:
+            for backend in [b for b in ("numpy", "warp", "taichi") if b in wanted and b in MODELS[kind].kernels]:
                 for device in devices(backend):
                     try:
-                        silos, sec = _time(backend, device, precision, shape, repeat, max_sites)
+                        silos, sec = _time(scene_of, backend, device, precision, shape, repeat, max_sites)
                         add(name, shape, backend, device, precision, silos, sec)
                     except Exception as err:  # reported, not fatal (as the 2D rows)
                         add(name, shape, backend, device, precision, None, None, f"{type(err).__name__}: {err}")
             if "peers" in wanted and on_gpu:
                 try:
-                    sec = peers.jax_scan_layers(*shape, precision, repeat)
-                    add(name, shape, "jax-scan", "cuda", precision, shape[0], sec)
+                    add(name, shape, "jax-scan", "cuda", precision, shape[0], peer(*shape, precision, repeat))
                 except Exception as err:
                     add(name, shape, "jax-scan", "cuda", precision, None, None, f"{type(err).__name__}: {err}")
     return out
+
+
+def layer_rows(size: str, wanted, repeat: int, max_sites: float, devices, row, fmt, on_gpu: bool) -> list[dict]:
+    """Time every q3d backend x device x precision, and the JAX peer on a GPU, on the size's layer shapes."""
+    from . import peers
+
+    return model_rows("q3d", "q3d", layer_scene, peers.jax_scan_layers, LAYER_SHAPES[size], wanted, repeat,
+                      max_sites, devices, row, fmt, on_gpu)

@@ -17,7 +17,7 @@ bounds it near 105 G/s unless the caches serve the parents' reads and the childr
 """
 from __future__ import annotations
 
-from .layers import slow_layers
+from .layers import model_rows
 from .shapes import LAYER_SHAPES
 
 
@@ -33,57 +33,14 @@ def tensorial3d_scene(silos, width, rows, precision, backend, device):
         "run": {"backend": backend, "device": device, "precision": precision}})
 
 
-def _time_in_process(backend, device, precision, shape, repeat, max_sites):
-    from .shapes import time_kernel
-
-    silos, width, rows = shape
-    run_silos, run_rows = (silos, rows) if device != "cpu" else \
-        slow_layers(silos, width, rows, max_sites * (4 if backend != "numpy" else 1))
-    best, _ = time_kernel(tensorial3d_scene(run_silos, width, run_rows, precision, backend, device), run_silos, repeat)
-    return run_silos * run_rows / rows, best
-
-
-def _time(backend, device, precision, shape, repeat, max_sites):
-    if backend == "taichi":   # Taichi holds one architecture per process: a fresh child per row
-        import multiprocessing as mp
-        with mp.get_context("spawn").Pool(1) as pool:
-            return pool.apply(_time_in_process, (backend, device, precision, shape, repeat, max_sites))
-    return _time_in_process(backend, device, precision, shape, repeat, max_sites)
-
-
 def tensorial3d_rows(size: str, wanted, repeat: int, max_sites: float, devices, row, fmt,
                      on_gpu: bool | None = None) -> list[dict]:
     """Time every backend x device x precision of the 2+1-D tensorial model, and the JAX peer on a GPU
-    (``on_gpu``; None: whether CUDA is present), on the size's layer shapes."""
-    from grainstress.models.registry import MODELS
-
+    (``on_gpu``; None: whether CUDA is present), on the size's layer shapes (:func:`.layers.model_rows`)."""
     from . import peers
 
     if on_gpu is None:
         from grainstress.backends.select import cuda_present
         on_gpu = cuda_present()
-    out = []
-
-    def add(name, shape, backend, device, precision, silos, sec, err=None):
-        silos_full, width, rows = shape
-        r = row(name, (silos_full, width * width, rows), backend, device, precision, silos, sec, err)
-        r.update(model="tensorial3d", columns=f"{width}x{width}")
-        out.append(r)
-        print("tensorial3d " + fmt(r), flush=True)
-
-    for name, shape in LAYER_SHAPES[size].items():
-        for precision in ("float32", "float64"):
-            for backend in [b for b in ("numpy", "warp", "taichi") if b in wanted and b in MODELS["three_leg_3d"].kernels]:
-                for device in devices(backend):
-                    try:
-                        silos, sec = _time(backend, device, precision, shape, repeat, max_sites)
-                        add(name, shape, backend, device, precision, silos, sec)
-                    except Exception as err:  # reported, not fatal (as the 2D rows)
-                        add(name, shape, backend, device, precision, None, None, f"{type(err).__name__}: {err}")
-            if "peers" in wanted and on_gpu:
-                try:
-                    sec = peers.jax_scan_tensorial3d(*shape, precision, repeat)
-                    add(name, shape, "jax-scan", "cuda", precision, shape[0], sec)
-                except Exception as err:
-                    add(name, shape, "jax-scan", "cuda", precision, None, None, f"{type(err).__name__}: {err}")
-    return out
+    return model_rows("tensorial3d", "three_leg_3d", tensorial3d_scene, peers.jax_scan_tensorial3d,
+                      LAYER_SHAPES[size], wanted, repeat, max_sites, devices, row, fmt, on_gpu)
