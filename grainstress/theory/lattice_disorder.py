@@ -170,10 +170,9 @@ def born_small_k(c0sq: float, sigma_lat: float, corr_rows: int, tan_psi: float, 
     Att, Atx = Pk[:, 0, 0], Pk[:, 0, 1]
     inner = np.zeros(T + 1, complex)
     for n in range(1, T):
-        m0 = (n // L) * L
-        if m0 < n:
-            ms = np.arange(m0, n)
-            inner[n] = (J[n - ms - 1] * Att[ms]).sum()
+        part = _same_block(J, Att, L, n)
+        if part is not None:
+            inner[n] = part
     from scipy.signal import fftconvolve
     R2 = np.zeros(T + 1)
     R2[1:] = (-(r * c0sq * sigma_lat) ** 2 * np.sin(k) * fftconvolve(Atx, inner)[:T]).real
@@ -186,6 +185,16 @@ def born_small_k(c0sq: float, sigma_lat: float, corr_rows: int, tan_psi: float, 
     a = (a1 + 1j * a2) / (b1 + 1j * b2)          # per unit amplitude of the bare wave
     c = np.sqrt(c0sq) * r
     return float(-a.imag / (c * k)), float(-a.real / (k * k))
+
+
+def _same_block(J: np.ndarray, Att: np.ndarray, L: int, n: int):
+    """The inner sum of the Born term at noise row n: Σ_{m < n in n's block of L rows} J[n-m-1]·[M0^m]_tt,
+    summed over m (axis 0); None when row n opens its block (no earlier row shares its noise)."""
+    m0 = (n // L) * L                           # first row of n's block
+    if m0 >= n:
+        return None
+    ms = np.arange(m0, n)
+    return (J[n - ms - 1] * Att[ms]).sum(axis=0)
 
 
 def _powers(c0sq: float, r: float, k: np.ndarray, smax: int) -> np.ndarray:
@@ -243,11 +252,9 @@ def random_symmetric_response(c0sq: float, sigma_lat: float, corr_rows: int, t: 
     L = int(corr_rows)
     R2k = np.zeros(width, complex)
     for n in range(1, t):
-        m0 = (n // L) * L                       # first row of n's block
-        if m0 >= n:
-            continue
-        ms = np.arange(m0, n)
-        R2k += Atx[t - 1 - n] * (J[n - ms - 1] * Att[ms]).sum(axis=0)
+        part = _same_block(J, Att, L, n)
+        if part is not None:
+            R2k += Atx[t - 1 - n] * part
     R2k *= -(r * c0sq * sigma_lat) ** 2 * np.sin(k)
     x = np.arange(width)
     x = np.where(x >= width // 2, x - width, x)
