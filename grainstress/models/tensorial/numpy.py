@@ -56,6 +56,8 @@ class TKernel(ReferenceKernel):
         self._side = {c.name: self.F.coefficient(real(0.0), real(c.mean),
                                                  self.F.side_sign(self.cols, c.centre)).astype(real)
                       for c in plan.coefs if c.kind == "side"}
+        # band noises: the phase table (n x mod W)/W of their modes, the same for every block: (modes, W)
+        self._phases = {c.name: self._band_phases(c.modes) for c in plan.coefs if c.law == "band"}
         self._cache: tuple | None = None
 
     # -- random numbers -----------------------------------------------------
@@ -67,9 +69,11 @@ class TKernel(ReferenceKernel):
         out = {}
         for c in p.coefs:
             for d in c.draws:
-                if d not in out and c.law == "band":      # the M phases of the block: (B, M)
+                if d in out:
+                    continue
+                if c.law == "band":                          # the M phases of the block: (B, M)
                     out[d] = self._band_uniforms(rs, t // p.corr_rows, d, c.modes)
-                elif d not in out:
+                else:
                     u = self._uniforms(rs, t // p.corr_rows, d, STREAM_COEF, nb)
                     out[d] = u if lx == 1 else np.repeat(u, lx, axis=1)[:, :W]
         return out
@@ -140,7 +144,7 @@ class TKernel(ReferenceKernel):
         elif c.law == "gaussian":
             v = F.noise_gaussian(u[d[0]], u[d[1]], real(c.sigma), real(c.zmax))
         elif c.law == "band":
-            modes = F.band_mode(self._band_phases(c.modes)[None], u[d[0]][:, :, None])   # (B, M, W)
+            modes = F.band_mode(self._phases[c.name][None], u[d[0]][:, :, None])   # (B, M, W)
             v = F.noise_band(modes.sum(axis=1), real(c.sigma), real(c.modes))
         else:
             v = F.noise_angle(u[d[0]], real(c.sigma))
