@@ -67,12 +67,8 @@ def check_premerged(plan, nodes: list, std_max: dict, r0: int, r1: int) -> None:
     for L, node in nodes:
         lo, hi = g * GRANULE, min(r1, (g + (1 << L)) * GRANULE) - 1
         for key, m in node.items():
-            if not isinstance(m, Moments) or key.startswith(MAY_BE_UNDEFINED):
-                continue
-            with np.errstate(invalid="ignore"):
-                bad = ~(np.isfinite(m.mean) & np.isfinite(m.m2))
-            if bad.any():
-                where = [int(i) for i in np.argwhere(bad)[0]]
+            where = _first_non_finite(key, m)
+            if where is not None:
                 at = f" at {_where(key, where)}" if where else ""
                 raise NumericalError(f"{key}: non-finite values (NaN or infinity) in realisations {lo}..{hi} "
                                      f"(granules {g}..{g + (1 << L) - 1}, merged on the device{at}); "
@@ -81,14 +77,20 @@ def check_premerged(plan, nodes: list, std_max: dict, r0: int, r1: int) -> None:
     _check(plan, {}, r0, r1, None, stds={k: np.asarray(v)[None] for k, v in std_max.items()})
 
 
+def _first_non_finite(key: str, m) -> list[int] | None:
+    """The index of the first non-finite mean or M2 of the Moments ``m`` of ``key``, or None: also for a
+    value that is not Moments, or an observable that may be undefined (``MAY_BE_UNDEFINED``)."""
+    if not isinstance(m, Moments) or key.startswith(MAY_BE_UNDEFINED):
+        return None
+    with np.errstate(invalid="ignore"):
+        bad = ~(np.isfinite(m.mean) & np.isfinite(m.m2))
+    return [int(i) for i in np.argwhere(bad)[0]] if bad.any() else None
+
+
 def _check(plan, granules: dict, r0: int, r1: int, first: int | None, stds: dict | None = None) -> None:
     for key, m in granules.items():
-        if not isinstance(m, Moments) or key.startswith(MAY_BE_UNDEFINED):
-            continue
-        with np.errstate(invalid="ignore"):
-            bad = ~(np.isfinite(m.mean) & np.isfinite(m.m2))
-        if bad.any():
-            where = [int(i) for i in np.argwhere(bad)[0]]
+        where = _first_non_finite(key, m)
+        if where is not None:
             granule = first if first is not None else r0 // GRANULE + where.pop(0)
             lo, hi = granule * GRANULE, min(r1, (granule + 1) * GRANULE) - 1
             at = f" at {_where(key, where)}" if where else ""
