@@ -205,6 +205,50 @@ tail)  # issue 17, part 3: the far tail of bounded q, 1.0e10 sites at depth for 
   timeout -k 10 100 python3 -m benchmarks.far_tail --size gpu --out "$OUT/far_tail" 2>&1 | grep -v "^Module\|^Warp"
   cat "$OUT/far_tail/far_tail.md" 2>/dev/null | head -40
   ;;
+s7a)  # seventh session, first call (with part 3): issue 14's old/new Warp auto rates (q-model and tensorial,
+  # narrow32 and narrow), then issue 15's 2+1-D rates (q3d and tensorial3d on 64 x 1024^3 and 1024 x 256^2 x 1024
+  # layers, Warp, Taichi and the JAX peers), then `grainstress run q3d` at 1024^3 x 64 on CUDA; each lands in $OUT
+  keep=/tmp/grainstress-gpu
+  rm -rf /tmp/base /tmp/new && mkdir -p /tmp/base /tmp/new && tar -C /tmp/base -xzf .baseline/old.tar.gz
+  tar -C /tmp/new -xzf .baseline/new.tar.gz
+  for tree in base new; do
+    (cd "/tmp/$tree" && PYTHONPATH="$keep/site:/tmp/$tree" timeout 90 python3 -m benchmarks kernels --size gpu \
+      --repeat 3 --devices cuda --backends warp --schemes none --models q,tensorial --shapes narrow32,narrow \
+      --out "/tmp/k_$tree" 2>&1 | grep "G/s" | sed "s/^/$tree: /" | tee -a "$OUT/layout.txt")
+    cp "/tmp/k_$tree/kernels.json" "$OUT/kernels_$tree.json" 2>/dev/null
+  done
+  timeout 240 python3 -m benchmarks kernels --size gpu --repeat 3 --devices cuda --models q3d,tensorial3d \
+    --backends warp,taichi,peers --out /tmp/k3d 2>&1 | grep "G/s\|rror" | tee "$OUT/kernels3d.txt"
+  cp /tmp/k3d/kernels.json "$OUT/kernels3d.json" 2>/dev/null
+  ( time timeout 100 python3 -m grainstress run q3d -o /tmp/q3d1024.h5 --overwrite --set silo.width=1024 \
+      --set silo.height=1024 --set "observe.depths=[1,32,128,1024]" --set "observe.response.depths=[32,128,1024]" \
+      --set ensemble.realisations=64 --set run.backend=warp --set run.device=cuda ) > "$OUT/q3d1024.txt" 2>&1
+  tail -6 "$OUT/q3d1024.txt"
+  ;;
+s7b)  # seventh session: the CUDA equivalence suites of every model (2D and 2+1-D, Warp and Taichi), then issue 17
+  # part 3 (the far tail, 1e10 sites) and part 1 (the restart table at --size gpu, reading cic, resumable)
+  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 290 python3 -m pytest -q -p no:cacheprovider \
+    tests/models/q/test_warp_equivalence.py tests/models/q/test_warp_features_equivalence.py \
+    tests/models/tensorial/test_warp_equivalence.py tests/models/tensorial/test_taichi_equivalence.py \
+    tests/models/q/test_taichi_cuda.py tests/models/characteristics/test_warp_matches_numpy.py \
+    tests/backends/test_warp_reduce_layout.py tests/models/q3d/test_warp_equivalence.py \
+    tests/models/tensorial3d/test_backend_equivalence.py tests/models/test_3d_taichi_cuda.py \
+    -k "not cpu_layout" > "$OUT/cuda_tests.txt" 2>&1
+  tail -25 "$OUT/cuda_tests.txt"
+  timeout -k 10 100 python3 -m benchmarks.far_tail --size gpu --out "$OUT/far_tail" 2>&1 | grep -v "^Module\|^Warp" | tail -20
+  timeout -k 10 150 python3 -m benchmarks.characteristics "$OUT/restart_table.jsonl" --table --size gpu \
+    --readings cic 2>&1 | tail -20
+  ;;
+s7c)  # seventh session: issue 19's pre-merge bits and per-batch cost, the CLI against the kernel, the CUDA C++ ceiling
+  tests 110 tests/backends/test_warp_premerge.py tests/runners/test_premerge_overlap.py | tee "$OUT/premerge_tests.txt"
+  timeout 90 python3 -m benchmarks premerge --gpu --columns 32 --rows 256 --realisations 4194304 --batch 262144 \
+    --out "$OUT/premerge_hist" 2>&1 | tail -14
+  timeout 200 python3 -m benchmarks endtoend --gpu --scenes ensemble --out /tmp/e2e_ens 2>&1 \
+    | tee "$OUT/endtoend_ensemble.log" | tail -8
+  cp /tmp/e2e_ens/endtoend.json "$OUT/endtoend_ensemble.json" 2>/dev/null
+  timeout 170 python3 -m benchmarks.cuda_ceiling --repeat 3 --out /tmp/ceiling 2>&1 | tee "$OUT/ceiling.log" | tail -30
+  cp /tmp/ceiling/ceiling.md "$OUT/" 2>/dev/null
+  ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c)"; exit 2 ;;
 esac

@@ -13,6 +13,8 @@ a layer width that is not a multiple of K (the last Philox block of a line is pa
 observable (profile, histogram, response with its radial averages and samples, correlation), and a
 batch of two granules, the second partial.
 """
+import os
+
 import numpy as np
 import pytest
 
@@ -38,9 +40,14 @@ SCENES = {
 }
 
 
+# Warp's device (cpu here; cuda on the GPU machine, where Warp's CUDA code is compiled without FMA contraction
+# as on the CPU, so the same exact standard holds); Taichi stays on the CPU (its CUDA cases: test_3d_taichi_cuda)
+WARP_DEVICE = os.environ.get("GRAINSTRESS_WARP_TEST_DEVICE", "cpu")
+
+
 def run(name, backend):
     d = {**SCENES[name], "ensemble": {"realisations": 40, "seed": 7, "batch": 64}}
-    d["run"] = {**d["run"], "backend": backend, "device": "cpu"}
+    d["run"] = {**d["run"], "backend": backend, "device": WARP_DEVICE if backend == "warp" else "cpu"}
     return grainstress.run(grainstress.Scene.from_dict(d)).dataset
 
 
