@@ -39,6 +39,10 @@
 #   tail      issue 17, part 3: `python -m benchmarks.far_tail --size gpu`: the local tail exponent of bounded q
 #             (N = 2, 3; q_max = 0.8, 0.7) from 1.0e10 sites at depth, with the mean field (4 files, < 2 minutes)
 # Order for the next session: probe (or probe2), t4, q3, cudatests, i7, i6.
+#   s7a/s7b/s7c  the seventh session's three calls (each phase's comment says what it runs).  Staged in two
+#             calls: the same xz archive re-split into 2 chunks of 53.4 MB (GPU_CHUNK_BYTES=53400000; .gpu/part1..2),
+#             `bash benchmarks/gpu_stage.sh 1 2`, then carry=[".gpu/part2", ".baseline"]
+#             `bash benchmarks/gpu_stage.sh 2 2 bash benchmarks/gpu_run.sh s7a`
 set -uo pipefail
 what=${1:-kernels}
 export PYTHONUNBUFFERED=1 MPLBACKEND=Agg NCCL_NVLS_ENABLE=0

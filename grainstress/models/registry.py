@@ -98,9 +98,10 @@ _TENSORIAL = ModelEntry(
              "taichi": "grainstress.models.tensorial.taichi.kernel:TKernel"},
     variables="grainstress.models.tensorial.variables:derived_variables",
     compare="grainstress.models.tensorial.compare:comparisons",
-    # the band-limited noise (issue 17, part 2: a measurement of eq. coeff1) is a NumPy reference feature
+    # the band-limited noise (issue 17, part 2: a measurement of eq. coeff1): NumPy and Warp (its three
+    # schemes, models/tensorial/warp/band.py); Taichi refuses it
     feature_keys={"band-limited noise": "distribution = 'band'"},
-    features={"numpy": {"band-limited noise"}, "warp": set(), "taichi": set()},
+    features={"numpy": {"band-limited noise"}, "warp": {"band-limited noise"}, "taichi": set()},
 )
 _CHARACTERISTICS = ModelEntry(
     name="characteristics", sections=(Characteristics,),

@@ -84,7 +84,7 @@ class TKernel(ReferenceKernel):
         if not self.plan.antithetic:
             return self._uniforms(rs, block, d, STREAM_COEF, modes)
         u = self._uniforms(rs // 2, block, d, STREAM_COEF, modes)
-        return np.mod(u + self.real(0.5) * (rs % 2).astype(self.real)[:, None], self.real(1.0))
+        return self.F.antithetic_phase(u, (rs % 2).astype(self.real)[:, None])
 
     def _band_phases(self, modes: int) -> np.ndarray:
         """(n x mod W)/W for n = 1..modes and every column x, shape (modes, W): exact integers, then one division."""

@@ -80,13 +80,14 @@ def test_band_scene_refusals_name_the_key(change, key):
     assert key in str(err.value)
 
 
-def test_compiled_backends_refuse_band_noise_naming_the_key(tmp_path):
+def test_taichi_refuses_band_noise_naming_the_key(tmp_path):
+    # NumPy and Warp run the band law (Warp against NumPy: test_band_noise_warp.py); Taichi refuses it
     f = tmp_path / "s.toml"
     from grainstress.scene import builtin_scene_text
-    f.write_text(builtin_scene_text("coeff1").replace('backend = "auto"', 'backend = "warp"'))
+    f.write_text(builtin_scene_text("coeff1").replace('backend = "auto"', 'backend = "taichi"'))
     r = cli("run", f, "-o", tmp_path / "o.h5", "-q")
     out = output_of(r)
-    assert r.exit_code == 2 and "distribution = 'band'" in out and "numpy" in out, out
+    assert r.exit_code == 2 and "distribution = 'band'" in out and "numpy" in out and "warp" in out, out
     assert not (tmp_path / "o.h5").exists()
 
 

@@ -14,6 +14,7 @@ laws (``scale`` = mean gives the relative form c = mean·(1 + v) of eq. ``CRR``)
   with M uniform phases per block of rows: its spectrum is flat on the M wavenumbers
   2πn/W (cutoff Λ = 2πM/W), zero elsewhere, so it is smooth over W/M columns; variance σ²,
   |v| ≤ σ√(2M).  It is the noise for which eq. ``coeff1``'s H(q, τ) ≈ τ can hold (c0Λℓ_t ≪ 1).
+  Antithetic pairs (:func:`antithetic_phase`): the second member shifts every phase by 1/2 (v -> -v).
 
 The three-leg model draws its middle-leg fraction p = p_M·u (fig. ``threeleg``).
 
@@ -55,6 +56,14 @@ def noise_angle(u, delta):
 def band_mode(phase, u):
     """One mode of the band-limited noise, cos 2π(phase + u); ``phase`` = (n x mod W)/W, exact in any precision."""
     return cos(real(TWO_PI) * (phase + u))
+
+
+def antithetic_phase(u, odd):
+    """The phase of member ``odd`` (0 or 1, as a real) of an antithetic pair from the pair's draw u:
+    u + odd/2 modulo 1, so that cos 2π(φ + u + 1/2) = -cos 2π(φ + u).  u + 1/2 < 3/2: one subtraction
+    is the modulo, exactly (``np.mod`` gives the same bits)."""
+    x = u + real(0.5) * odd
+    return select(x >= real(1.0), x - real(1.0), x)
 
 
 def noise_band(mode_sum, sigma, modes):

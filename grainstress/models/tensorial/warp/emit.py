@@ -18,7 +18,9 @@ Random numbers: the Philox words of one block of K virtual columns (K = 4
 float32, 2 float64) are loaded once and kept while consecutive parents stay
 in the block: the coefficient noise of grain (t, i) is word (i // ℓ_x) % K of
 the call (i // ℓ_x // K, t // ℓ_t, draw, ``STREAM_COEF``); the three-leg p is
-word i % K of (i // K, t, 0, ``STREAM_P``) (:mod:`grainstress.models.tensorial.plan`).
+word i % K of (i // K, t, 0, ``STREAM_P``) (:mod:`grainstress.models.tensorial.plan`).  A band noise's
+M phases are the same for the whole row: loaded once per row and thread, before the first parent
+(:mod:`.band`), into rows of the same words matrix that the block reloads do not touch.
 """
 
 import types
@@ -28,6 +30,7 @@ import warp as wp
 
 from grainstress.backends.warp.accumulator import acc_type
 from grainstress.backends.warp.prims import C3, F3, F4, I3, REAL
+from grainstress.models.tensorial.warp import band
 from grainstress.models.tensorial.warp.site import coef_value, layout, observer, uniform
 from grainstress.models.tensorial.warp.spec import PARAMS, STREAM_COEF, STREAM_P, TF, TSpec, generator
 from grainstress.models.tensorial.warp.tension import tension_rule
@@ -50,12 +53,14 @@ def parent_pieces(spec: TSpec):
     * ``child(jc, t, a2, a1, L, b2, b1, Lg, prm) -> (ct, cx, ht, hx)``: child jc of row t+1 from the
       legs of parents jc-1 (a2, b2), jc (a1, b1) and jc+1 (L, Lg), in the reference's order;
     * ``start(t, prm) -> (acc, calls, m, mp, cblk, pblk, crow)``: a row's empty sums and Philox words
-      (no block held), and its coefficient row t // ℓ_t; ``ring() -> (a2, a1, b2, b1, s0, sg0)``: zero legs.
+      (no block held), and its coefficient row t // ℓ_t; ``ring() -> (a2, a1, b2, b1, s0, sg0)``: zero legs;
+    * ``phases(m, prm, r, crow, calls) -> (m, calls)`` (band noises only, else None): the row's band phases
+      loaded into m once, before its first parent (:func:`.band.loader`).
     """
     real = REAL[spec.precision]
     V6 = wp.types.vector(length=6, dtype=real)
-    ND = len(spec.draws)
-    WM, u = uniform(spec.precision, ND)
+    # the column draws' rows, then (band noises) their phases' rows: band.rows
+    WM, u = uniform(spec.precision, band.rows(spec)[2])
     PM, up = uniform(spec.precision, 1)
     coefs = [coef_value(spec, k, WM, u) for k in range(4)]      # eta, eta', mu, mu'
     words = _words(spec)
@@ -63,8 +68,9 @@ def parent_pieces(spec: TSpec):
     legs = _legs(spec, V6)
     parent = _parent(spec, V6, WM, PM, up, coefs, words, legs)
     child, start, ring = _child_start_ring(spec, V6, WM, PM, body)
+    phases = band.loader(spec) if spec.band else None
     return types.SimpleNamespace(V6=V6, WM=WM, PM=PM, body=body, parent=parent, child=child, start=start,
-                                 ring=ring)
+                                 ring=ring, phases=phases)
 
 
 def _words(spec: TSpec):
@@ -229,10 +235,10 @@ def row_emitter(spec: TSpec):
     real, W = REAL[spec.precision], spec.width
     Params = PARAMS[spec.precision]
     pc = parent_pieces(spec)
-    V6, parent, child, start, ring = pc.V6, pc.parent, pc.child, pc.start, pc.ring
+    V6, parent, child, start, ring, phases = pc.V6, pc.parent, pc.child, pc.start, pc.ring, pc.phases
     load, store = layout(spec)
     observe = observer(spec)
-    periodic, resp = spec.periodic, spec.response
+    periodic, resp, has_band = spec.periodic, spec.response, bool(spec.band)
     A4 = wp.array4d(dtype=real)
 
     @wp.func
@@ -241,6 +247,8 @@ def row_emitter(spec: TSpec):
         par = t % 2
         dst = 1 - par
         acc, calls, m, mp, cblk, pblk, crow = start(t, prm)
+        if wp.static(has_band):
+            m, calls = phases(m, prm, r, crow, calls)
         # ring: legs of parents P-2 and P-1 (loaded channel a*, response channel b*); s*: parent 0's
         a2, a1, b2, b1, s0, sg0 = ring()
         for P in range(j0 - 1, j1 + 1):

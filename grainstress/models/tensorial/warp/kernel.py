@@ -2,7 +2,8 @@
 
 Every :class:`~grainstress.models.tensorial.plan.TPlan`: three-leg (eqs. ``wemicro1``/``wemicro2``),
 the generalised de Gennes fields (eqs. ``equiF1bis``/``equiF2bis``: constant, random or side-textured
-η, η', μ, μ'), the presets, the sandpile and the pressure profile.  Same contract as the NumPy reference
+η, η', μ, μ', each random law including the band-limited one with its antithetic pairs, in every scheme:
+:mod:`.band`), the presets, the sandpile and the pressure profile.  Same contract as the NumPy reference
 (:class:`grainstress.models.tensorial.numpy.TKernel`): ``run_batch(r0, r1)`` returns a ``BatchResult``
 whose summaries (stacked, leading granule axis) have the keys, shapes and meaning of
 ``models/tensorial/numpy_observe.py``; ``rng_calls`` counts Philox evaluations.
@@ -19,7 +20,8 @@ recomputing its two halo parents).  ``GRAINSTRESS_WARP_SCHEME`` = sweep | reg | 
 two passes over the completed row, as the reference does (inside the sweep; a ``peak_row`` launch per
 row in ROWS).  No float atomics: partial sums per row, reduced per granule in a fixed order.
 Files: :mod:`.spec` (what the kernels are specialised on), :mod:`.site` (layout, uniforms,
-coefficients, observers), :mod:`.emit` (one row's emission), :mod:`.register` (the REG row).
+coefficients, observers), :mod:`.band` (the band noise's phases and field), :mod:`.emit` (one row's
+emission), :mod:`.register` (the REG row).
 """
 
 import os

@@ -58,10 +58,10 @@ def row_function(spec: TSpec):
     Params = PARAMS[spec.precision]
     VW = vector_type(spec)
     pc = parent_pieces(spec)
-    V6, parent, child, start, ring = pc.V6, pc.parent, pc.child, pc.start, pc.ring
+    V6, parent, child, start, ring, phases = pc.V6, pc.parent, pc.child, pc.start, pc.ring, pc.phases
     observe_row = row_observer(spec)
     every_row = spec.profile or spec.response or spec.fields
-    periodic, resp = spec.periodic, spec.response
+    periodic, resp, has_band = spec.periodic, spec.response, bool(spec.band)
 
     @wp.func
     def row(ft: VW, fx: VW, gt: VW, gx: VW, b: int, r: wp.uint32, t: int, mu0: wp.float64, hd: int, rd: int,
@@ -71,6 +71,8 @@ def row_function(spec: TSpec):
         yt = VW(gt)
         yx = VW(gx)
         acc, calls, m, mp, cblk, pblk, crow = start(t, prm)
+        if wp.static(has_band):
+            m, calls = phases(m, prm, r, crow, calls)       # the row's band phases (.band), once
         # ring: legs of parents P-2 and P-1 (a*: loaded, b*: response); s*: parent 0's
         a2, a1, b2, b1, s0, sg0 = ring()
         # i = P + 1: parents P = -1..W

@@ -1,5 +1,8 @@
 """Per-site pieces of the tensorial kernels: state layout, uniforms, coefficients, observers.
 
+Coefficients (:func:`coef_value`): the uniform, gaussian and angle laws read their draws' words of the
+grain's block; the band law its row's phases (:mod:`.band`).
+
 State layout, per channel (loaded ``f``; response ``g``), with ``coalesced``
 (the GPU layouts): ``SWEEP`` shape (2, 2, width, batch) =
 [component t|x][parity][column][realisation], so that neighbouring threads
@@ -22,6 +25,7 @@ import warp as wp
 from grainstress.backends.warp import philox
 from grainstress.backends.warp.accumulator import acc_type, field_keeper, hist_counter, pair_adder
 from grainstress.backends.warp.prims import C3, F3, F4, I3, REAL
+from grainstress.models.tensorial.warp import band
 from grainstress.models.tensorial.warp.spec import PARAMS, ROWS, TF, TSpec
 
 
@@ -63,11 +67,17 @@ def uniform(precision: str, nd: int):
 
 
 def coef_value(spec: TSpec, k: int, WM, u):
-    """``c(m, s, j, prm)``: coefficient k (0 η, 1 η', 2 μ, 3 μ') of the grain in column j (exactly ``TKernel._coef``)."""
+    """``c(m, s, j, prm)``: coefficient k (0 η, 1 η', 2 μ, 3 μ') of the grain in column j (exactly ``TKernel._coef``).
+
+    A band noise reads its phases from the rows of ``m`` that :func:`.band.loader` filled for the row
+    (:func:`.band.mode_sum`); the other laws read word s of their draw's row."""
     c, Fp, real = spec.coefs[k], TF[spec.precision], REAL[spec.precision]
     Params = PARAMS[spec.precision]
     d0 = c.draws[0] if c.draws else 0
     d1 = c.draws[1] if len(c.draws) > 1 else 0
+    band_law = c.kind == "random" and c.law == "band"
+    modes = float(spec.band[d0][1]) if band_law else 0.0
+    field = band.mode_sum(spec, d0) if band_law else None
 
     @wp.func
     def value(m: WM, s: int, j: int, prm: Params):
@@ -79,6 +89,8 @@ def coef_value(spec: TSpec, k: int, WM, u):
                 z = Fp.noise_uniform(u(m, d0, s), prm.csigma[k])
             elif wp.static(c.law == "gaussian"):
                 z = Fp.noise_gaussian(u(m, d0, s), u(m, d1, s), prm.csigma[k], prm.czmax[k])
+            elif wp.static(c.law == "band"):
+                z = Fp.noise_band(field(m, j), prm.csigma[k], real(modes))
             else:
                 z = Fp.noise_angle(u(m, d0, s), prm.csigma[k])
             v = Fp.coefficient(prm.cmean[k], prm.cscale[k], z)

@@ -13,6 +13,11 @@ stored per row of a chunk): profile ``S1, S2`` (sums of F_t - <σzz>_d and its
 square) and ``X1, X2`` (of F_x), centroid ``CX`` (Σ g_t·x), outflow ``LL, LR, XL, XR`` (F_t and F_x leaving left/right); then the
 histogram slots ``HS1, HS2`` (sums of u - 1, u = σzz/<σzz>_d) and ``VS1, VS2``
 (of v = σxz/<σzz>_d), stored per histogram depth.
+
+Draws: ``TSpec.draws`` are the per-grain (column) draws of stream ``STREAM_COEF``, reloaded per block of
+K columns; ``TSpec.band`` the band noises (law ``band``), each one draw index and its mode count M, whose
+M phases are loaded once per row (:mod:`.band`).  A spec without a band noise has ``band = ()`` and
+``antithetic = False``, and its kernels compile none of the band code.
 """
 
 import typing
@@ -61,7 +66,7 @@ class CoefShape:
 
     kind: str               # constant | random | side
     law: str = ""
-    draws: tuple = ()       # positions in TSpec.draws of its uniforms (1, or 2 for gaussian)
+    draws: tuple = ()       # positions in TSpec.draws of its uniforms (1, or 2 for gaussian); band: in TSpec.band
     absent: bool = False    # μ/μ' identically zero: compiled out of the flux
 
 
@@ -88,6 +93,8 @@ class TSpec(SpecBase):
     blocked: bool = False        # corr_columns > 1 (else no integer division per grain)
     coalesced: bool = True       # GPU state layouts (see tensorial_site.layout); False: realisation-major (CPU)
     no_tension: str = ""         # plan.no_tension: "" (no rule compiled), "open_legs", "arch" (.tension)
+    band: tuple = ()             # (STREAM_COEF draw index, modes M) of each band noise, by draw (.band)
+    antithetic: bool = False     # plan.antithetic: band phases of realisation r from pair r // 2 (.band)
 
     ROW_SLOTS = (("profile", ("S1", "S2", "X1", "X2")), ("response", ("CX",)),
                  ("outflow", ("LL", "LR", "XL", "XR")))
@@ -100,9 +107,20 @@ def ordered(plan: TPlan) -> list:
     return [c[name] for name in COEFFICIENTS]
 
 
+def column_draws(plan: TPlan) -> tuple:
+    """The STREAM_COEF draw indices read per grain (every random law but ``band``), sorted."""
+    return tuple(sorted({d for c in plan.coefs if c.law != "band" for d in c.draws}))
+
+
+def band_draws(plan: TPlan) -> tuple:
+    """(draw index, modes) of each band noise, sorted by draw (a shared noise is listed once)."""
+    return tuple(sorted({(c.draws[0], c.modes) for c in plan.coefs if c.kind == "random" and c.law == "band"}))
+
+
 def make_spec(plan: TPlan, scheme: str, strip: int, coalesced: bool = True) -> TSpec:
-    draws = tuple(sorted({d for c in plan.coefs for d in c.draws}))
-    shapes = tuple(CoefShape(c.kind, c.law, tuple(draws.index(d) for d in c.draws),
+    draws, band = column_draws(plan), band_draws(plan)
+    bpos = [d for d, _ in band]
+    shapes = tuple(CoefShape(c.kind, c.law, tuple((bpos if c.law == "band" else draws).index(d) for d in c.draws),
                              c.is_zero and c.name in ("mu", "mu_prime")) for c in ordered(plan))
     return TSpec(
         precision=plan.precision, width=plan.width, periodic=plan.periodic, scheme=scheme,
@@ -111,7 +129,7 @@ def make_spec(plan: TPlan, scheme: str, strip: int, coalesced: bool = True) -> T
         response=plan.response, outflow=plan.outflow and not plan.periodic and plan.height > 1,
         fields=plan.fields, corr=bool(plan.corr_depths), pressure=bool(plan.pressure_depths),
         rng=getattr(plan, "rng", "philox4x32-10"), blocked=plan.corr_columns > 1, coalesced=coalesced,
-        no_tension=plan.no_tension)
+        no_tension=plan.no_tension, band=band, antithetic=plan.antithetic)
 
 
 def generator(spec: TSpec):
@@ -141,7 +159,7 @@ def _params_struct(real):
         csigma: V4
         czmax: V4
         ccentre: wp.vec4i   # side texture centre column
-        draws: V8I          # the STREAM_COEF draw index of each position of TSpec.draws
+        draws: V8I          # the STREAM_COEF draw index of each position of TSpec.draws (band noises: TSpec.band)
         corr_rows: int      # ℓ_t
         corr_cols: int      # ℓ_x
         pile_c: wp.float64
@@ -177,7 +195,7 @@ def make_params(plan: TPlan):
     p.csigma = V4(*[c.sigma for c in ordered(plan)])
     p.czmax = V4(*[c.zmax for c in ordered(plan)])
     p.ccentre = wp.vec4i(*[c.centre for c in ordered(plan)])
-    draws = sorted({d for c in plan.coefs for d in c.draws})
+    draws = list(column_draws(plan))
     p.draws = wp.types.vector(length=8, dtype=wp.int32)(*(draws + [0] * (8 - len(draws))))
     p.corr_rows = plan.corr_rows
     p.corr_cols = plan.corr_columns
@@ -194,5 +212,5 @@ def make_params(plan: TPlan):
     return p
 
 
-__all__ = ["TSpec", "CoefShape", "make_spec", "generator", "make_params", "PARAMS", "TF", "SWEEP", "ROWS",
-           "REG", "STREAM_COEF", "STREAM_P"]
+__all__ = ["TSpec", "CoefShape", "make_spec", "column_draws", "band_draws", "generator", "make_params", "PARAMS",
+           "TF", "SWEEP", "ROWS", "REG", "STREAM_COEF", "STREAM_P"]
