@@ -66,6 +66,17 @@ ncu_one() {  # Nsight Compute on the first full-size sweep launch of one probe c
     python3 -m benchmarks.probe --cases "$1" --rows 64,128 --repeat 1 --out /tmp/ncu-probe > "$OUT/$2" 2>&1
   grep -E "Registers Per|Achieved Occupancy|Theoretical Occupancy|Compute \(SM\) Th|Memory Th|Issue Slots Busy|No Eligible|Executed Ipc A|Warp Cycles Per Issued|Block Limit Reg|Duration" "$OUT/$2" | head -20
 }
+old_new_rates() {  # issue 14: Warp auto on narrow32/narrow (q-model, tensorial), the pre-layout tree then the snapshot
+  local keep=/tmp/grainstress-gpu tree
+  rm -rf /tmp/base /tmp/new && mkdir -p /tmp/base /tmp/new && tar -C /tmp/base -xzf .baseline/old.tar.gz
+  tar -C /tmp/new -xzf .baseline/new.tar.gz
+  for tree in base new; do
+    (cd "/tmp/$tree" && PYTHONPATH="$keep/site:/tmp/$tree" timeout 90 python3 -m benchmarks kernels --size gpu \
+      --repeat 3 --devices cuda --backends warp --schemes none --models q,tensorial --shapes narrow32,narrow \
+      --out "/tmp/k_$tree" 2>&1 | grep "G/s" | sed "s/^/$tree: /" | tee -a "$OUT/layout.txt")
+    cp "/tmp/k_$tree/kernels.json" "$OUT/kernels_$tree.json" 2>/dev/null
+  done
+}
 case "$what" in
 probe)  # where the time goes (benchmarks/probe.py), Nsight Compute on the REG kernels (6 files)
   tests 120 tests/models/q/test_warp_equivalence.py -k "reg or tile or philox7" | tee "$OUT/cuda_tests.txt"
@@ -160,15 +171,7 @@ layout)  # issue 14: before/after rates in one call (the old tree first, then th
 close14)  # issue 14 in one short call (for a session with little device time left): the old/new Warp auto rates
   # on narrow32 and narrow (q-model and tensorial), then the CUDA equivalence suites; every result lands in $OUT
   # as it is made, so that a call cut short by the device budget still brings back what it measured
-  keep=/tmp/grainstress-gpu
-  rm -rf /tmp/base /tmp/new && mkdir -p /tmp/base /tmp/new && tar -C /tmp/base -xzf .baseline/old.tar.gz
-  tar -C /tmp/new -xzf .baseline/new.tar.gz
-  for tree in base new; do
-    (cd "/tmp/$tree" && PYTHONPATH="$keep/site:/tmp/$tree" timeout 90 python3 -m benchmarks kernels --size gpu \
-      --repeat 3 --devices cuda --backends warp --schemes none --models q,tensorial --shapes narrow32,narrow \
-      --out "/tmp/k_$tree" 2>&1 | grep "G/s" | sed "s/^/$tree: /" | tee -a "$OUT/layout.txt")
-    cp "/tmp/k_$tree/kernels.json" "$OUT/kernels_$tree.json" 2>/dev/null
-  done
+  old_new_rates
   GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 300 python3 -m pytest -q -p no:cacheprovider \
     tests/models/q/test_warp_equivalence.py tests/models/q/test_warp_features_equivalence.py \
     tests/models/tensorial/test_warp_equivalence.py tests/models/tensorial/test_taichi_equivalence.py \
@@ -212,15 +215,7 @@ tail)  # issue 17, part 3: the far tail of bounded q, 1.0e10 sites at depth for 
 s7a)  # seventh session, first call (with part 3): issue 14's old/new Warp auto rates (q-model and tensorial,
   # narrow32 and narrow), then issue 15's 2+1-D rates (q3d and tensorial3d on 64 x 1024^3 and 1024 x 256^2 x 1024
   # layers, Warp, Taichi and the JAX peers), then `grainstress run q3d` at 1024^3 x 64 on CUDA; each lands in $OUT
-  keep=/tmp/grainstress-gpu
-  rm -rf /tmp/base /tmp/new && mkdir -p /tmp/base /tmp/new && tar -C /tmp/base -xzf .baseline/old.tar.gz
-  tar -C /tmp/new -xzf .baseline/new.tar.gz
-  for tree in base new; do
-    (cd "/tmp/$tree" && PYTHONPATH="$keep/site:/tmp/$tree" timeout 90 python3 -m benchmarks kernels --size gpu \
-      --repeat 3 --devices cuda --backends warp --schemes none --models q,tensorial --shapes narrow32,narrow \
-      --out "/tmp/k_$tree" 2>&1 | grep "G/s" | sed "s/^/$tree: /" | tee -a "$OUT/layout.txt")
-    cp "/tmp/k_$tree/kernels.json" "$OUT/kernels_$tree.json" 2>/dev/null
-  done
+  old_new_rates
   timeout 240 python3 -m benchmarks kernels --size gpu --repeat 3 --devices cuda --models q3d,tensorial3d \
     --backends warp,taichi,peers --out /tmp/k3d 2>&1 | grep "G/s\|rror" | tee "$OUT/kernels3d.txt"
   cp /tmp/k3d/kernels.json "$OUT/kernels3d.json" 2>/dev/null
