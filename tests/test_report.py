@@ -246,6 +246,10 @@ def test_coeff1_figure_simulation_follows_the_lattice_second_order(figs):
         gap = 1.0 - d[f"born0_M{M}"] / d[f"coeff1_2pi_M{M}"]
         assert ((0.1 * eps ** 2 <= gap) & (gap <= 0.5 * eps ** 2)).all(), (M, gap, eps)
         np.testing.assert_allclose(d[f"coeff1_M{M}"] / d[f"coeff1_2pi_M{M}"], 2 * np.pi, rtol=0.05)
+        # the simulated extra width of the right peak at both depths: the same second order, the same tolerance
+        for i in (1, 2):
+            w, ws, wb = d[f"width_sim_{i}_M{M}"], d[f"width_sim_sem_{i}_M{M}"], d[f"width_born_{i}_M{M}"]
+            assert (np.abs(w - wb) <= 4 * ws + sig ** 2 * wb).all(), (M, i, w, ws, wb)
     # the width: the lattice's extra damping over eq. ctes2 / 2π is (L + 3)/(L - 1) within the next order in ε
     L = d["damping_L"]
     np.testing.assert_allclose(d["damping_ratio"], (L + 3) / (L - 1), rtol=0.5 * 0.114 ** 2)

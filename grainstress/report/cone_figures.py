@@ -15,9 +15,11 @@ Theory: the lattice's second-order (Born) response at the same depths and estima
 (:func:`grainstress.theory.lattice_disorder.random_symmetric_response`), its k → 0 cone speed
 (:func:`~grainstress.theory.lattice_disorder.born_cone_speed`), and eq. ``coeff1`` at the mapped disorder
 as printed and divided by 2π (:func:`~grainstress.theory.lattice_disorder.coeff1_on_lattice`; NOTES reading 35).
-x axis: σ/σ_c as printed (σ_c from eq. ``coeff1`` at c_R = 0).  Right: the largest reachable σ/σ_c of a
-noise that keeps η ≥ 0 (|v| < 1), against ε: σ_c lies where eq. ``coeff1`` does not hold.  Third
-panel: the lattice's second-order extra damping at small k against eq. ``ctes2``/2π, over the block length.
+x axis: σ/σ_c as printed (σ_c from eq. ``coeff1`` at c_R = 0).  Upper right: the largest reachable σ/σ_c of a
+noise that keeps η ≥ 0 (|v| < 1), against ε: σ_c lies where eq. ``coeff1`` does not hold.  Lower
+left: the lattice's second-order extra damping at small k against eq. ``ctes2``/2π, over the block length.
+Lower right: the extra width of the right peak (its variance less the bare lattice's, column²) at both
+depths, simulated against the lattice second order.
 Units: x in columns, t in rows, speeds in columns per row.
 """
 from __future__ import annotations
@@ -41,7 +43,10 @@ def point(base, modes: int, sigma: float) -> dict[str, float]:
     ``base``: the ``coeff1`` scene at the realisations wanted.  Returns ``eps``, ``sigma_over_sigma_c``
     (as printed), ``sim`` and ``sim_sem`` (shift of the half-centroid slope from the bare lattice's,
     over c; error from the 16 sub-ensembles), ``born_t`` (the Born response's shift, same estimator),
-    ``born0`` (k → 0 Born), ``coeff1`` and ``coeff1_2pi`` ((c - c_R)/c), ``wall`` (s).
+    ``born0`` (k → 0 Born), ``coeff1`` and ``coeff1_2pi`` ((c - c_R)/c), ``wall`` (s); and at each response
+    depth i = 1, 2 the extra width, the right half's variance (column²) less the bare lattice's:
+    ``width_sim_i`` ± ``width_sim_sem_i`` (the 16 sub-ensembles) and ``width_born_i`` (the second order,
+    :func:`~grainstress.theory.lattice_disorder.second_order_moments`).
     """
     m = base.model
     s = base.replace(**{"model.modes": modes, "model.sigma": sigma})
@@ -56,11 +61,15 @@ def point(base, modes: int, sigma: float) -> dict[str, float]:
         return (X2 - X1) / (d2 - d1)
 
     per = np.array([slope(a, b) for a, b in zip(sim[d1]["batch"], sim[d2]["batch"])])
-    born = {}
+    born, widths = {}, {}
     for d in (d1, d2):
         xb, R0, R2 = lt.random_symmetric_response(C0SQ, sigma, L, d - 1, W, tp, modes=modes)
         assert np.array_equal(xb, x)
         born[d] = (R0, R0 + R2)
+        V0 = lt.half_moments(x, R0, d - 1)[1]
+        Vs = np.array([lt.half_moments(x, r, d - 1)[1] for r in sim[d]["batch"]]) - V0
+        widths[d] = (float(Vs.mean()), float(Vs.std(ddof=1) / np.sqrt(len(Vs))),
+                     lt.second_order_moments(x, R0, R2, d - 1)[1] - V0)
     bare = slope(born[d1][0], born[d2][0])
     th = lt.coeff1_on_lattice(C0SQ, sigma, L, tp, W, modes)
     c = th["c"]
@@ -69,7 +78,9 @@ def point(base, modes: int, sigma: float) -> dict[str, float]:
             "sim": float((bare - per.mean()) / c), "sim_sem": float(per.std(ddof=1) / np.sqrt(len(per)) / c),
             "born_t": float((bare - slope(born[d1][1], born[d2][1])) / c),
             "born0": float(1.0 - lt.born_cone_speed(C0SQ, sigma, L, tp, W, modes) / c),
-            "coeff1": float(1.0 - th["c_R"] / c), "coeff1_2pi": float(1.0 - c2pi / c), "wall": sim["wall"]}
+            "coeff1": float(1.0 - th["c_R"] / c), "coeff1_2pi": float(1.0 - c2pi / c), "wall": sim["wall"],
+            **{f"{k}_{i}": widths[d][j] for i, d in enumerate((d1, d2), 1)
+               for j, k in enumerate(("width_sim", "width_sim_sem", "width_born"))}}
 
 
 def damping_ratio(L: int, eps: float = 0.114, modes: int = 32) -> float:
@@ -94,8 +105,8 @@ def reachable(eps: np.ndarray, modes: int = 1) -> np.ndarray:
 def coeff1(size: str, out: Path) -> Figure:
     R = 65536 if size == "full" else 512
     base = scene("coeff1", size, None, **{"ensemble.realisations": R})
-    fig, ax = axes(3)
-    a, b, dr = ax[0, 0], ax[0, 1], ax[0, 2]
+    fig, ax = axes(2, 2)
+    a, b, dr, wd = ax[0, 0], ax[0, 1], ax[1, 0], ax[1, 1]
     data, rows = {}, []
     colours = dict(zip(MODES, ("C0", "C1", "C3")))
     for M in MODES:
@@ -113,7 +124,12 @@ def coeff1(size: str, out: Path) -> Figure:
         born0 = [1.0 - lt.born_cone_speed(C0SQ, x / per_sigma, base.model.corr_rows, base.model.tan_psi,
                                           base.silo.width, M) / c for x in xx]
         a.plot(xx, born0, "-", color=col, lw=0.8)
-        for k in ("eps", "sigma_over_sigma_c", "sim", "sim_sem", "born_t", "born0", "coeff1", "coeff1_2pi"):
+        for i, mk in ((1, "s"), (2, "o")):
+            wd.errorbar([p[f"width_born_{i}"] for p in pts], [p[f"width_sim_{i}"] for p in pts],
+                        yerr=[p[f"width_sim_sem_{i}"] for p in pts], fmt=mk, color=col, ms=4, capsize=2,
+                        label=f"M = {M}, t = {base.observe.response.depths[i - 1] - 1}")
+        for k in ("eps", "sigma_over_sigma_c", "sim", "sim_sem", "born_t", "born0", "coeff1", "coeff1_2pi",
+                  "width_sim_1", "width_sim_sem_1", "width_born_1", "width_sim_2", "width_sim_sem_2", "width_born_2"):
             data[f"{k}_M{M}"] = np.array([p[k] for p in pts])
     xx = np.linspace(0.0, max(p["sigma_over_sigma_c"] for p in rows) * 1.1, 100)
     a.plot(xx, 1.0 - np.sqrt(1.0 - xx ** 2), "k--", lw=1, label="eq. coeff1 as printed")
@@ -145,6 +161,11 @@ def coeff1(size: str, out: Path) -> Figure:
     dr.set_ylim(0.0, 7.0)
     dr.legend(fontsize=7, frameon=False)
     data["damping_L"], data["damping_ratio"] = Ls, np.array(ratios)
+    top_w = max(max(p["width_born_2"], p["width_sim_2"]) for p in rows) * 1.15
+    wd.plot([0.0, top_w], [0.0, top_w], "k-", lw=0.8, label="simulation = lattice second order")
+    wd.set_xlabel("extra width at second order on the lattice, ΔV (column²)")
+    wd.set_ylabel("simulated extra width ΔV (column²)")
+    wd.legend(fontsize=7, frameon=False)
     path = save(fig, out / "coeff1.png")
     top = rows[-1]
     data["reach_eps"], data["reach_M1"] = eps, reachable(eps, 1)
@@ -158,11 +179,15 @@ def coeff1(size: str, out: Path) -> Figure:
         f"{top['sim']:.2e} ± {top['sim_sem']:.1e}, second order {top['born_t']:.2e} (k → 0: {top['born0']:.2e}), "
         f"eq. coeff1 {top['coeff1']:.2e}, /2π {top['coeff1_2pi']:.2e}. As ε → 0 the lattice's second order "
         "tends to eq. coeff1 / 2π, with a next order of 0.29 ε²: the self-energy of eq. sevect carries a 2π "
-        "that its own noise normalisation does not give (NOTES reading 35). Centre: the largest σ/σ_c a noise "
+        "that its own noise normalisation does not give (NOTES reading 35). Upper right: the largest σ/σ_c a noise "
         "with η ≥ 0 everywhere reaches, against ε: σ/σ_c ≈ 1 needs ε ≈ 1 even with one mode at |v| → 1 "
         "(as printed; 2.5 times further with the 2π removed), so σ_c lies outside the regime of eq. coeff1. "
-        "Right: the lattice second order's extra damping (the width D_R) at k = Λ/32 over eq. ctes2 / 2π "
+        "Lower left: the lattice second order's extra damping (the width D_R) at k = Λ/32 over eq. ctes2 / 2π "
         f"against the block length L: {', '.join(f'{r:.3f}' for r in ratios)} for L = "
-        f"{', '.join(map(str, blocks))}, on (L + 3)/(L - 1) -> 1 (NOTES reading 35); the simulated widths at "
-        "these depths do not reach the k << Λ regime."),
+        f"{', '.join(map(str, blocks))}, on (L + 3)/(L - 1) -> 1 (NOTES reading 35). Lower right: the extra width "
+        "of the right peak, its variance less the bare lattice's, simulated against the lattice second order at "
+        f"both depths (M = 8, σ = {SIGMA[8][-1]}: {top['width_sim_2']:.3f} ± "
+        f"{top['width_sim_sem_2']:.3f} against {top['width_born_2']:.3f} column² at t = 96); at these depths the "
+        "peaks (~9 columns) are not yet wide beside 1/Λ, so this is the lattice's extra width, not yet the "
+        "k << Λ limit D_R of eq. ctes2 (lower left)."),
         data, figure=fig)

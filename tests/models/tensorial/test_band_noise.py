@@ -116,6 +116,11 @@ def test_simulated_cone_shift_is_the_lattice_second_order_not_coeff1_as_printed(
     allow = 4 * p["sim_sem"] + p["born_t"] * SIGMA[8][-1] ** 2
     assert abs(p["sim"] - p["born_t"]) <= allow, p
     assert p["coeff1"] - p["sim"] >= 10 * p["sim_sem"], p
+    # the extra width of the right peak (variance less the bare lattice's, column²) at both depths: the same
+    # second order, within 4 errors of the 16 sub-ensembles plus its relative next order σ²
+    for i in (1, 2):
+        allow = 4 * p[f"width_sim_sem_{i}"] + p[f"width_born_{i}"] * SIGMA[8][-1] ** 2
+        assert abs(p[f"width_sim_{i}"] - p[f"width_born_{i}"]) <= allow, p
 
 
 @pytest.mark.parametrize("L", [9, 17, 33])
