@@ -248,6 +248,10 @@ s7c)  # seventh session: issue 19's pre-merge bits and per-batch cost, the CLI a
   timeout 170 python3 -m benchmarks.cuda_ceiling --repeat 3 --out /tmp/ceiling 2>&1 | tee "$OUT/ceiling.log" | tail -30
   cp /tmp/ceiling/ceiling.md "$OUT/" 2>/dev/null
   ;;
+s7d)  # issue 17, part 2: the simulated extra width of the cone at depth (D_R of eq. ctes2), Warp CUDA float32,
+  # W = 2048, M = 64, depths to 1281, 65536 realisations (benchmarks/cone_width.py --size gpu; 2 files)
+  timeout 400 python3 -m benchmarks.cone_width --size gpu --out "$OUT/cone_width" 2>&1 | grep -v "^Module\|^Warp" | tail -12
+  ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d)"; exit 2 ;;
 esac

@@ -151,16 +151,34 @@ def born_small_k(c0sq: float, sigma_lat: float, corr_rows: int, tan_psi: float, 
     The Born term of :func:`random_symmetric_response` at one k, R2(k, t) = -(r c0² σ)² sin k Σ_n
     [M0(k)^{t-1-n}]_tx Σ_{m in n's block} J_k(n-m-1) [M0(k)^m]_tt, grows secularly as
     t·Re(a λ₊^t) with λ₊ the forward eigenvalue of M0(k): a is the second-order change of ln λ₊ per row,
-    fitted by least squares on the last two thirds of ``rows`` (default six damping times
-    3/(γ0Λ²) of the bare lattice).  δc/c = -Im(a)/(c k) and γ_extra = -Re(a)/k² (column²/row), to be
-    read against eq. ``ctes2``'s γ (:func:`coeff1_on_lattice`) for k ≪ Λ.
+    fitted by least squares on the last two thirds of ``rows`` rows.  δc/c = -Im(a)/(c k) and
+    γ_extra = -Re(a)/k² (column²/row), to be read against eq. ``ctes2``'s γ (:func:`coeff1_on_lattice`)
+    for k ≪ Λ.  Default ``rows``: from six damping times 3/(γ0Λ²) of the bare lattice, doubled until both
+    numbers change by less than 1e-3 relative (the band's intermediate wavenumbers k - q_n below Λ relax
+    more slowly than Λ itself: at W = 2048, M = 64, ε = 0.46 the six damping times, 185 rows, give 3.6
+    times the converged damping, 800 rows 1.001 times).
     """
+    if rows is not None:
+        return _born_small_k_fit(c0sq, sigma_lat, corr_rows, tan_psi, width, modes, k_index, int(rows))
+    lam = 2.0 * np.pi * modes / width
+    T = int(6.0 / (2.0 * bare_gamma(c0sq, tan_psi) * lam * lam))
+    got = _born_small_k_fit(c0sq, sigma_lat, corr_rows, tan_psi, width, modes, k_index, T)
+    for _ in range(8):
+        T *= 2
+        nxt = _born_small_k_fit(c0sq, sigma_lat, corr_rows, tan_psi, width, modes, k_index, T)
+        done = all(abs(a - b) <= 1e-3 * abs(b) for a, b in zip(got, nxt))
+        got = nxt
+        if done:
+            break
+    return got
+
+
+def _born_small_k_fit(c0sq, sigma_lat, corr_rows, tan_psi, width, modes, k_index, T: int) -> tuple[float, float]:
+    """:func:`born_small_k` fitted over T rows."""
     r = 1.0 / tan_psi
     L = int(corr_rows)
     k = 2.0 * np.pi * k_index / width
     qs = 2.0 * np.pi * np.concatenate([k_index - np.arange(1, modes + 1), k_index + np.arange(1, modes + 1)]) / width
-    lam = 2.0 * np.pi * modes / width
-    T = int(rows or 6.0 / (2.0 * bare_gamma(c0sq, tan_psi) * lam * lam))
     Mk = _powers(c0sq, r, np.array([k]), 1)[1, 0]
     ev, V = np.linalg.eig(Mk)
     t = np.arange(T + 1)
