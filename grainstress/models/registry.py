@@ -98,10 +98,10 @@ _TENSORIAL = ModelEntry(
              "taichi": "grainstress.models.tensorial.taichi.kernel:TKernel"},
     variables="grainstress.models.tensorial.variables:derived_variables",
     compare="grainstress.models.tensorial.compare:comparisons",
-    # the band-limited noise (issue 17, part 2: a measurement of eq. coeff1): NumPy and Warp (its three
-    # schemes, models/tensorial/warp/band.py); Taichi refuses it
+    # the band-limited noise (issue 17, part 2: a measurement of eq. coeff1): NumPy, Warp (its three
+    # schemes, models/tensorial/warp/band.py) and Taichi (both designs, models/tensorial/taichi/physics.py)
     feature_keys={"band-limited noise": "distribution = 'band'"},
-    features={"numpy": {"band-limited noise"}, "warp": {"band-limited noise"}, "taichi": set()},
+    features={"numpy": {"band-limited noise"}, "warp": {"band-limited noise"}, "taichi": {"band-limited noise"}},
 )
 _CHARACTERISTICS = ModelEntry(
     name="characteristics", sections=(Characteristics,),

@@ -183,8 +183,8 @@ class TPlan(ObservedPlan):
 
     def features(self) -> set[str]:
         """Optional effects a backend must implement (the ``features`` of the tensorial registry entry):
-        ``band-limited noise`` (a coefficient of law ``band``, with or without antithetic pairs) runs on
-        NumPy and Warp; Taichi refuses it."""
+        ``band-limited noise`` (a coefficient of law ``band``, with or without antithetic pairs), run by
+        NumPy, Warp and Taichi (every backend now; kept so that a backend without it is refused by name)."""
         return {"band-limited noise"} if any(c.law == "band" for c in self.coefs) else set()
 
     def effects(self) -> list[str]:

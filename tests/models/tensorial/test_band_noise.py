@@ -80,15 +80,20 @@ def test_band_scene_refusals_name_the_key(change, key):
     assert key in str(err.value)
 
 
-def test_taichi_refuses_band_noise_naming_the_key(tmp_path):
-    # NumPy and Warp run the band law (Warp against NumPy: test_band_noise_warp.py); Taichi refuses it
-    f = tmp_path / "s.toml"
+def test_cli_runs_a_band_scene_on_taichi(tmp_path):
+    # NumPy, Warp and Taichi run the band law (against NumPy: test_band_noise_warp.py, test_band_noise_taichi.py):
+    # the CLI runs the built-in coeff1 (64 realisations) with backend = "taichi"
+    pytest.importorskip("taichi")
+    import grainstress
     from grainstress.scene import builtin_scene_text
-    f.write_text(builtin_scene_text("coeff1").replace('backend = "auto"', 'backend = "taichi"'))
+    f = tmp_path / "s.toml"
+    f.write_text(builtin_scene_text("coeff1").replace('backend = "auto"', 'backend = "taichi"')
+                 .replace("realisations = 2048", "realisations = 64"))
     r = cli("run", f, "-o", tmp_path / "o.h5", "-q")
-    out = output_of(r)
-    assert r.exit_code == 2 and "distribution = 'band'" in out and "numpy" in out and "warp" in out, out
-    assert not (tmp_path / "o.h5").exists()
+    assert r.exit_code == 0, output_of(r)
+    ds = grainstress.open(tmp_path / "o.h5").dataset
+    assert (ds.attrs["backend"], ds.attrs["device"]) == ("taichi", "cpu")
+    assert np.isfinite(ds["response_mean"].values).all()
 
 
 def test_coeff1_on_lattice_is_the_papers_formula_for_independent_columns():

@@ -36,7 +36,8 @@ Tolerances (|warp - numpy| <= atol + rtol·|numpy|):
   fraction by at most 2/W.  Measured (CPU): no sample moved; R within 1.7e-9 (of 1), <σzz> within
   2.4e-8 (of 10), the largest difference of any variable 6e-4 of its bound.
 
-Taichi still refuses a band scene, naming the key (``distribution = 'band'``).
+Taichi runs it too (against NumPy: ``test_band_noise_taichi.py``): the registry resolves a band scene on
+every backend, and ``auto`` on a CPU picks Taichi.
 """
 import numpy as np
 import pytest
@@ -92,12 +93,12 @@ def test_f64_rows_periodic_antithetic_double_scalar_two_shared_band_noises(monke
     np.testing.assert_allclose(out["field_w"].values, ref["field_w"].values, rtol=1e-13, atol=0)
 
 
-def test_taichi_refuses_a_band_scene_naming_the_key():
+def test_every_backend_accepts_a_band_scene():
+    pytest.importorskip("taichi")
     model = {"kind": "random_symmetric", "c0": 0.7, "sigma": 0.2, **BAND}
-    sc = band_scene(model, 24).replace(**{"run.backend": "taichi"})
-    with pytest.raises(ValueError, match="'taichi' does not implement distribution = 'band'") as err:
-        resolve(sc)
-    assert "warp" in str(err.value) and "numpy" in str(err.value)
-    # auto on this CPU: Taichi (the fastest CPU backend) is passed over
-    assert resolve(sc.replace(**{"run.backend": "auto", "run.device": "cpu"}))[0] == "numpy"
+    sc = band_scene(model, 24)
+    assert resolve(sc.replace(**{"run.backend": "taichi", "run.device": "cpu"})) == ("taichi", "cpu")
+    # auto on this CPU: Taichi (the fastest CPU backend) is no longer passed over
+    assert resolve(sc.replace(**{"run.backend": "auto", "run.device": "cpu"}))[0] == "taichi"
     assert resolve(sc.replace(**{"run.backend": "warp", "run.device": DEVICE})) == ("warp", DEVICE)
+    assert resolve(sc.replace(**{"run.backend": "numpy"}))[0] == "numpy"

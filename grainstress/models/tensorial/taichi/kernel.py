@@ -176,7 +176,7 @@ class _Buffers:
             self.rows_per_chunk = int(max(1, min(H, PARTIAL_BUDGET_BYTES // (cap * sp.NPR * 8))))
         else:
             self.rows_per_chunk = H
-        nv = len(sp.varying)
+        nv = sp.NCB                       # the varying coefficients' rows, then the band phases' rows
         def state(rows, need=True):       # (rows·W per realisation), b first (flat) or b last
             if not need:
                 return arr(real, *((1, 1) if b_last else (1,)), need=False)

@@ -10,13 +10,30 @@ operation, with the formulae of :mod:`grainstress.models.tensorial.formulae.emis
   coefficient rows ``CB`` filled by :func:`coef_rows` (random p: every row,
   stream ``STREAM_P``; de Gennes noises: once per block of ``corr_rows``
   rows, stream ``STREAM_COEF``, Philox column index = noise column
-  i // corr_columns, K noise columns per call);
+  i // corr_columns, K noise columns per call; a ``band`` noise: its M
+  phases u_n once per block of rows into its phase row of ``CB``
+  (``band_block``), then its field Σ_n band_mode((n i mod W)/W, u_n) per
+  column (``band_column``), both as the NumPy reference, see below);
 * emission (eqs. ``equiF1bis``/``equiF2bis`` discretised): one pass over the
   children j = 0..W-1 with a window of three parents in registers, child
   j = body + T(+1) of j-1 + T(0) of j + T(-1) of j+1 (:func:`tensorial.child`
   order); a parent's legs are computed once per row for both channels.
   The row-parallel design uses ``child`` instead: each child recomputes its
   three parents' legs (the same operations, so the same bits).
+
+Band noises (law ``band``, ``TSpec.band``; nothing of them is compiled into a plan without one): the
+phases u_n (n = 1..M) of realisation r and block row t // ℓ_t are the uniforms the NumPy reference draws
+as ``_uniforms(rs, t // ℓ_t, d, STREAM_COEF, M)``: column n - 1 of a row of M columns, word (n - 1) % K
+of the Philox call with counter ((n - 1) // K, t // ℓ_t, d, ``STREAM_COEF``) and key (seed, r); with
+antithetic pairs (``TSpec.antithetic``) the key is (seed, r // 2) and the phase
+``antithetic_phase(u, r % 2)``.  ``band_block`` makes one of the ⌈M/K⌉ calls and stores its phases in
+the noise's phase row of ``CB`` (columns 0..M-1); ``band_column`` then sums, at column i, in increasing n
+from the first mode (NumPy's ``sum(axis=1)``), band_mode(φ_n, u_n) with φ_n = (n i mod W)/W computed as
+the reference does (the integer n i mod W, updated by adding i and subtracting W at most once, then one
+float64 division rounded to the run's precision), and writes noise_band(sum, σ, M) into the rows of the
+coefficients that read the noise (a shared noise is summed once).  The sweep calls both per realisation
+in turn; the rows design runs them as two launches' loops, over (realisation, call) then (realisation,
+column).
 
 Blocks (``top_block``, ``p_block``, ``noise_block``) each make the Philox calls
 of K neighbouring columns (K = 4 in float32, 2 in float64), so both designs
@@ -48,10 +65,12 @@ def make_tphysics(plan: TPlan, sp: TSpec, b_last: bool = False) -> types.SimpleN
     cfg = _constants(plan, sp, b_last)
     block_uniforms = _block_uniforms(cfg)
     body, top_block, top = _top_row(cfg, block_uniforms)
-    p_block, noise_block, coef_rows = _coefficient_rows(cfg, block_uniforms)
+    band_block, band_column = _band(cfg, block_uniforms)
+    p_block, noise_block, coef_rows = _coefficient_rows(cfg, block_uniforms, band_block, band_column)
     legs = _legs(cfg)
     emit_row, child, outflow = _emission(cfg, body, legs)
     return types.SimpleNamespace(s=cfg.s, top=top, top_block=top_block, p_block=p_block, noise_block=noise_block,
+                                 band_block=band_block, band_column=band_column,
                                  child=child, outflow=outflow, coef_rows=coef_rows, emit_row=emit_row,
                                  top_draws=1 if cfg.ov_kind == "random" else 0)
 
@@ -82,19 +101,28 @@ def _constants(plan: TPlan, sp: TSpec, b_last: bool) -> types.SimpleNamespace:
     draws = sp.noise_draws
     ND = len(draws)
     coef = plan.coef
-    randoms = [c for c in plan.coefs if c.kind == "random"]
-    # per random coefficient: (CB row, law, mean, scale, sigma, zmax, index of u1 in draws, of u2)
+    randoms = [c for c in plan.coefs if c.kind == "random" and c.law != "band"]
+    # per random coefficient read per noise column: (CB row, law, mean, scale, sigma, zmax, index of u1 in
+    # draws, of u2)
     rnd = [(sp.varying.index(c.name), c.law, c.mean, c.scale, c.sigma, c.zmax, draws.index(c.draws[0]),
             draws.index(c.draws[-1])) for c in randoms]
+    # per band noise (sp.band order): (draw, modes, its phase row NV + j, first Philox call of its phases
+    # among the band_calls of a block row, its calls, the (CB row, mean, scale, sigma) of its coefficients)
+    band, first = [], 0
+    for j, ((d, modes), calls) in enumerate(zip(sp.band, sp.band_calls)):
+        users = tuple((sp.varying.index(c.name), c.mean, c.scale, c.sigma) for c in plan.coefs
+                      if c.kind == "random" and c.law == "band" and c.draws[0] == d)
+        band.append((d, modes, NV + j, first, calls, users))
+        first += calls
 
     s = state_index(b_last, CH, W)
-    cb = flat_index(b_last, max(NV, 1), W)      # coefficient rows: [b, k, i] flat
+    cb = flat_index(b_last, max(sp.NCB, 1), W)      # coefficient rows (then band phase rows): [b, k, i] flat
     return types.SimpleNamespace(
         plan=plan, sp=sp, F=F, G=G, philox=philox, real=real, W=W, K=K, CH=CH, NBLK=NBLK, NV=NV,
         periodic=periodic, response=response, f32=f32, gw=gw, pile=pile, pile_c=pile_c, pile_cap=pile_cap,
         pile_x=pile_x, ov_kind=ov_kind, B0=B0, A0s3=A0s3, ov_mean=ov_mean, pt_col=pt_col, pt_mag=pt_mag,
         src=src, r_lat=r_lat, random_p=random_p, p_value=p_value, tan2=tan2, lt=lt, lx=lx, NBN=NBN, NKB=NKB,
-        draws=draws, ND=ND, coef=coef, rnd=rnd, s=s, cb=cb)
+        draws=draws, ND=ND, coef=coef, rnd=rnd, band=band, NBC=first, anti=plan.antithetic, s=s, cb=cb)
 
 
 def _block_uniforms(cfg):
@@ -188,12 +216,64 @@ def _random_value(F, real, law, mean, scale, sigma, zmax, d1, d2):
     return value
 
 
-def _coefficient_rows(cfg, block_uniforms):
+def _band(cfg, block_uniforms):
+    """(``band_block``, ``band_column``): the band noises' phases and fields (module docstring); (None, None)
+    for a plan without a band noise."""
+    F, real, W, K, lt, cb = cfg.F, cfg.real, cfg.W, cfg.K, cfg.lt, cfg.cb
+    band, anti, NB = cfg.band, cfg.anti, len(cfg.band)
+    if not NB:
+        return None, None
+
+    @ti.func
+    def band_block(CB: ti.template(), b, r, t, c, seed):
+        """Philox call c (0 .. NBC-1, the band noises' calls in turn) of the phases of realisation r for the
+        block row t // ℓ_t -> the noise's phase row of CB, columns (c - first)·K .. (< M)."""
+        key = r
+        odd = real(0.0)
+        if ti.static(anti):
+            key = r // 2
+            odd = ti.cast(r % 2, real)
+        for j in ti.static(range(NB)):
+            d, modes, row, first, calls = ti.static(band[j][:5])
+            if c >= first and c < first + calls:
+                u = block_uniforms(seed, key, t // lt, c - first, d, STREAM_COEF)
+                for lane in ti.static(range(K)):
+                    n = (c - first) * K + lane
+                    if n < modes:
+                        ph = u[lane]
+                        if ti.static(anti):
+                            ph = F.antithetic_phase(ph, odd)
+                        CB[cb(b, row, n)] = ph
+
+    @ti.func
+    def band_column(CB: ti.template(), b, i):
+        """The band noises' coefficients of parent i: Σ_n band_mode((n i mod W)/W, u_n), n = 1..M in turn."""
+        for j in ti.static(range(NB)):
+            modes, row, users = ti.static(band[j][1], band[j][2], band[j][5])
+            w = W                           # W as a variable: k an integer, den its float64
+            den = ti.cast(w, ti.f64)
+            k = 0                           # n i mod W for n = m + 1
+            s = real(0.0)
+            for m in range(modes):
+                k = k + i
+                if k >= w:
+                    k = k - w
+                s = s + F.band_mode(ti.cast(ti.cast(k, ti.f64) / den, real), CB[cb(b, row, m)])
+            for q in ti.static(range(len(users))):
+                crow, mean, scale, sigma = ti.static(users[q])
+                CB[cb(b, crow, i)] = F.coefficient(real(mean), real(scale),
+                                                   F.noise_band(s, real(sigma), real(float(modes))))
+
+    return band_block, band_column
+
+
+def _coefficient_rows(cfg, block_uniforms, band_block, band_column):
     """(``p_block``, ``noise_block``, ``coef_rows``): the varying coefficients of a row's parents, into CB."""
     F, real, W, K, NBLK, cb, sp = cfg.F, cfg.real, cfg.W, cfg.K, cfg.NBLK, cfg.cb, cfg.sp
     random_p, p_value, tan2, lt, lx = cfg.random_p, cfg.p_value, cfg.tan2, cfg.lt, cfg.lx
     NBN, NKB, draws, ND = cfg.NBN, cfg.NKB, cfg.draws, cfg.ND
     rnd = cfg.rnd
+    NB, NBC = len(cfg.band), cfg.NBC
     rnd_rows = [x[0] for x in rnd]
     rnd_values = [_random_value(F, real, *x[1:]) for x in rnd]
     kd = sp.varying.index("dt") if random_p else -1
@@ -240,6 +320,13 @@ def _coefficient_rows(cfg, block_uniforms):
                 for kb in range(NKB):
                     noise_block(CB, b, r, t, kb, seed)
                 calls += ND * NKB
+        if ti.static(NB > 0):
+            if t % lt == 0:
+                for c in range(NBC):
+                    band_block(CB, b, r, t, c, seed)
+                for i in range(W):
+                    band_column(CB, b, i)
+                calls += NBC
         return calls
 
     return p_block, noise_block, coef_rows

@@ -5,8 +5,9 @@ realisation leaves cores or a GPU idle.  Each row is two launches whose
 top-level loops Taichi runs one after the other: (1) ``observe`` the row, one
 thread per realisation (:mod:`.tensorial_observe`, the same partials as the
 sweep); (2) fill the varying coefficients, parallel over (realisation,
-Philox block); (3) every child j, parallel over (realisation, column),
-from its three parents (``child``: a parent's legs are recomputed by each
+Philox block; band noises: their phases over (realisation, Philox call),
+then their fields over (realisation, column)); (3) every child j, parallel
+over (realisation, column), from its three parents (``child``: a parent's legs are recomputed by each
 of its three children, the same pure function of the parent's state and
 coefficients as in the sweep's window, hence the same bits); (4) the
 outflow of the open sides.  Philox evaluations are counted with integer
@@ -26,6 +27,7 @@ def make_trows(plan: TPlan, sp: TSpec, phys, observe_row, b_last: bool = False):
     SD = 2 if b_last else 1
     W, H, NBLK, NKB = sp.W, sp.H, sp.NBLK, sp.NKB
     ND = len(sp.noise_draws)
+    NB, NBC = len(sp.band), sum(sp.band_calls)
     lt = plan.corr_rows
     random_p, outflow = plan.random_p, plan.outflow
     TOPD = phys.top_draws
@@ -63,6 +65,14 @@ def make_trows(plan: TPlan, sp: TSpec, phys, observe_row, b_last: bool = False):
                 if t % lt == 0:
                     phys.noise_block(CB, b, r0 + b, t, kb, seed)
                     RC[b] += ND
+        if ti.static(NB > 0):      # band noises: the phases (one Philox call each), then the fields
+            for b, c in ti.ndrange(nb, NBC):
+                if t % lt == 0:
+                    phys.band_block(CB, b, r0 + b, t, c, seed)
+                    RC[b] += 1
+            for b, i in ti.ndrange(nb, W):
+                if t % lt == 0:
+                    phys.band_column(CB, b, i)
         for b, j in ti.ndrange(nb, W):
             phys.child(S, CB, b, t, j)
         if ti.static(outflow):

@@ -12,7 +12,9 @@ Per-realisation buffers (b first, stored flat where the inner loops touch them):
   current noise block of rows, one row per *varying* coefficient
   (``varying``: d_t and η of the three-leg model with random p, and every
   ``random`` de Gennes coefficient); constants and side textures are
-  computed inline and have no row;
+  computed inline and have no row; after them, one row per band noise
+  (``band``, law ``band``) holding its M phases u_n in columns 0..M-1
+  (M < W), drawn once per block of rows (``NCB`` rows in all);
 * ``PR`` (b, row of chunk, NPR): per-row partials, float64:
   site moments (mean, M2 over the row) of F_t and F_x at ``C_PROF``/``C_PSH``,
   then NW per-realisation values at ``C_W`` (centroid, centroid², peak
@@ -74,7 +76,7 @@ class TSpec:
     K: int                  # columns per Philox call (4 float32, 2 float64)
     CH: int                 # state channels: 2 (F_t, F_x) or 4 (+ g_t, g_x)
     varying: tuple          # names of the coefficient rows of CB, in order
-    noise_draws: tuple      # distinct STREAM_COEF draw indices used (sorted)
+    noise_draws: tuple      # distinct STREAM_COEF draw indices read per noise column (sorted; band noises: ``band``)
     NBN: int                # noise columns per row: ceil(W / corr_columns)
     NKB: int                # Philox blocks per noise row: ceil(NBN / K)
     NBLK: int               # Philox blocks per grain row: ceil(W / K)
@@ -88,6 +90,18 @@ class TSpec:
     resp_slots: tuple
     pres_slots: tuple
     mean_overload: float
+    band: tuple = ()        # (STREAM_COEF draw index, modes M) of each band noise, by draw (phases: CB row NV + j)
+    antithetic: bool = False    # plan.antithetic: band phases of realisation r from pair r // 2, shifted by (r % 2)/2
+
+    @property
+    def NCB(self) -> int:
+        """Rows of CB: the varying coefficients, then the phases of each band noise."""
+        return len(self.varying) + len(self.band)
+
+    @property
+    def band_calls(self) -> tuple:
+        """The Philox calls of each band noise's phases per realisation and block of rows: ceil(M/K)."""
+        return tuple(-(-modes // self.K) for _, modes in self.band)
 
     def w(self, name: str) -> int:
         """PR channel of Welford value ``name``."""
@@ -103,10 +117,13 @@ def tspec_of(plan: TPlan) -> TSpec:
     W = plan.width
     K = COLUMNS_PER_CALL[plan.precision]
     varying = (("dt", "eta") if plan.random_p else ()) + tuple(c.name for c in plan.coefs if c.kind == "random")
-    draws = tuple(sorted({d for c in plan.coefs for d in c.draws}))
+    # the draws read per noise column (every random law but band); the band noises' draws and modes apart
+    draws = tuple(sorted({d for c in plan.coefs if c.law != "band" for d in c.draws}))
+    band = tuple(sorted({(c.draws[0], c.modes) for c in plan.coefs if c.kind == "random" and c.law == "band"}))
     nbn = -(-W // plan.corr_columns)
     c_prof, c_psh, c = channels((plan.profile, 2), (plan.profile, 2))
     welford = (WELFORD_RESPONSE if plan.response else ()) + (WELFORD_OUTFLOW if plan.outflow else ())
     return TSpec(W=W, H=plan.height, K=K, CH=4 if plan.response else 2, varying=varying, noise_draws=draws,
                  NBN=nbn, NKB=-(-nbn // K), NBLK=-(-W // K), C_PROF=c_prof, C_PSH=c_psh, C_W=c,
-                 welford=welford, NPR=c + len(welford), mean_overload=mean_overload(plan), **depth_slots(plan))
+                 welford=welford, NPR=c + len(welford), mean_overload=mean_overload(plan), band=band,
+                 antithetic=plan.antithetic, **depth_slots(plan))
