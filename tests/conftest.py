@@ -1,7 +1,16 @@
 """Shared fixtures: small scenes built from dicts."""
 from __future__ import annotations
 
+import os
+
 import pytest
+
+# Under pytest-xdist (the README's ``-n 2``) each worker keeps its own Taichi offline kernel cache: workers
+# sharing one contend for its file lock, and Taichi then skips the cache with a warning on every kernel.
+# (Taichi's ti.init reads any ti.cfg key from TI_<KEY>; set before any ti.init, inherited by child processes.)
+if os.environ.get("PYTEST_XDIST_WORKER") and "TI_OFFLINE_CACHE_FILE_PATH" not in os.environ:
+    os.environ["TI_OFFLINE_CACHE_FILE_PATH"] = os.path.join(
+        os.path.expanduser("~"), ".cache", "taichi", f"ticache-{os.environ['PYTEST_XDIST_WORKER']}")
 
 import grainstress
 
