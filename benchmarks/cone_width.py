@@ -51,6 +51,7 @@ def scene(size: dict):
 
 def measure(size: dict) -> dict:
     """ΔV(t) simulated (mean, sem over the sub-ensembles) and at second order, per depth; the slopes."""
+    from grainstress.report.cone_figures import extra_width
     from grainstress.report.disorder_figures import _response_batches
     from grainstress.theory import lattice_disorder as lt
 
@@ -64,10 +65,10 @@ def measure(size: dict) -> dict:
     for d in size["depths"]:
         t = d - 1
         xb, R0, R2 = lt.random_symmetric_response(C0SQ, m.sigma, m.corr_rows, t, W, m.tan_psi, modes=m.modes)
-        V0 = lt.half_moments(xb, R0, t)[1]
-        dv = np.array([lt.half_moments(x, r, t)[1] for r in sim[d]["batch"]]) - V0
+        assert np.array_equal(xb, x)
+        V0, dv, born = extra_width(x, sim[d]["batch"], R0, R2, t)
         rows.append({"depth": d, "V0": V0, "sim": float(dv.mean()), "sem": float(dv.std(ddof=1) / np.sqrt(len(dv))),
-                     "born": float(lt.second_order_moments(xb, R0, R2, t)[1] - V0), "groups": dv.tolist()})
+                     "born": born, "groups": dv.tolist()})
     a, b = rows[-2], rows[-1]
     dt = b["depth"] - a["depth"]
     g = np.array(b["groups"]) - np.array(a["groups"])

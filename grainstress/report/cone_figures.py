@@ -66,10 +66,8 @@ def point(base, modes: int, sigma: float) -> dict[str, float]:
         xb, R0, R2 = lt.random_symmetric_response(C0SQ, sigma, L, d - 1, W, tp, modes=modes)
         assert np.array_equal(xb, x)
         born[d] = (R0, R0 + R2)
-        V0 = lt.half_moments(x, R0, d - 1)[1]
-        Vs = np.array([lt.half_moments(x, r, d - 1)[1] for r in sim[d]["batch"]]) - V0
-        widths[d] = (float(Vs.mean()), float(Vs.std(ddof=1) / np.sqrt(len(Vs))),
-                     lt.second_order_moments(x, R0, R2, d - 1)[1] - V0)
+        _, dv, dv_born = extra_width(x, sim[d]["batch"], R0, R2, d - 1)
+        widths[d] = (float(dv.mean()), float(dv.std(ddof=1) / np.sqrt(len(dv))), dv_born)
     bare = slope(born[d1][0], born[d2][0])
     th = lt.coeff1_on_lattice(C0SQ, sigma, L, tp, W, modes)
     c = th["c"]
@@ -81,6 +79,17 @@ def point(base, modes: int, sigma: float) -> dict[str, float]:
             "coeff1": float(1.0 - th["c_R"] / c), "coeff1_2pi": float(1.0 - c2pi / c), "wall": sim["wall"],
             **{f"{k}_{i}": widths[d][j] for i, d in enumerate((d1, d2), 1)
                for j, k in enumerate(("width_sim", "width_sim_sem", "width_born"))}}
+
+
+def extra_width(x: np.ndarray, batches, R0: np.ndarray, R2: np.ndarray, t: int) -> tuple[float, np.ndarray, float]:
+    """(V0, ΔV per sub-ensemble, ΔV at second order) at t rows: V0 the right half's variance (column²) of the
+    bare lattice's response R0 (:func:`~grainstress.theory.lattice_disorder.half_moments`), ΔV that of each
+    sub-ensemble's averaged response in ``batches`` (n, width) less V0, and that of R0 + R2
+    (:func:`~grainstress.theory.lattice_disorder.second_order_moments`) less V0; x, R0, R2 as returned by
+    :func:`~grainstress.theory.lattice_disorder.random_symmetric_response`."""
+    V0 = lt.half_moments(x, R0, t)[1]
+    dv = np.array([lt.half_moments(x, r, t)[1] for r in batches]) - V0
+    return V0, dv, float(lt.second_order_moments(x, R0, R2, t)[1] - V0)
 
 
 def damping_ratio(L: int, eps: float = 0.114, modes: int = 32) -> float:

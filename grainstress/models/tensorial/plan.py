@@ -181,6 +181,14 @@ class TPlan(ObservedPlan):
         return math.sqrt(max(c["eta"].mean * c["eta_prime"].mean, 0.0))
 
 
+    def column_draws(self) -> tuple:
+        """The STREAM_COEF draw indices read per grain or noise column (every random law but ``band``), sorted."""
+        return tuple(sorted({d for c in self.coefs if c.law != "band" for d in c.draws}))
+
+    def band_noises(self) -> tuple:
+        """(draw index, modes M) of each band noise, sorted by draw (a noise shared by two coefficients once)."""
+        return tuple(sorted({(c.draws[0], c.modes) for c in self.coefs if c.kind == "random" and c.law == "band"}))
+
     def features(self) -> set[str]:
         """Optional effects a backend must implement (the ``features`` of the tensorial registry entry):
         ``band-limited noise`` (a coefficient of law ``band``, with or without antithetic pairs), run by

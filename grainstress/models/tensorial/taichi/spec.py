@@ -118,8 +118,7 @@ def tspec_of(plan: TPlan) -> TSpec:
     K = COLUMNS_PER_CALL[plan.precision]
     varying = (("dt", "eta") if plan.random_p else ()) + tuple(c.name for c in plan.coefs if c.kind == "random")
     # the draws read per noise column (every random law but band); the band noises' draws and modes apart
-    draws = tuple(sorted({d for c in plan.coefs if c.law != "band" for d in c.draws}))
-    band = tuple(sorted({(c.draws[0], c.modes) for c in plan.coefs if c.kind == "random" and c.law == "band"}))
+    draws, band = plan.column_draws(), plan.band_noises()
     nbn = -(-W // plan.corr_columns)
     c_prof, c_psh, c = channels((plan.profile, 2), (plan.profile, 2))
     welford = (WELFORD_RESPONSE if plan.response else ()) + (WELFORD_OUTFLOW if plan.outflow else ())

@@ -32,14 +32,19 @@ from grainstress.backends.warp.prims import REAL
 from grainstress.models.tensorial.warp.spec import PARAMS, STREAM_COEF, TF, TSpec, generator
 
 
+def phase_calls(spec: TSpec) -> tuple[int, ...]:
+    """The Philox calls of each band noise's M phases: ⌈M/K⌉ (one words-matrix row each)."""
+    return tuple(-(-modes // spec.K) for _, modes in spec.band)
+
+
 def rows(spec: TSpec) -> tuple[tuple[int, ...], int, int]:
     """(the first row of each band noise, the parity row or -1, the rows of the words matrix) of ``spec``.
 
     Without a band noise: ((), -1, ND), the column draws' matrix alone."""
     at, first = len(spec.draws), []
-    for _, modes in spec.band:
+    for n in phase_calls(spec):
         first.append(at)
-        at += -(-modes // spec.K)
+        at += n
     par = at if spec.antithetic else -1
     return tuple(first), par, at + (1 if spec.antithetic else 0)
 
@@ -56,10 +61,11 @@ def loader(spec: TSpec):
     WM, Params = words_type(spec), PARAMS[spec.precision]
     first, par, _ = rows(spec)
     anti = spec.antithetic
-    calls_per_row = sum(-(-modes // spec.K) for _, modes in spec.band)
+    per_noise = phase_calls(spec)
+    calls_per_row = sum(per_noise)
     chain = _keep(WM, Params)
-    for (d, modes), base in zip(spec.band, first):
-        chain = _one(spec, WM, Params, chain, base, d, -(-modes // spec.K))
+    for (d, _), base, n in zip(spec.band, first, per_noise):
+        chain = _one(spec, WM, Params, chain, base, d, n)
 
     @wp.func
     def load(m_in: WM, prm: Params, r: wp.uint32, crow: int, calls: int):
@@ -104,9 +110,9 @@ def mode_sum(spec: TSpec, b: int):
     """``s = mode_sum(m, j)``: Σ_n band_mode((n j mod W)/W, u_n) of band noise b at column j (see the module doc)."""
     real, Fp, W, K = REAL[spec.precision], TF[spec.precision], spec.width, spec.K
     WM = words_type(spec)
-    first, par, _ = rows(spec)
+    first, par, nrows = rows(spec)
     base, modes = first[b], spec.band[b][1]
-    u = philox.uniform(spec.precision, rows(spec)[2])
+    u = philox.uniform(spec.precision, nrows)
     if spec.antithetic:
         @wp.func
         def phase(m: WM, i: int):
@@ -135,4 +141,4 @@ def mode_sum(spec: TSpec, b: int):
     return total
 
 
-__all__ = ["loader", "mode_sum", "rows", "words_type"]
+__all__ = ["loader", "mode_sum", "phase_calls", "rows", "words_type"]

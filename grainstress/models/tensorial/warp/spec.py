@@ -107,18 +107,8 @@ def ordered(plan: TPlan) -> list:
     return [c[name] for name in COEFFICIENTS]
 
 
-def column_draws(plan: TPlan) -> tuple:
-    """The STREAM_COEF draw indices read per grain (every random law but ``band``), sorted."""
-    return tuple(sorted({d for c in plan.coefs if c.law != "band" for d in c.draws}))
-
-
-def band_draws(plan: TPlan) -> tuple:
-    """(draw index, modes) of each band noise, sorted by draw (a shared noise is listed once)."""
-    return tuple(sorted({(c.draws[0], c.modes) for c in plan.coefs if c.kind == "random" and c.law == "band"}))
-
-
 def make_spec(plan: TPlan, scheme: str, strip: int, coalesced: bool = True) -> TSpec:
-    draws, band = column_draws(plan), band_draws(plan)
+    draws, band = plan.column_draws(), plan.band_noises()
     bpos = [d for d, _ in band]
     shapes = tuple(CoefShape(c.kind, c.law, tuple((bpos if c.law == "band" else draws).index(d) for d in c.draws),
                              c.is_zero and c.name in ("mu", "mu_prime")) for c in ordered(plan))
@@ -195,7 +185,7 @@ def make_params(plan: TPlan):
     p.csigma = V4(*[c.sigma for c in ordered(plan)])
     p.czmax = V4(*[c.zmax for c in ordered(plan)])
     p.ccentre = wp.vec4i(*[c.centre for c in ordered(plan)])
-    draws = list(column_draws(plan))
+    draws = list(plan.column_draws())
     p.draws = wp.types.vector(length=8, dtype=wp.int32)(*(draws + [0] * (8 - len(draws))))
     p.corr_rows = plan.corr_rows
     p.corr_cols = plan.corr_columns
@@ -212,5 +202,5 @@ def make_params(plan: TPlan):
     return p
 
 
-__all__ = ["TSpec", "CoefShape", "make_spec", "column_draws", "band_draws", "generator", "make_params", "PARAMS",
-           "TF", "SWEEP", "ROWS", "REG", "STREAM_COEF", "STREAM_P"]
+__all__ = ["TSpec", "CoefShape", "make_spec", "generator", "make_params", "PARAMS", "TF", "SWEEP", "ROWS",
+           "REG", "STREAM_COEF", "STREAM_P"]
