@@ -101,9 +101,9 @@ def run_cuda_child(test_file: str, child_var: str, select: str):
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
 
 
-def enter_taichi_cuda_case(child_var: str, monkeypatch, kernel, design: str):
+def enter_taichi_cuda_case(child_var: str, monkeypatch=None, kernel=None, design: str | None = None):
     """Start a Taichi CUDA case: skipped outside the child process of :func:`run_cuda_child`; there the
-    runtime is on CUDA and ``kernel`` (QKernel or TKernel) runs ``design`` for every batch."""
+    runtime is on CUDA and, when given, ``kernel`` (QKernel or TKernel) runs ``design`` for every batch."""
     import pytest
 
     if not os.environ.get(child_var):
@@ -111,7 +111,8 @@ def enter_taichi_cuda_case(child_var: str, monkeypatch, kernel, design: str):
     from grainstress.backends.taichi import runtime
 
     assert runtime.ensure("cuda") == "cuda"
-    monkeypatch.setattr(kernel, "design_for", lambda self, nb: design)
+    if kernel is not None:
+        monkeypatch.setattr(kernel, "design_for", lambda self, nb: design)
 
 
 # -- section 2.5 effect scenes ------------------------------------------------------------------

@@ -19,7 +19,7 @@ pytest.importorskip("taichi")
 import grainstress  # noqa: E402
 from grainstress.backends.select import cuda_present  # noqa: E402
 from grainstress.testing.equivalence import compare_datasets  # noqa: E402
-from tests.helpers.equivalence import histogram_counts_match, run_cuda_child  # noqa: E402
+from tests.helpers.equivalence import enter_taichi_cuda_case, histogram_counts_match, run_cuda_child  # noqa: E402
 from tests.models.q3d.equivalence import U32, check, rtol_f32  # noqa: E402
 from tests.models.q3d.helpers import scene  # noqa: E402
 from tests.models.tensorial3d import test_backend_equivalence as t3  # noqa: E402
@@ -35,23 +35,13 @@ Q_CASES = [  # (scene arguments, float32?)
 ]
 
 
-def enter():
-    import os
-
-    if not os.environ.get(CHILD):
-        pytest.skip("runs in the child process")
-    from grainstress.backends.taichi import runtime
-
-    assert runtime.ensure("cuda") == "cuda"
-
-
 def test_3d_taichi_cuda_cases_in_a_child_process():
     run_cuda_child(__file__, CHILD, "matches_numpy")
 
 
 @pytest.mark.parametrize("case", range(len(Q_CASES)))
 def test_q3d_taichi_cuda_matches_numpy(case):
-    enter()
+    enter_taichi_cuda_case(CHILD)
     kw, f32 = Q_CASES[case]
     sc = scene(**kw)
     ref = grainstress.run(sc).dataset
@@ -64,7 +54,7 @@ def test_q3d_taichi_cuda_matches_numpy(case):
 
 @pytest.mark.parametrize("name", list(t3.SCENES))
 def test_tensorial3d_taichi_cuda_matches_numpy(name):
-    enter()
+    enter_taichi_cuda_case(CHILD)
     d = {**t3.SCENES[name], "ensemble": {"realisations": 40, "seed": 7, "batch": 64}}
     ref = grainstress.run(grainstress.Scene.from_dict(d)).dataset
     d["run"] = {**d["run"], "backend": "taichi", "device": "cuda"}
@@ -75,7 +65,7 @@ def test_tensorial3d_taichi_cuda_matches_numpy(name):
     histogram_counts_match(ref, out, 8 if f32 else 0)
     np.testing.assert_allclose(out.response_samples.values, ref.response_samples.values, rtol=rtol,
                                atol=rtol * float(np.abs(ref.response_samples.values).max()))
-    floors = {k: v / 1e-12 * rtol for k, v in t3.floors(ref).items()}
+    floors = t3.floors(ref, rtol)
     skip = [v for v in ref.data_vars if v.startswith("hist_")]
     problems = compare_datasets(ref.drop_vars(skip), out.drop_vars([v for v in skip if v in out]), rtol=rtol,
                                 atol=0.0, atol_by_var=floors)

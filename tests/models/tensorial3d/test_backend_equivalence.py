@@ -56,17 +56,17 @@ def reference():
     return {name: run(name, "numpy") for name in SCENES}
 
 
-def floors(ds) -> dict:
+def floors(ds, rtol: float = 1e-12) -> dict:
     s = float(np.abs(ds.profile_mean.values).max()) + 3.0
     out = {}
     for v in ds.data_vars:
         if v.endswith("_m2"):
             n = float(np.max(ds[v.replace("_m2", "_n")].values))
-            out[v] = 1e-12 * n * s * s
+            out[v] = rtol * n * s * s
         elif v.endswith("_var"):
-            out[v] = 1e-12 * s * s
+            out[v] = rtol * s * s
         else:
-            out[v] = 1e-12 * s
+            out[v] = rtol * s
     return out
 
 
