@@ -141,7 +141,7 @@ def run_kernels(args):
 
     for shape_name, shape in (shapes.items() if "q" in models else ()):
         for precision in ("float32", "float64"):
-            for backend in [b for b in ("numpy", "warp", "taichi") if b in wanted and b in BACKENDS]:
+            for backend in [b for b in ("numpy", "warp", "taichi") if b in wanted and b in MODELS["q"].backends()]:
                 for device in devices(backend):
                     for variant in _backend_variants(backend, device, precision, shape[1], args.schemes):
                         try:
