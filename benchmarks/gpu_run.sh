@@ -43,6 +43,9 @@
 #             calls: the same xz archive re-split into 2 chunks of 53.4 MB (GPU_CHUNK_BYTES=53400000; .gpu/part1..2),
 #             `bash benchmarks/gpu_stage.sh 1 2`, then carry=[".gpu/part2", ".baseline"]
 #             `bash benchmarks/gpu_stage.sh 2 2 bash benchmarks/gpu_run.sh s7a`
+#   s8a/s8b   the eighth session's two calls after the first staging call (part 2 carried with s8a):
+#             s8a issue 14's old/new rates, issue 15's 2+1-D rates with the JAX peer, issue 19's Taichi q-model
+#             (reg and sweep) beside Warp; s8b every CUDA equivalence suite, then the 1024^3 x 64 q3d run
 set -uo pipefail
 what=${1:-kernels}
 export PYTHONUNBUFFERED=1 MPLBACKEND=Agg NCCL_NVLS_ENABLE=0
@@ -252,6 +255,32 @@ s7d)  # issue 17, part 2: the simulated extra width of the cone at depth (D_R of
   # W = 2048, M = 64, depths to 1281, 65536 realisations (benchmarks/cone_width.py --size gpu; 2 files)
   timeout 400 python3 -m benchmarks.cone_width --size gpu --out "$OUT/cone_width" 2>&1 | grep -v "^Module\|^Warp" | tail -12
   ;;
+s8a)  # eighth session, with part 2 (one call, every result in $OUT as it is made): issue 14's old/new Warp auto
+  # rates; issue 15's 2+1-D rates (Warp, Taichi, the JAX peer); issue 19's Taichi q-model on the narrow shapes,
+  # reg (auto on CUDA) and sweep, beside Warp auto in the same process
+  old_new_rates
+  timeout 200 python3 -m benchmarks kernels --size gpu --repeat 3 --devices cuda --models q3d,tensorial3d \
+    --backends warp,taichi,peers --out /tmp/k3d 2>&1 | grep "G/s\|rror" | tee "$OUT/kernels3d.txt"
+  cp /tmp/k3d/kernels.json "$OUT/kernels3d.json" 2>/dev/null
+  timeout 150 python3 -m benchmarks kernels --size gpu --repeat 3 --devices cuda --models q --backends warp,taichi \
+    --schemes none --shapes narrow32,narrow --out /tmp/kti 2>&1 | grep "G/s\|rror" | tee "$OUT/taichi_q.txt"
+  cp /tmp/kti/kernels.json "$OUT/taichi_q.json" 2>/dev/null
+  ;;
+s8b)  # eighth session: the CUDA equivalence suites of every model (2D and 2+1-D, Warp and Taichi, the Taichi
+  # q-model's reg design included), then `grainstress run q3d` at 1024^3 x 64 on CUDA
+  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 400 python3 -m pytest -q -p no:cacheprovider \
+    tests/models/q/test_warp_equivalence.py tests/models/q/test_warp_features_equivalence.py \
+    tests/models/tensorial/test_warp_equivalence.py tests/models/tensorial/test_taichi_equivalence.py \
+    tests/models/q/test_taichi_cuda.py tests/models/characteristics/test_warp_matches_numpy.py \
+    tests/backends/test_warp_reduce_layout.py tests/models/q3d/test_warp_equivalence.py \
+    tests/models/tensorial3d/test_backend_equivalence.py tests/models/test_3d_taichi_cuda.py \
+    -k "not cpu_layout" > "$OUT/cuda_tests.txt" 2>&1
+  tail -25 "$OUT/cuda_tests.txt"
+  ( time timeout 120 python3 -m grainstress run q3d -o /tmp/q3d1024.h5 --overwrite --set silo.width=1024 \
+      --set silo.height=1024 --set "observe.depths=[1,32,128,1024]" --set "observe.response.depths=[32,128,1024]" \
+      --set ensemble.realisations=64 --set run.backend=warp --set run.device=cuda ) > "$OUT/q3d1024.txt" 2>&1
+  tail -6 "$OUT/q3d1024.txt"
+  ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b)"; exit 2 ;;
 esac

@@ -48,6 +48,8 @@ WARP_SCHEMES = ("sweep", "reg", "rows", "tile")
 
 
 def _backend_variants(backend, device, precision, cols, schemes=None):
+    if backend == "taichi":
+        return _taichi_variants(device, precision, cols)
     if backend != "warp" or device != "cuda":
         return [backend]
     from grainstress.models.q.warp.kernel import QKernel
@@ -64,14 +66,30 @@ def _backend_variants(backend, device, precision, cols, schemes=None):
         [f"warp[auto,{v}]" for v in ("philox4x32-7", "fixed") if v in wanted]
 
 
+def _taichi_variants(device, precision, cols):
+    """"taichi" (the design auto picks) and the other of sweep / reg (the row in registers) where reg
+    applies: on CUDA auto picks reg, so "taichi[sweep]" is the comparison; on the CPU auto keeps sweep
+    (reg's JIT compile is longer), so "taichi[reg]" is."""
+    from grainstress.models.q.taichi.register import MAX_STATE
+
+    if cols > MAX_STATE[precision]:
+        return ["taichi"]
+    return ["taichi", "taichi[sweep]" if device == "cuda" else "taichi[reg]"]
+
+
 def warp_variant(backend):
     """``(backend, rng, family)`` of a row's backend name, the scheme set: "warp[scheme,rng]" sets
     GRAINSTRESS_WARP_SCHEME = scheme (unless "auto") and runs "warp" with that generator ("fixed":
-    the q-model without any random number); any other name runs as it is, with the scheme auto."""
+    the q-model without any random number); "taichi[design]" sets GRAINSTRESS_TAICHI_DESIGN and
+    runs "taichi"; any other name runs as it is, with the scheme auto."""
     import os
 
     rng, family = "philox4x32-10", "uniform"
     os.environ.pop("GRAINSTRESS_WARP_SCHEME", None)
+    os.environ.pop("GRAINSTRESS_TAICHI_DESIGN", None)
+    if backend.startswith("taichi["):
+        os.environ["GRAINSTRESS_TAICHI_DESIGN"] = backend[7:-1]
+        return "taichi", rng, family
     if backend.startswith("warp["):
         scheme, _, rng = backend[5:-1].partition(",")
         rng = rng or "philox4x32-10"

@@ -40,14 +40,15 @@ class ProgramCache:
         return prog
 
 
-def check_design(design: str, what: str = "Taichi kernel design") -> None:
-    if design not in DESIGNS:
-        raise ValueError(f"unknown {what} {design!r}; choose from {DESIGNS}")
+def check_design(design: str, what: str = "Taichi kernel design", designs: tuple = DESIGNS) -> None:
+    if design not in designs:
+        raise ValueError(f"unknown {what} {design!r}; choose from {designs}")
 
 
 def b_last(device: str, design: str) -> bool:
-    """Realisation index last (coalesced per-thread rows) for the CUDA sweep only."""
-    return device == "cuda" and design == "sweep"
+    """Realisation index last (coalesced per-thread rows) for the CUDA sweeps only (``sweep``, and the
+    q-model's ``reg``, a sweep with its row in registers)."""
+    return device == "cuda" and design in ("sweep", "reg")
 
 
 def spread_for(n_items: int, threads: int, device: str) -> int:

@@ -1,4 +1,4 @@
-"""The Taichi backend on CUDA reproduces the NumPy reference (both kernel designs).
+"""The Taichi backend on CUDA reproduces the NumPy reference (all three kernel designs: sweep, rows, reg).
 
 Skipped without a CUDA device.  Taichi runs one architecture per process
 (:mod:`grainstress.backends.taichi.runtime`), and the CPU tests of the same
@@ -42,12 +42,19 @@ def test_taichi_cuda_cases_in_a_child_process():
     run_cuda_child(__file__, CHILD, "matches_numpy")
 
 
-@pytest.mark.parametrize("design", ["sweep", "rows"])
+@pytest.mark.parametrize("design", ["sweep", "rows", "reg"])
 @pytest.mark.parametrize("case", range(len(CASES)))
 def test_taichi_cuda_matches_numpy(case, design, monkeypatch):
-    enter_taichi_cuda_case(CHILD, monkeypatch, QKernel, design)
     kw, c, moved = CASES[case]
     sc = scene(**kw)
+    if design == "reg":
+        from grainstress.models.q.taichi import register
+        from grainstress.models.q.taichi.spec import spec_of
+        from grainstress.models.registry import plan_from_scene
+        plan = plan_from_scene(sc.replace(**{"run.backend": "taichi"}))
+        if not register.usable(plan, spec_of(plan)):
+            pytest.skip(f"reg does not apply (N = {plan.legs} > {register.MAX_LEGS} or the row is too wide)")
+    enter_taichi_cuda_case(CHILD, monkeypatch, QKernel, design)
     ref = grainstress.run(sc).dataset
     out = grainstress.run(sc.replace(**{"run.backend": "taichi", "run.device": "cuda"})).dataset
     assert out.attrs["device"] == "cuda"

@@ -3,13 +3,15 @@
 Same contract as :class:`grainstress.models.q.numpy.QKernel`: the same
 random numbers (Philox4x32-10, one call per K neighbouring columns), the
 same arithmetic in the same order, and per-granule summaries with the same
-keys, shapes and meaning.  Two kernel designs, chosen per batch by
-:meth:`QKernel.design_for`; both give the same bits:
+keys, shapes and meaning.  Three kernel designs, chosen per batch by
+:meth:`QKernel.design_for`; all give the same bits:
 
 * ``sweep`` (:mod:`.sweep`): a thread per realisation sweeps its rows inside
   one launch; for narrow silos, where a realisation's rows live in L1;
 * ``rows`` (:mod:`.rows`): one launch per row, parallel over (realisation,
-  tile); for wide silos with too few realisations to fill the cores.
+  tile); for wide silos with too few realisations to fill the cores;
+* ``reg`` (:mod:`.register`): the sweep with the row in registers, for rows
+  of at most 64 float32 / 32 float64 values (CUDA's choice where it applies).
 
 Section 2.5 effects (:mod:`.physics`): reflecting walls, the sandpile and
 Edwards' bias run in both designs (the sweep then uses its two-pass
@@ -17,6 +19,8 @@ emit/gather step, not the register window of :mod:`.window`); the pressure
 profile is kept after the response rows of ``RS``/``AR``.
 """
 from __future__ import annotations
+
+import os
 
 import numpy as np
 
@@ -26,7 +30,8 @@ from grainstress.backends.contract import BatchResult
 from grainstress.backends.taichi import runtime
 from grainstress.backends.taichi.buffers import Buffers
 from grainstress.backends.taichi.host import BATCH_BUDGET_BYTES, choose_design, common_summaries, granule_counts, mom, rows_kept
-from grainstress.models.q.taichi.program import program
+from grainstress.models.q.taichi import register
+from grainstress.models.q.taichi.program import DESIGNS, program
 from grainstress.models.q.taichi.spec import spec_of
 from grainstress.backends.taichi.programs import b_last, spread_for
 
@@ -48,16 +53,27 @@ class QKernel:
 
     # -- design -----------------------------------------------------------------
     def design_for(self, nb: int) -> str:
-        """The kernel design for a batch of ``nb`` realisations (:func:`.host.choose_design`)."""
+        """The kernel design for a batch of ``nb`` realisations: :func:`.host.choose_design`, and on CUDA
+        ``reg`` (:mod:`.register`) wherever it picks ``sweep`` and the row fits in registers.  On the CPU
+        the sweep stays: reg's unrolled row compiles for 10-130 s against 3-15 s, for about twice the
+        speed (benchmarks/RESULTS.md).  ``GRAINSTRESS_TAICHI_DESIGN`` = sweep | rows | reg forces one."""
         if self.design is not None:
             return self.design
-        return choose_design(self.device, self.plan.width, nb)
+        forced = os.environ.get("GRAINSTRESS_TAICHI_DESIGN", "")
+        if forced:
+            if forced not in DESIGNS:
+                raise ValueError(f"GRAINSTRESS_TAICHI_DESIGN: must be one of {', '.join(DESIGNS)}, got {forced!r}")
+            return forced
+        design = choose_design(self.device, self.plan.width, nb)
+        if design == "sweep" and self.device == "cuda" and register.usable(self.plan, self.spec):
+            return "reg"
+        return design
 
     def _buffers(self, design: str, nb: int) -> Buffers:
         buf = self._bufs.get(design)
         if buf is None or buf.cap < nb:
             cap = -(-nb // GRANULE) * GRANULE
-            windowed = design == "sweep" and program(self.plan, self.device, design).windowed
+            windowed = design != "rows" and program(self.plan, self.device, design).windowed
             buf = Buffers(self.plan, self.spec, cap, b_last(self.device, design), leg_amounts=not windowed)
             self._bufs = {design: buf}   # one live set of buffers per kernel
         return buf
@@ -76,7 +92,7 @@ class QKernel:
         args = dict(S=buf.S, T=buf.T, PR=buf.PR, PH=buf.PH, PC=buf.PC, RS=buf.RS, FW=buf.FW, HC=buf.HC, RC=buf.RC,
                     DX=buf.DX, nb=nb, r0=r0, seed=p.seed)
         threads = runtime.cpu_threads() if self.device == "cpu" else 1
-        if design == "sweep":
+        if design in ("sweep", "reg"):
             spread = spread_for(nb, threads, self.device)
             for t0 in range(0, H, hc):
                 t1 = min(H, t0 + hc)

@@ -13,6 +13,7 @@ import types
 from grainstress.backends.taichi.programs import CPU_GRAIN, CUDA_BLOCK, ProgramCache, b_last, check_design
 from grainstress.models.q.plan import QPlan
 from grainstress.backends.taichi.index import make_index
+from grainstress.models.q.taichi import register
 from grainstress.models.q.taichi.observe import make_observe
 from grainstress.models.q.taichi.physics import make_physics
 from grainstress.models.q.taichi.reduce import make_reduce
@@ -21,8 +22,16 @@ from grainstress.models.q.taichi.spec import Spec, spec_of
 from grainstress.models.q.taichi.sweep import make_sweep
 from grainstress.models.q.taichi.window import make_window, usable
 
+DESIGNS = ("sweep", "rows", "reg")   # reg: the sweep with its row in registers (:mod:`.register`)
+
+
 def program(plan: QPlan, device: str, design: str) -> types.SimpleNamespace:
-    check_design(design)
+    check_design(design, designs=DESIGNS)
+    if design == "reg" and not register.usable(plan, spec_of(plan)):
+        raise ValueError(f"Taichi design 'reg' needs a {plan.precision} row of at most "
+                         f"{register.MAX_STATE[plan.precision]} values (W, or 2W with a response), "
+                         f"2N <= W, N <= {register.MAX_LEGS} and no section 2.5 effect; this plan has "
+                         f"W = {plan.width}, N = {plan.legs}, response {plan.response}")
     return _CACHE.get(plan, device, design)
 
 
@@ -34,10 +43,17 @@ def _build(plan: QPlan, device: str, design: str) -> types.SimpleNamespace:
     red = make_reduce(plan, sp, ix)
     prog = types.SimpleNamespace(spec=sp, ix=ix, design=design, device=device,
                                  reduce_rows=red.reduce_rows, finish=red.finish)
+    grain = CUDA_BLOCK if device == "cuda" else CPU_GRAIN
     if design == "sweep":
         window = make_window(plan, sp, ix, phys) if usable(plan, sp) else None
         prog.windowed = window is not None
-        prog.sweep = make_sweep(plan, sp, phys, obs, ix, CUDA_BLOCK if device == "cuda" else CPU_GRAIN, window)
+        prog.sweep = make_sweep(plan, sp, phys, obs, ix, grain, window)
+    elif design == "reg":
+        load, store, observed = register.make_row_io(plan, sp, ix)
+        regs = types.SimpleNamespace(rows=register.make_register(plan, sp, phys), load=load, store=store,
+                                     observed=observed)
+        prog.windowed = True                # no leg amounts in memory
+        prog.sweep = make_sweep(plan, sp, phys, obs, ix, grain, register=regs)
     else:
         prog.top, prog.row = make_rows(plan, sp, phys, obs, ix, fine=device == "cuda")
     return prog

@@ -14,6 +14,10 @@ than ~1000 realisations would run on one thread.  The loop therefore runs
 over ``nb * spread`` iterations of which every ``spread``-th does a whole
 realisation (:func:`spread_for`): each task then holds about one
 realisation, and idle iterations cost ~1 ns each.
+
+Design ``reg`` (:mod:`.register`) is this sweep with the row in registers:
+``register`` then carries its row function and the row's load, store and
+``observed`` test, and a row goes to memory only where an observer reads it.
 """
 import taichi as ti
 
@@ -22,13 +26,18 @@ from grainstress.backends.taichi.buffers import arg_types
 from grainstress.backends.taichi.prims import real_type
 from grainstress.models.q.taichi.spec import Spec
 
-def make_sweep(plan: QPlan, sp: Spec, phys, observe_tile, ix, grain: int, window_row=None):
+def make_sweep(plan: QPlan, sp: Spec, phys, observe_tile, ix, grain: int, window_row=None, register=None):
     real = real_type(plan.precision)
     W, H, NT, NBLK, D = sp.W, sp.H, sp.NT, sp.NBLK, sp.D
     TOPD = phys.top_draws
     A = arg_types(real, ix.state_ndim)
     outflow, C_OUT = plan.outflow, sp.C_OUT
     windowed = window_row is not None
+    reg = register is not None
+    # (bound whether used or not: Taichi reads every free variable of a ti.func when it compiles it)
+    even, odd, load, store, observed = ((*register.rows, register.load, register.store, register.observed)
+                                        if reg else (None, None, None, None, None))
+    two = reg and even is not odd                 # even N: one row body per parity
 
     @ti.func
     def one(S: ti.template(), T: ti.template(), PR: ti.template(), PH: ti.template(), PC: ti.template(),
@@ -40,25 +49,49 @@ def make_sweep(plan: QPlan, sp: Spec, phys, observe_tile, ix, grain: int, window
             for blk in range(NBLK):
                 phys.top_block(S, b, r, blk, seed)
             calls += TOPD * NBLK
-        for t in range(t0, t1):
-            for tl in range(NT):
-                observe_tile(S, PR, PH, PC, RS, FW, HC, DX, b, r, t, t - t0, tl)
-            if t < H - 1:
-                left = ti.f64(0.0)
-                right = ti.f64(0.0)
-                if ti.static(windowed):
-                    left, right = window_row(S, b, r, t, seed)
-                else:
-                    for blk in range(NBLK):
-                        phys.emit_block(S, T, b, r, t, blk, seed)
-                    for i in range(W):
-                        phys.gather_child(S, T, b, t, i)
+        if ti.static(reg):
+            x, xg = load(S, b, t0 % 2)
+            for t in range(t0, t1):
+                if observed(DX, t, r):
+                    store(S, b, t % 2, x, xg)
+                    for tl in range(NT):
+                        observe_tile(S, PR, PH, PC, RS, FW, HC, DX, b, r, t, t - t0, tl)
+                if t < H - 1:
+                    left = ti.f64(0.0)
+                    right = ti.f64(0.0)
+                    if ti.static(two):
+                        if t % 2 == 0:
+                            x, xg, left, right = even(x, xg, r, t, seed)
+                        else:
+                            x, xg, left, right = odd(x, xg, r, t, seed)
+                    else:
+                        x, xg, left, right = even(x, xg, r, t, seed)
+                    calls += D * NBLK
                     if ti.static(outflow):
-                        left, right = phys.outflow(T, b, t)
-                calls += D * NBLK
-                if ti.static(outflow):
-                    PR[ix.ix4(b, t - t0, 0, C_OUT)] = left
-                    PR[ix.ix4(b, t - t0, 0, C_OUT + 1)] = right
+                        PR[ix.ix4(b, t - t0, 0, C_OUT)] = left
+                        PR[ix.ix4(b, t - t0, 0, C_OUT + 1)] = right
+            last = ti.min(t1, H - 1)                     # the row x now holds
+            store(S, b, last % 2, x, xg)
+        else:
+            for t in range(t0, t1):
+                for tl in range(NT):
+                    observe_tile(S, PR, PH, PC, RS, FW, HC, DX, b, r, t, t - t0, tl)
+                if t < H - 1:
+                    left = ti.f64(0.0)
+                    right = ti.f64(0.0)
+                    if ti.static(windowed):
+                        left, right = window_row(S, b, r, t, seed)
+                    else:
+                        for blk in range(NBLK):
+                            phys.emit_block(S, T, b, r, t, blk, seed)
+                        for i in range(W):
+                            phys.gather_child(S, T, b, t, i)
+                        if ti.static(outflow):
+                            left, right = phys.outflow(T, b, t)
+                    calls += D * NBLK
+                    if ti.static(outflow):
+                        PR[ix.ix4(b, t - t0, 0, C_OUT)] = left
+                        PR[ix.ix4(b, t - t0, 0, C_OUT + 1)] = right
         RC[ix.ix2(b, 0)] += calls
 
     @ti.kernel
