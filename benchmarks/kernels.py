@@ -67,14 +67,13 @@ def _backend_variants(backend, device, precision, cols, schemes=None):
 
 
 def _taichi_variants(device, precision, cols):
-    """"taichi" (the design auto picks) and the other of sweep / reg (the row in registers) where reg
-    applies: on CUDA auto picks reg, so "taichi[sweep]" is the comparison; on the CPU auto keeps sweep
-    (reg's JIT compile is longer), so "taichi[reg]" is."""
+    """"taichi" (the design auto picks: the sweep on these shapes) and "taichi[reg]" (the row in
+    registers, models/q/taichi/register.py) where the row fits."""
     from grainstress.models.q.taichi.register import MAX_STATE
 
     if cols > MAX_STATE[precision]:
         return ["taichi"]
-    return ["taichi", "taichi[sweep]" if device == "cuda" else "taichi[reg]"]
+    return ["taichi", "taichi[reg]"]
 
 
 def warp_variant(backend):

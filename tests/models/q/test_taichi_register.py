@@ -95,7 +95,8 @@ def _stub(plan, device):
     return types.SimpleNamespace(design=None, device=device, plan=plan, spec=spec_of(plan))
 
 
-def test_cuda_picks_reg_where_it_applies_and_the_cpu_keeps_the_sweep(monkeypatch):
+def test_auto_never_picks_reg(monkeypatch):
+    """reg ran slower than the sweep on an H100 (163 against 172 G/s, benchmarks/RESULTS.md §0): opt-in only."""
     monkeypatch.delenv("GRAINSTRESS_TAICHI_DESIGN", raising=False)
     narrow = _plan(dict(width=32, height=8, legs=2, q={"family": "uniform"}, precision="float32",
                         response=False))
@@ -103,11 +104,13 @@ def test_cuda_picks_reg_where_it_applies_and_the_cpu_keeps_the_sweep(monkeypatch
                       response=False))
     five = _plan(dict(width=16, height=8, legs=5, q={"family": "uniform"}, precision="float32",
                       response=False))
-    assert QKernel.design_for(_stub(narrow, "cuda"), 1 << 16) == "reg"
+    assert QKernel.design_for(_stub(narrow, "cuda"), 1 << 16) == "sweep"
     assert QKernel.design_for(_stub(narrow, "cuda"), 100) == "rows"      # too few realisations to fill a GPU
-    assert QKernel.design_for(_stub(wide, "cuda"), 1 << 16) == "sweep"   # 128 values spill
-    assert QKernel.design_for(_stub(five, "cuda"), 1 << 16) == "sweep"   # N > MAX_LEGS
+    assert QKernel.design_for(_stub(wide, "cuda"), 1 << 16) == "sweep"
     assert QKernel.design_for(_stub(narrow, "cpu"), 1 << 16) == "sweep"
+    assert register.usable(narrow, spec_of(narrow))
+    assert not register.usable(wide, spec_of(wide))                      # 128 values would spill
+    assert not register.usable(five, spec_of(five))                      # N > MAX_LEGS
 
 
 def test_a_forced_design_is_validated(monkeypatch):

@@ -5,6 +5,8 @@ CPU), so two cases cover both lattices, both sides, both precisions, the familie
 logarithms, the random overload, every observer, several strips and line segments per layer (a
 partial last segment) and short last granules; the thread geometry is shrunk (one Philox block per
 strip) so that every halo and wrap occurs on a small layer.  Batch size and run-to-run: the same bits.
+``GRAINSTRESS_WARP_TEST_DEVICE=cuda`` runs the cases on CUDA, where libdevice's log/exp and FMA
+contraction make the float64 state agree to rtol rather than bit for bit.
 """
 import os
 
@@ -39,7 +41,9 @@ def run_both(sc, monkeypatch, strip_calls=1, segment=3, chunk=None):
 def test_warp_f64_square_periodic_uniform_matches_numpy(monkeypatch):
     sc = scene(width=8, height=7, lattice="square", realisations=70, batch=32)
     ref, out, wsc = run_both(sc, monkeypatch, chunk=3)
-    check(ref, out, 8, 1e-12)
+    # on CUDA libdevice's log is not NumPy's (one ulp apart, as in 2D): the samples agree to rtol, not
+    # bit for bit (measured on an H100: 7 of 384 samples, 2.8e-16 relative at most)
+    check(ref, out, 8, 1e-12, exact_samples=DEVICE == "cpu")
     again = grainstress.run(wsc.replace(**{"ensemble.batch": 64})).dataset
     assert_equivalent(out, again, rtol=0.0, atol=0.0)
 

@@ -11,7 +11,8 @@ keys, shapes and meaning.  Three kernel designs, chosen per batch by
 * ``rows`` (:mod:`.rows`): one launch per row, parallel over (realisation,
   tile); for wide silos with too few realisations to fill the cores;
 * ``reg`` (:mod:`.register`): the sweep with the row in registers, for rows
-  of at most 64 float32 / 32 float64 values (CUDA's choice where it applies).
+  of at most 64 float32 / 32 float64 values (only when forced: see
+  :meth:`QKernel.design_for`).
 
 Section 2.5 effects (:mod:`.physics`): reflecting walls, the sandpile and
 Edwards' bias run in both designs (the sweep then uses its two-pass
@@ -30,7 +31,6 @@ from grainstress.backends.contract import BatchResult
 from grainstress.backends.taichi import runtime
 from grainstress.backends.taichi.buffers import Buffers
 from grainstress.backends.taichi.host import BATCH_BUDGET_BYTES, choose_design, common_summaries, granule_counts, mom, rows_kept
-from grainstress.models.q.taichi import register
 from grainstress.models.q.taichi.program import DESIGNS, program
 from grainstress.models.q.taichi.spec import spec_of
 from grainstress.backends.taichi.programs import b_last, spread_for
@@ -53,10 +53,12 @@ class QKernel:
 
     # -- design -----------------------------------------------------------------
     def design_for(self, nb: int) -> str:
-        """The kernel design for a batch of ``nb`` realisations: :func:`.host.choose_design`, and on CUDA
-        ``reg`` (:mod:`.register`) wherever it picks ``sweep`` and the row fits in registers.  On the CPU
-        the sweep stays: reg's unrolled row compiles for 10-130 s against 3-15 s, for about twice the
-        speed (benchmarks/RESULTS.md).  ``GRAINSTRESS_TAICHI_DESIGN`` = sweep | rows | reg forces one."""
+        """The kernel design for a batch of ``nb`` realisations: :func:`.host.choose_design` (sweep or rows).
+
+        ``reg`` (:mod:`.register`) is never chosen by itself: on an H100 it ran at 163 G/s against the
+        sweep's 172 (narrow float32), and on the CPU, about twice as fast as the sweep, its unrolled row
+        compiles for 10-90 s against 3-15 s (benchmarks/RESULTS.md).  ``GRAINSTRESS_TAICHI_DESIGN`` =
+        sweep | rows | reg forces a design for every batch."""
         if self.design is not None:
             return self.design
         forced = os.environ.get("GRAINSTRESS_TAICHI_DESIGN", "")
@@ -64,10 +66,7 @@ class QKernel:
             if forced not in DESIGNS:
                 raise ValueError(f"GRAINSTRESS_TAICHI_DESIGN: must be one of {', '.join(DESIGNS)}, got {forced!r}")
             return forced
-        design = choose_design(self.device, self.plan.width, nb)
-        if design == "sweep" and self.device == "cuda" and register.usable(self.plan, self.spec):
-            return "reg"
-        return design
+        return choose_design(self.device, self.plan.width, nb)
 
     def _buffers(self, design: str, nb: int) -> Buffers:
         buf = self._bufs.get(design)
