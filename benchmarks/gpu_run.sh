@@ -46,6 +46,8 @@
 #   s8a/s8b   the eighth session's two calls after the first staging call (part 2 carried with s8a):
 #             s8a issue 14's old/new rates, issue 15's 2+1-D rates with the JAX peer, issue 19's Taichi q-model
 #             (reg and sweep) beside Warp; s8b every CUDA equivalence suite, then the 1024^3 x 64 q3d run
+#   cudataichi the Taichi CUDA suites, one file and timeout each (the Warp ones passed in the eighth session)
+#   q3dprobe  the 2+1-D q-model's rate per q family and thread geometry (benchmarks/q3d_probe.py)
 set -uo pipefail
 what=${1:-kernels}
 export PYTHONUNBUFFERED=1 MPLBACKEND=Agg NCCL_NVLS_ENABLE=0
@@ -281,6 +283,19 @@ s8b)  # eighth session: the CUDA equivalence suites of every model (2D and 2+1-D
       --set ensemble.realisations=64 --set run.backend=warp --set run.device=cuda ) > "$OUT/q3d1024.txt" 2>&1
   tail -6 "$OUT/q3d1024.txt"
   ;;
+cudataichi)  # the Taichi CUDA suites, each in its own child process and file (s8b ran out of time in them:
+  # every Taichi kernel compiles in the call; the q-model's reg design is the slowest to compile)
+  for f in tests/models/q/test_taichi_cuda.py tests/models/tensorial/test_taichi_equivalence.py \
+           tests/models/test_3d_taichi_cuda.py; do
+    n=$(basename "$f" .py)
+    timeout 180 python3 -m pytest -q -p no:cacheprovider -rs "$f" > "$OUT/$n.txt" 2>&1
+    echo "$f: $(tail -1 "$OUT/$n.txt")"
+  done
+  ;;
+q3dprobe)  # issue 15: where the 2+1-D q-model's Warp time goes (q families: what the draws cost; strip and
+  # segment: the thread geometry), 64 x 1024^2 x 1024, f32 and f64 (benchmarks/q3d_probe.py; 2 files)
+  timeout 500 python3 -m benchmarks.q3d_probe --size gpu --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
+  ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi)"; exit 2 ;;
 esac

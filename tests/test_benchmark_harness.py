@@ -29,3 +29,16 @@ def test_kernel_benchmark_times_every_model_at_ci_size(tmp_path):
     assert {"layers"} <= shapes, shapes                       # the 2+1-D rows
     assert all(x["site_updates_per_s"] > 0 for x in rows)
     assert (out / "kernels.md").exists()
+
+
+def test_q3d_probe_times_every_family_and_geometry_at_ci_size(tmp_path):
+    """``python -m benchmarks.q3d_probe`` (a GPU phase): each q family and thread geometry gives a rate."""
+    r = subprocess.run([sys.executable, "-m", "benchmarks.q3d_probe", "--size", "ci", "--device", "cpu",
+                        "--precisions", "float32", "--repeat", "1", "--out", str(tmp_path)],
+                       cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    from benchmarks.q3d_probe import FAMILIES, GEOMETRIES
+    rows = json.loads((tmp_path / "q3d_probe.json").read_text())["rows"]
+    assert len(rows) == len(FAMILIES) + len(GEOMETRIES) - 1
+    assert all(x["error"] is None and x["rate"] > 0 for x in rows), rows
+    assert (tmp_path / "q3d_probe.md").exists()
