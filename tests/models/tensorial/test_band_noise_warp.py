@@ -61,7 +61,7 @@ def band_scene(model, width, boundary="periodic", precision="float64", **kw):
 def test_f64_periodic_antithetic_random_symmetric_sweep(monkeypatch):
     model = {"kind": "random_symmetric", "c0": 0.7, "sigma": 0.2, "tan_psi": 1.5, "antithetic": True, **BAND}
     sc = band_scene(model, 24)
-    ref, out = run_both(sc, monkeypatch)
+    ref, out = run_both(sc, monkeypatch, scheme="sweep")   # auto would take REG (192 words of row state)
     k = warp_kernel(sc)
     assert k.spec.scheme == "sweep" and k.spec.band == ((0, M),) and k.spec.draws == ()
     check(ref, out, 24, 1e-12)

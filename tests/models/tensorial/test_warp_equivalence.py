@@ -327,11 +327,12 @@ def test_register_scheme_is_chosen_when_the_row_fits_and_sweep_can_be_forced(mon
     def chosen(width, precision, response, **kw):
         return warp_kernel(scene(three, width, 4, precision=precision, response=response, **kw)).spec.scheme
 
-    # W·2 components·channels values, float64 twice the registers, at most MAX_REGISTERS = 128
+    # W·2 components·channels values, float64 twice the registers, at most MAX_REGISTERS = 128 (float32)
+    # and 256 (float64: 64 columns ran REG 4.7x faster than SWEEP on an H100)
     assert (chosen(64, "float32", False), chosen(65, "float32", False), chosen(32, "float32", True),
             chosen(33, "float32", True)) == ("reg", "sweep", "reg", "sweep")
-    assert (chosen(32, "float64", False), chosen(33, "float64", False), chosen(16, "float64", True),
-            chosen(17, "float64", True)) == ("reg", "sweep", "reg", "sweep")
+    assert (chosen(64, "float64", False), chosen(65, "float64", False), chosen(32, "float64", True),
+            chosen(33, "float64", True)) == ("reg", "sweep", "reg", "sweep")
     monkeypatch.setattr(wt.TKernel, "use_registers", False)
     assert chosen(32, "float32", False) == "sweep"
     monkeypatch.setattr(wt.TKernel, "use_registers", True)
@@ -341,7 +342,7 @@ def test_register_scheme_is_chosen_when_the_row_fits_and_sweep_can_be_forced(mon
     monkeypatch.setenv("GRAINSTRESS_WARP_SCHEME", "reg")
     assert (chosen(64, "float32", True), chosen(64, "float64", False)) == ("reg", "reg")
     with pytest.raises(ValueError, match="does not fit in registers"):
-        chosen(33, "float64", True)
+        chosen(65, "float64", False)
     monkeypatch.setenv("GRAINSTRESS_WARP_SCHEME", "tile")
     with pytest.raises(ValueError, match="sweep, reg or rows"):
         chosen(32, "float32", False)

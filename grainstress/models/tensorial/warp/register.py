@@ -30,17 +30,19 @@ from grainstress.models.tensorial.warp.site import acc_type, layout, observer
 from grainstress.models.tensorial.warp.spec import PARAMS, TSpec
 from grainstress.backends.precision import Precision
 
-# 32-bit registers of row state (of a thread's 255) up to which narrow silos run REG by default,
-# and up to which GRAINSTRESS_WARP_SCHEME = reg may force it (see the module docstring)
-MAX_REGISTERS = 128
+# 32-bit registers of row state (of a thread's 255) up to which narrow silos run REG by default, per
+# precision, and up to which GRAINSTRESS_WARP_SCHEME = reg may force it (see the module docstring).
+# float64 takes 256: 64 columns (256 words, so some spill) ran REG at 186-192 G/s against SWEEP's 40
+# (H100, eighth session, benchmarks/RESULTS.md §0); float32 beyond 128 words (W > 64) is unmeasured.
+MAX_REGISTERS = {"float32": 128, "float64": 256}
 FORCED_MAX_REGISTERS = 256
 
 
 def fits(precision: str, width: int, response: bool, limit: int = None) -> bool:
-    """W columns x 2 components (x 2 channels with a response) fit in ``limit`` (:data:`MAX_REGISTERS`)
-    32-bit registers, two per float64 value."""
+    """W columns x 2 components (x 2 channels with a response) fit in ``limit`` (:data:`MAX_REGISTERS` of
+    the precision) 32-bit registers, two per float64 value."""
     words = Precision(precision).words_per_draw
-    return width * 2 * (2 if response else 1) * words <= (MAX_REGISTERS if limit is None else limit)
+    return width * 2 * (2 if response else 1) * words <= (MAX_REGISTERS[precision] if limit is None else limit)
 
 
 def vector_type(spec: TSpec):
