@@ -55,6 +55,12 @@ mkdir -p "$OUT"
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv > "$OUT/env.txt" 2>&1
 python3 -c "import warp as wp, taichi as ti, grainstress; wp.init(); print('warp', wp.config.version, 'cuda devices', wp.get_cuda_device_count(), 'taichi', ti.__version__)" >> "$OUT/env.txt" 2>&1
 cat "$OUT/env.txt"
+# every model's CUDA equivalence suites (2D and 2+1-D, Warp and Taichi)
+CUDA_SUITES="tests/models/q/test_warp_equivalence.py tests/models/q/test_warp_features_equivalence.py
+  tests/models/tensorial/test_warp_equivalence.py tests/models/tensorial/test_taichi_equivalence.py
+  tests/models/q/test_taichi_cuda.py tests/models/characteristics/test_warp_matches_numpy.py
+  tests/backends/test_warp_reduce_layout.py tests/models/q3d/test_warp_equivalence.py
+  tests/models/tensorial3d/test_backend_equivalence.py tests/models/test_3d_taichi_cuda.py"
 tests() {  # the CUDA cases of the given test files, quiet
   GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout "$1" python3 -m pytest -q -p no:cacheprovider -x "${@:2}" 2>&1 | tail -15
 }
@@ -232,12 +238,7 @@ s7a)  # seventh session, first call (with part 3): issue 14's old/new Warp auto 
 s7b)  # seventh session: the CUDA equivalence suites of every model (2D and 2+1-D, Warp and Taichi), then issue 17
   # part 3 (the far tail, 1e10 sites) and part 1 (the restart table at --size gpu, reading cic, resumable)
   GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 290 python3 -m pytest -q -p no:cacheprovider \
-    tests/models/q/test_warp_equivalence.py tests/models/q/test_warp_features_equivalence.py \
-    tests/models/tensorial/test_warp_equivalence.py tests/models/tensorial/test_taichi_equivalence.py \
-    tests/models/q/test_taichi_cuda.py tests/models/characteristics/test_warp_matches_numpy.py \
-    tests/backends/test_warp_reduce_layout.py tests/models/q3d/test_warp_equivalence.py \
-    tests/models/tensorial3d/test_backend_equivalence.py tests/models/test_3d_taichi_cuda.py \
-    -k "not cpu_layout" > "$OUT/cuda_tests.txt" 2>&1
+    $CUDA_SUITES -k "not cpu_layout" > "$OUT/cuda_tests.txt" 2>&1
   tail -25 "$OUT/cuda_tests.txt"
   timeout -k 10 100 python3 -m benchmarks.far_tail --size gpu --out "$OUT/far_tail" 2>&1 | grep -v "^Module\|^Warp" | tail -20
   timeout -k 10 150 python3 -m benchmarks.characteristics "$OUT/restart_table.jsonl" --table --size gpu \
@@ -271,12 +272,7 @@ s8a)  # eighth session, with part 2 (one call, every result in $OUT as it is mad
 s8b)  # eighth session: the CUDA equivalence suites of every model (2D and 2+1-D, Warp and Taichi, the Taichi
   # q-model's reg design included), then `grainstress run q3d` at 1024^3 x 64 on CUDA
   GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 400 python3 -m pytest -q -p no:cacheprovider \
-    tests/models/q/test_warp_equivalence.py tests/models/q/test_warp_features_equivalence.py \
-    tests/models/tensorial/test_warp_equivalence.py tests/models/tensorial/test_taichi_equivalence.py \
-    tests/models/q/test_taichi_cuda.py tests/models/characteristics/test_warp_matches_numpy.py \
-    tests/backends/test_warp_reduce_layout.py tests/models/q3d/test_warp_equivalence.py \
-    tests/models/tensorial3d/test_backend_equivalence.py tests/models/test_3d_taichi_cuda.py \
-    -k "not cpu_layout" > "$OUT/cuda_tests.txt" 2>&1
+    $CUDA_SUITES -k "not cpu_layout" > "$OUT/cuda_tests.txt" 2>&1
   tail -25 "$OUT/cuda_tests.txt"
   ( time timeout 120 python3 -m grainstress run q3d -o /tmp/q3d1024.h5 --overwrite --set silo.width=1024 \
       --set silo.height=1024 --set "observe.depths=[1,32,128,1024]" --set "observe.response.depths=[32,128,1024]" \

@@ -133,12 +133,7 @@ def make_register(plan: QPlan, sp: Spec, phys):
                         for pk, k in ti.static(legs):
                             sg = sg + Tg[pk, k]
                         xg[c] = sg
-            left = ti.f64(0.0)
-            right = ti.f64(0.0)
-            if ti.static(outflow):
-                for k in ti.static(range(N)):
-                    left += lost[0, k]
-                    right += lost[1, k]
+            left, right = window.side_sums(lost, N, outflow)
             return x, xg, left, right
 
         return body

@@ -40,6 +40,13 @@ def make_sweep(plan: QPlan, sp: Spec, phys, observe_tile, ix, grain: int, window
     two = reg and even is not odd                 # even N: one row body per parity
 
     @ti.func
+    def keep_outflow(PR: ti.template(), b, tt, left, right):
+        """The row's outflow (left, right) into its partial results, with an outflow observed."""
+        if ti.static(outflow):
+            PR[ix.ix4(b, tt, 0, C_OUT)] = left
+            PR[ix.ix4(b, tt, 0, C_OUT + 1)] = right
+
+    @ti.func
     def one(S: ti.template(), T: ti.template(), PR: ti.template(), PH: ti.template(), PC: ti.template(),
             RS: ti.template(), FW: ti.template(), HC: ti.template(), RC: ti.template(), DX: ti.template(),
             b, r, seed, t0, t1):
@@ -67,9 +74,7 @@ def make_sweep(plan: QPlan, sp: Spec, phys, observe_tile, ix, grain: int, window
                     else:
                         x, xg, left, right = even(x, xg, r, t, seed)
                     calls += D * NBLK
-                    if ti.static(outflow):
-                        PR[ix.ix4(b, t - t0, 0, C_OUT)] = left
-                        PR[ix.ix4(b, t - t0, 0, C_OUT + 1)] = right
+                    keep_outflow(PR, b, t - t0, left, right)
             last = ti.min(t1, H - 1)                     # the row x now holds
             store(S, b, last % 2, x, xg)
         else:
@@ -89,9 +94,7 @@ def make_sweep(plan: QPlan, sp: Spec, phys, observe_tile, ix, grain: int, window
                         if ti.static(outflow):
                             left, right = phys.outflow(T, b, t)
                     calls += D * NBLK
-                    if ti.static(outflow):
-                        PR[ix.ix4(b, t - t0, 0, C_OUT)] = left
-                        PR[ix.ix4(b, t - t0, 0, C_OUT + 1)] = right
+                    keep_outflow(PR, b, t - t0, left, right)
         RC[ix.ix2(b, 0)] += calls
 
     @ti.kernel

@@ -187,12 +187,19 @@ def _row(cfg, ix, step):
                 if c >= 0:
                     for ch in ti.static(range(CH)):
                         S[ix.s(b, ch, dst, c)] = acc[ch, j]
-        left = ti.f64(0.0)
-        right = ti.f64(0.0)
-        if ti.static(outflow):
-            for k in ti.static(range(N)):
-                left += lost[0, k]
-                right += lost[1, k]
-        return left, right
+        return side_sums(lost, N, outflow)
 
     return row
+
+
+@ti.func
+def side_sums(lost, N: ti.template(), outflow: ti.template()):
+    """(left, right): the float64 outflow of a row from its per-leg sums ``lost[side, k]``, the legs in
+    increasing k (0, 0 without an outflow)."""
+    left = ti.f64(0.0)
+    right = ti.f64(0.0)
+    if ti.static(outflow):
+        for k in ti.static(range(N)):
+            left += lost[0, k]
+            right += lost[1, k]
+    return left, right
