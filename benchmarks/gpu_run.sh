@@ -48,6 +48,9 @@
 #             (reg and sweep) beside Warp; s8b every CUDA equivalence suite, then the 1024^3 x 64 q3d run
 #   cudataichi the Taichi CUDA suites, one file and timeout each (the Warp ones passed in the eighth session)
 #   q3dprobe  the 2+1-D q-model's rate per q family and thread geometry (benchmarks/q3d_probe.py)
+#   s9b       q3dprobe, then the 2+1-D tensorial rates (issue 15); s9c the far tail and the restart table (17)
+# Order for the next session (each one call, ~5-10 min, after `bash benchmarks/gpu_stage.sh 1 2` and part 2
+# carried with the first): cudataichi (closes issue 14's CUDA check), s9b, s9c, s7d (the cone width), s7c (19).
 set -uo pipefail
 what=${1:-kernels}
 export PYTHONUNBUFFERED=1 MPLBACKEND=Agg NCCL_NVLS_ENABLE=0
@@ -281,17 +284,28 @@ s8b)  # eighth session: the CUDA equivalence suites of every model (2D and 2+1-D
   ;;
 cudataichi)  # the Taichi CUDA suites, each in its own child process and file (s8b ran out of time in them:
   # every Taichi kernel compiles in the call; the q-model's reg design is the slowest to compile)
-  for f in tests/models/q/test_taichi_cuda.py tests/models/tensorial/test_taichi_equivalence.py \
-           tests/models/test_3d_taichi_cuda.py; do
-    n=$(basename "$f" .py)
-    timeout 180 python3 -m pytest -q -p no:cacheprovider -rs "$f" > "$OUT/$n.txt" 2>&1
+  for spec in tests/models/q/test_taichi_cuda.py:270 tests/models/tensorial/test_taichi_equivalence.py:160 \
+              tests/models/test_3d_taichi_cuda.py:120; do
+    f=${spec%%:*}; n=$(basename "$f" .py)
+    timeout "${spec##*:}" python3 -m pytest -q -p no:cacheprovider -rs "$f" > "$OUT/$n.txt" 2>&1
     echo "$f: $(tail -1 "$OUT/$n.txt")"
   done
+  ;;
+s9b)  # issue 15: where the 2+1-D q-model's time goes (q3d probe), then the 2+1-D tensorial rates with the JAX peer
+  timeout 330 python3 -m benchmarks.q3d_probe --size gpu --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
+  timeout 200 python3 -m benchmarks kernels --size gpu --repeat 3 --devices cuda --models tensorial3d \
+    --backends warp,taichi,peers --out /tmp/kt3d 2>&1 | grep "G/s\|rror" | tee "$OUT/kernels_t3d.txt"
+  cp /tmp/kt3d/kernels.json "$OUT/kernels_t3d.json" 2>/dev/null
+  ;;
+s9c)  # issue 17, parts 3 and 1: the far tail (1e10 sites at depth) and the restart table at --size gpu
+  timeout -k 10 100 python3 -m benchmarks.far_tail --size gpu --out "$OUT/far_tail" 2>&1 | grep -v "^Module\|^Warp" | tail -20
+  timeout -k 10 400 python3 -m benchmarks.characteristics "$OUT/restart_table.jsonl" --table --size gpu \
+    --readings cic 2>&1 | tail -20
   ;;
 q3dprobe)  # issue 15: where the 2+1-D q-model's Warp time goes (q families: what the draws cost; strip and
   # segment: the thread geometry), 64 x 1024^2 x 1024, f32 and f64 (benchmarks/q3d_probe.py; 2 files)
   timeout 500 python3 -m benchmarks.q3d_probe --size gpu --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c)"; exit 2 ;;
 esac
