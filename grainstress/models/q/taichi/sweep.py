@@ -16,7 +16,7 @@ realisation (:func:`spread_for`): each task then holds about one
 realisation, and idle iterations cost ~1 ns each.
 
 Design ``reg`` (:mod:`.register`) is this sweep with the row in registers:
-``register`` then carries its row function and the row's load, store and
+``register`` then carries its row functions (``rows``: even and odd t) and the row's load, store and
 ``observed`` test, and a row goes to memory only where an observer reads it.
 """
 import taichi as ti
