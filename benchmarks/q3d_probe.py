@@ -5,7 +5,8 @@ benchmark scene of :mod:`benchmarks.layers` (square lattice, N = 4, histogram at
 
 * the q family: ``uniform`` (four Philox draws and four logarithms per grain, the benchmark's),
   ``bounded`` (q_max = 0.5: the same draws), ``binary`` (one draw, no logarithm) and ``fixed`` (no
-  draw at all: the kernel's memory and arithmetic without its random numbers);
+  draw at all: the kernel's memory and arithmetic without its random numbers), and uniform q with
+  ``run.rng = "philox4x32-7"`` (seven Philox rounds instead of ten);
 * the thread geometry: Philox blocks per strip (``Q3Kernel.strip_calls``: a thread's strip is
   ``strip_calls`` x K columns) and lines per thread (``Q3Kernel.segment``).
 
@@ -27,7 +28,7 @@ FAMILIES = {"uniform": {"family": "uniform"}, "bounded": {"family": "bounded", "
 GEOMETRIES = ((8, 16), (4, 16), (2, 16), (1, 16), (8, 32), (8, 8))           # (strip_calls, segment)
 
 
-def scene(silos, width, rows, precision, device, q):
+def scene(silos, width, rows, precision, device, q, rng="philox4x32-10"):
     import grainstress
 
     return grainstress.Scene.from_dict({
@@ -35,7 +36,7 @@ def scene(silos, width, rows, precision, device, q):
         "model": {"kind": "q3d", "lattice": "square", "q": q},
         "ensemble": {"realisations": silos, "seed": 1, "batch": silos},
         "observe": {"depths": [rows], "histogram": {"bins": 64, "u_max": 8.0}, "profile": False},
-        "run": {"backend": "warp", "device": device, "precision": precision}})
+        "run": {"backend": "warp", "device": device, "precision": precision, "rng": rng}})
 
 
 def rate(sc, silos, width, rows, repeat, strip_calls, segment):
@@ -67,29 +68,30 @@ def main(argv=None):
     out, rows_out = Path(a.out), []
     out.mkdir(parents=True, exist_ok=True)
 
-    def record(precision, family, strip_calls, segment):
+    def record(precision, family, strip_calls, segment, rng="philox4x32-10"):
         t0 = time.perf_counter()
         try:
-            g = rate(scene(silos, width, rows, precision, device, FAMILIES[family]), silos, width, rows,
+            g = rate(scene(silos, width, rows, precision, device, FAMILIES[family], rng), silos, width, rows,
                      a.repeat, strip_calls, segment)
             err = None
         except Exception as e:  # a geometry that does not apply here is reported, not fatal
             g, err = None, f"{type(e).__name__}: {e}"
-        r = dict(precision=precision, family=family, strip_calls=strip_calls, segment=segment, rate=g,
+        r = dict(precision=precision, family=family, rng=rng, strip_calls=strip_calls, segment=segment, rate=g,
                  error=err, seconds=time.perf_counter() - t0)
         rows_out.append(r)
-        print(f"{precision} {family:8s} strip_calls={strip_calls} segment={segment:3d}  "
+        print(f"{precision} {family:8s} {rng} strip_calls={strip_calls} segment={segment:3d}  "
               + (f"{g:9.3f} G/s" if g is not None else err), flush=True)
         (out / "q3d_probe.json").write_text(json.dumps(dict(device=device, size=a.size, rows=rows_out), indent=1))
 
     for precision in a.precisions.split(","):
         for family in FAMILIES:                      # the draws' cost, at the default geometry
             record(precision, family, *GEOMETRIES[0])
+        record(precision, "uniform", *GEOMETRIES[0], rng="philox4x32-7")
         for geometry in GEOMETRIES[1:]:              # the geometry, on the benchmark's family
             record(precision, "uniform", *geometry)
     lines = [f"# 2+1-D q-model, Warp {device}, {silos} x {width}^2 x {rows} (G site-updates/s)", "",
-             "| precision | q | strip_calls | segment | rate |", "| --- | --- | --- | --- | --- |"]
-    lines += [f"| {r['precision']} | {r['family']} | {r['strip_calls']} | {r['segment']} | "
+             "| precision | q | rng | strip_calls | segment | rate |", "| --- | --- | --- | --- | --- | --- |"]
+    lines += [f"| {r['precision']} | {r['family']} | {r['rng']} | {r['strip_calls']} | {r['segment']} | "
               + (f"{r['rate']:.2f}" if r["rate"] is not None else r["error"]) + " |" for r in rows_out]
     (out / "q3d_probe.md").write_text("\n".join(lines) + "\n")
 

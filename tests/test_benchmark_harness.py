@@ -39,6 +39,6 @@ def test_q3d_probe_times_every_family_and_geometry_at_ci_size(tmp_path):
     assert r.returncode == 0, r.stderr[-3000:]
     from benchmarks.q3d_probe import FAMILIES, GEOMETRIES
     rows = json.loads((tmp_path / "q3d_probe.json").read_text())["rows"]
-    assert len(rows) == len(FAMILIES) + len(GEOMETRIES) - 1
+    assert len(rows) == len(FAMILIES) + 1 + len(GEOMETRIES) - 1      # + uniform q on Philox-7
     assert all(x["error"] is None and x["rate"] > 0 for x in rows), rows
     assert (tmp_path / "q3d_probe.md").exists()
