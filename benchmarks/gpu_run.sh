@@ -303,7 +303,7 @@ s9c)  # issue 17, parts 3 and 1: the far tail (1e10 sites at depth) and the rest
     --readings cic 2>&1 | tail -20
   ;;
 q3dprobe)  # issue 15: where the 2+1-D q-model's Warp time goes (q families: what the draws cost; strip and
-  # segment: the thread geometry), 64 x 1024^2 x 1024, f32 and f64 (benchmarks/q3d_probe.py; 2 files)
+  # segment: the thread geometry), 64 x 1024^2 x 256, f32 and f64 (benchmarks/q3d_probe.py; 2 files)
   timeout 500 python3 -m benchmarks.q3d_probe --size gpu --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
   ;;
 *)

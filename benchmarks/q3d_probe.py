@@ -22,7 +22,8 @@ import json
 import time
 from pathlib import Path
 
-SIZES = {"ci": (8, 16, 8), "cpu": (16, 64, 32), "gpu": (64, 1024, 1024)}     # silos, width, rows
+SIZES = {"ci": (8, 16, 8), "cpu": (16, 64, 32), "gpu": (64, 1024, 256)}      # silos, width, rows (gpu: the
+# benchmark layer of 64 x 1024^2 with 256 rows, so that about 20 cases fit in one device call)
 FAMILIES = {"uniform": {"family": "uniform"}, "bounded": {"family": "bounded", "q_max": 0.5},
             "binary": {"family": "binary"}, "fixed": {"family": "fixed"}}
 GEOMETRIES = ((8, 16), (4, 16), (2, 16), (1, 16), (8, 32), (8, 8))           # (strip_calls, segment)
