@@ -26,6 +26,12 @@ NUMPY_BUDGET_BYTES = 96 << 20
 """Working-set budget of one NumPy batch: the reference holds about (N + 6) rows of (batch, width)
 per channel at once.  Compiled backends report their own budget as ``kernel.batch_budget_bytes``."""
 
+REGISTER_ROW_VALUES = {"float32": 64, "float64": 32}
+"""Widest q-model row a GPU thread keeps in registers (Warp's REG, Taichi's ``reg``), in values of row
+state per precision: W, or 2W with a response, must fit the 255 32-bit registers of a thread beside the
+ring, the Philox words and the observers; wider rows spill to local memory (measured on Warp,
+benchmarks/RESULTS.md)."""
+
 
 @dataclass
 class BatchResult:

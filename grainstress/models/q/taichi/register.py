@@ -38,11 +38,11 @@ from grainstress.formulae import lattice
 from grainstress.models.q.plan import QPlan
 from grainstress.models.q.taichi import window
 from grainstress.models.q.taichi.spec import Spec
-from grainstress.backends.contract import MAX_FIELDS
+from grainstress.backends.contract import MAX_FIELDS, REGISTER_ROW_VALUES
 
 # Widest row kept in registers, in values of state per thread (W, or 2W with a response), per precision:
-# the limit of Warp's REG (models/q/warp/register.py), beyond which rows spill to local memory.
-MAX_STATE = {"float32": 64, "float64": 32}
+# the bound of Warp's REG too (backends.contract.REGISTER_ROW_VALUES)
+MAX_STATE = REGISTER_ROW_VALUES
 # Most legs: every parent's q and legs are unrolled, and Taichi's compile time grows faster than the code
 # (on this 2-core machine, W = 21, N = 5 with a response: 85 s against 14 s for the sweep)
 MAX_LEGS = 4

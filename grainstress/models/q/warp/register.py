@@ -41,15 +41,14 @@ import warp as wp
 from grainstress.formulae import lattice
 from grainstress.models.q.warp import site
 from grainstress.models.q.warp import strip
+from grainstress.backends.contract import REGISTER_ROW_VALUES
 from grainstress.backends.warp.prims import C3, F3, F4, REAL
 from grainstress.models.q.warp.spec import PARAMS, Spec
 
-# Widest silo run with rows in registers, per precision: W values of state
-# (2W with a response) must fit the 255 32-bit registers of a thread with the
-# ring, the Philox words and the observers; wider silos spill to local memory
-# and are run by SWEEP.  Measured on an H100 (benchmarks/RESULTS.md), 131072 x 64
-# x 1024: float32 REG 233 G/s against SWEEP 223; float64 REG 135 against SWEEP 161.
-MAX_WIDTH = {"float32": 64, "float64": 32}
+# Widest silo run with rows in registers, per precision (backends.contract.REGISTER_ROW_VALUES); wider
+# silos are run by SWEEP.  Measured on an H100 (benchmarks/RESULTS.md), 131072 x 64 x 1024: float32 REG
+# 233 G/s against SWEEP 223; float64 REG 135 against SWEEP 161.
+MAX_WIDTH = REGISTER_ROW_VALUES
 
 
 def fits(precision: str, width: int, response: bool) -> bool:
