@@ -68,12 +68,15 @@ def _backend_variants(backend, device, precision, cols, schemes=None):
 
 def _taichi_variants(device, precision, cols):
     """"taichi" (the design auto picks: the sweep on these shapes) and "taichi[reg]" (the row in
-    registers, models/q/taichi/register.py) where the row fits."""
-    from grainstress.models.q.taichi.register import MAX_STATE
+    registers, models/q/taichi/register.py) where it applies to the benchmark scene."""
+    from grainstress.models.q.taichi import register
+    from grainstress.models.q.taichi.spec import spec_of
+    from grainstress.models.registry import plan_from_scene
 
-    if cols > MAX_STATE[precision]:
-        return ["taichi"]
-    return ["taichi", "taichi[reg]"]
+    from .shapes import bench_scene
+
+    plan = plan_from_scene(bench_scene(1, cols, 2, precision, "taichi", device))
+    return ["taichi", "taichi[reg]"] if register.usable(plan, spec_of(plan)) else ["taichi"]
 
 
 def warp_variant(backend):

@@ -342,6 +342,8 @@ def test_register_scheme_is_chosen_when_the_row_fits_and_sweep_can_be_forced(mon
     monkeypatch.setenv("GRAINSTRESS_WARP_SCHEME", "reg")
     assert (chosen(64, "float32", True), chosen(64, "float64", False)) == ("reg", "reg")
     with pytest.raises(ValueError, match="does not fit in registers"):
+        chosen(33, "float64", True)
+    with pytest.raises(ValueError, match="does not fit in registers"):
         chosen(65, "float64", False)
     monkeypatch.setenv("GRAINSTRESS_WARP_SCHEME", "tile")
     with pytest.raises(ValueError, match="sweep, reg or rows"):
