@@ -26,7 +26,9 @@ SIZES = {"ci": (8, 16, 8), "cpu": (16, 64, 32), "gpu": (64, 1024, 256)}      # s
 # benchmark layer of 64 x 1024^2 with 256 rows, so that about 20 cases fit in one device call)
 FAMILIES = {"uniform": {"family": "uniform"}, "bounded": {"family": "bounded", "q_max": 0.5},
             "binary": {"family": "binary"}, "fixed": {"family": "fixed"}}
-GEOMETRIES = ((8, 16), (4, 16), (2, 16), (1, 16), (8, 32), (8, 8))           # (strip_calls, segment)
+# (strip_calls, segment): the kernel's default first (models/q3d/warp/spec.py: 8 Philox blocks per strip,
+# 16 lines per thread), then narrower strips and other segments
+GEOMETRIES = ((8, 16), (4, 16), (2, 16), (1, 16), (8, 32), (8, 8))
 
 
 def scene(silos, width, rows, precision, device, q, rng="philox4x32-10"):
