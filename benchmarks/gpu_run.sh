@@ -49,6 +49,7 @@
 #   cudataichi the Taichi CUDA suites, one file and timeout each (the Warp ones passed in the eighth session)
 #   q3dprobe  the 2+1-D q-model's rate per q family and thread geometry (benchmarks/q3d_probe.py)
 #   s9b       q3dprobe, then the 2+1-D tensorial rates (issue 15); s9c the far tail and the restart table (17)
+#   s10       old/new rates on the wide shape (14), the q3d rates and CUDA equivalence at the new strips (15)
 # Order for the next session (each one call, ~5-10 min, after `bash benchmarks/gpu_stage.sh 1 2` and part 2
 # carried with the first): cudataichi (closes issue 14's CUDA check), s9b, s9c, s7d (the cone width), s7c (19).
 set -uo pipefail
@@ -80,15 +81,15 @@ ncu_one() {  # Nsight Compute on the first full-size sweep launch of one probe c
     python3 -m benchmarks.probe --cases "$1" --rows 64,128 --repeat 1 --out /tmp/ncu-probe > "$OUT/$2" 2>&1
   grep -E "Registers Per|Achieved Occupancy|Theoretical Occupancy|Compute \(SM\) Th|Memory Th|Issue Slots Busy|No Eligible|Executed Ipc A|Warp Cycles Per Issued|Block Limit Reg|Duration" "$OUT/$2" | head -20
 }
-old_new_rates() {  # issue 14: Warp auto on narrow32/narrow (q-model, tensorial), the pre-layout tree then the snapshot
-  local keep=/tmp/grainstress-gpu tree
+old_new_rates() {  # issue 14: Warp auto (q-model, tensorial), the pre-layout tree then the snapshot: [SHAPES [SECONDS]]
+  local keep=/tmp/grainstress-gpu tree shapes=${1:-narrow32,narrow} limit=${2:-90}
   rm -rf /tmp/base /tmp/new && mkdir -p /tmp/base /tmp/new && tar -C /tmp/base -xzf .baseline/old.tar.gz
   tar -C /tmp/new -xzf .baseline/new.tar.gz
   for tree in base new; do
-    (cd "/tmp/$tree" && PYTHONPATH="$keep/site:/tmp/$tree" timeout 90 python3 -m benchmarks kernels --size gpu \
-      --repeat 3 --devices cuda --backends warp --schemes none --models q,tensorial --shapes narrow32,narrow \
+    (cd "/tmp/$tree" && PYTHONPATH="$keep/site:/tmp/$tree" timeout "$limit" python3 -m benchmarks kernels --size gpu \
+      --repeat 3 --devices cuda --backends warp --schemes none --models q,tensorial --shapes "$shapes" \
       --out "/tmp/k_$tree" 2>&1 | grep "G/s" | sed "s/^/$tree: /" | tee -a "$OUT/layout.txt")
-    cp "/tmp/k_$tree/kernels.json" "$OUT/kernels_$tree.json" 2>/dev/null
+    cp "/tmp/k_$tree/kernels.json" "$OUT/kernels_${tree}_$shapes.json" 2>/dev/null
   done
 }
 case "$what" in
@@ -302,10 +303,19 @@ s9c)  # issue 17, parts 3 and 1: the far tail (1e10 sites at depth) and the rest
   timeout -k 10 400 python3 -m benchmarks.characteristics "$OUT/restart_table.jsonl" --table --size gpu \
     --readings cic 2>&1 | tail -20
   ;;
+s10)  # ninth session's last call: issue 14's old/new Warp rates on the wide shape (q-model, tensorial; carry
+  # .baseline with new.tar.gz of the commit measured), the q3d CUDA equivalence at the narrow default strips,
+  # and issue 15's q3d rates with them beside the JAX peer
+  old_new_rates wide 130
+  tests 60 tests/models/q3d/test_warp_equivalence.py | tee "$OUT/q3d_equiv.txt"
+  timeout 130 python3 -m benchmarks kernels --size gpu --repeat 3 --devices cuda --models q3d \
+    --backends warp,peers --out /tmp/kq3d 2>&1 | grep "G/s\|rror" | tee "$OUT/kernels_q3d.txt"
+  cp /tmp/kq3d/kernels.json "$OUT/kernels_q3d.json" 2>/dev/null
+  ;;
 q3dprobe)  # issue 15: where the 2+1-D q-model's Warp time goes (q families: what the draws cost; strip and
   # segment: the thread geometry), 64 x 1024^2 x 256, f32 and f64 (benchmarks/q3d_probe.py; 2 files)
   timeout 500 python3 -m benchmarks.q3d_probe --size gpu --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10)"; exit 2 ;;
 esac

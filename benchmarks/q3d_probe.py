@@ -26,9 +26,9 @@ SIZES = {"ci": (8, 16, 8), "cpu": (16, 64, 32), "gpu": (64, 1024, 256)}      # s
 # benchmark layer of 64 x 1024^2 with 256 rows, so that about 20 cases fit in one device call)
 FAMILIES = {"uniform": {"family": "uniform"}, "bounded": {"family": "bounded", "q_max": 0.5},
             "binary": {"family": "binary"}, "fixed": {"family": "fixed"}}
-# (strip_calls, segment): the kernel's default first (models/q3d/warp/spec.py: 8 Philox blocks per strip,
-# 16 lines per thread), then narrower strips and other segments
-GEOMETRIES = ((8, 16), (4, 16), (2, 16), (1, 16), (8, 32), (8, 8))
+# (strip_calls, segment): the kernel's default first (None: models/q3d/warp/spec.py's STRIP_CALLS of the
+# precision, 16 lines per thread), then explicit strips of 8 to 1 Philox blocks and other segments
+GEOMETRIES = ((None, 16), (8, 16), (4, 16), (2, 16), (1, 16), (None, 32), (None, 8))
 
 
 def scene(silos, width, rows, precision, device, q, rng="philox4x32-10"):
@@ -82,7 +82,7 @@ def main(argv=None):
         r = dict(precision=precision, family=family, rng=rng, strip_calls=strip_calls, segment=segment, rate=g,
                  error=err, seconds=time.perf_counter() - t0)
         rows_out.append(r)
-        print(f"{precision} {family:8s} {rng} strip_calls={strip_calls} segment={segment:3d}  "
+        print(f"{precision} {family:8s} {rng} strip_calls={strip_calls or 'default'} segment={segment:3d}  "
               + (f"{g:9.3f} G/s" if g is not None else err), flush=True)
         (out / "q3d_probe.json").write_text(json.dumps(dict(device=device, size=a.size, rows=rows_out), indent=1))
 
@@ -94,7 +94,7 @@ def main(argv=None):
             record(precision, "uniform", *geometry)
     lines = [f"# 2+1-D q-model, Warp {device}, {silos} x {width}^2 x {rows} (G site-updates/s)", "",
              "| precision | q | rng | strip_calls | segment | rate |", "| --- | --- | --- | --- | --- | --- |"]
-    lines += [f"| {r['precision']} | {r['family']} | {r['rng']} | {r['strip_calls']} | {r['segment']} | "
+    lines += [f"| {r['precision']} | {r['family']} | {r['rng']} | {r['strip_calls'] or 'default'} | {r['segment']} | "
               + (f"{r['rate']:.2f}" if r["rate"] is not None else r["error"]) + " |" for r in rows_out]
     (out / "q3d_probe.md").write_text("\n".join(lines) + "\n")
 

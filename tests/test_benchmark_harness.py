@@ -38,8 +38,9 @@ def test_q3d_probe_times_every_family_and_geometry_at_ci_size(tmp_path):
                        cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-3000:]
     from benchmarks.q3d_probe import FAMILIES, GEOMETRIES
-    from grainstress.models.q3d.warp.spec import SEGMENT, STRIP_CALLS
-    assert GEOMETRIES[0] == (STRIP_CALLS, SEGMENT)          # the first row is the kernel's own geometry
+    from grainstress.models.q3d.warp.kernel import Q3Kernel
+    from grainstress.models.q3d.warp.spec import SEGMENT
+    assert GEOMETRIES[0] == (Q3Kernel.strip_calls, SEGMENT)  # the first row is the kernel's own geometry
     rows = json.loads((tmp_path / "q3d_probe.json").read_text())["rows"]
     assert len(rows) == len(FAMILIES) + 1 + len(GEOMETRIES) - 1      # + uniform q on Philox-7
     assert all(x["error"] is None and x["rate"] > 0 for x in rows), rows

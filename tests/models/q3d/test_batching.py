@@ -54,7 +54,7 @@ def test_a_1024_cubed_silo_fits_one_80GB_card(precision, itemsize):
     # every device buffer indexes with int32: the largest, the response rows, has < 2^31 elements
     assert 3 * W2 * B < 2 ** 31 and B * W2 < 2 ** 31
     # and the thread geometry of the row launches: strips x segments per realisation, B of them
-    assert (k.spec.strip, k.spec.segment) == ((32, 16) if precision == "float32" else (16, 16))
+    assert (k.spec.strip, k.spec.segment) == ((8, 16) if precision == "float32" else (2, 16))
     assert B * k.spec.threads == 32 * (1024 // k.spec.strip) * 64
 
 

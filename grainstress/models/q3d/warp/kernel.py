@@ -31,7 +31,7 @@ from grainstress.observables.granules import n_granules
 from grainstress.observables.layer_summaries import lag_pairs, layer_granules
 from grainstress.models.q3d.plan import Q3Plan
 from grainstress.models.q3d.warp import kernels
-from grainstress.models.q3d.warp.spec import SEGMENT, STRIP_CALLS, make_params, make_spec
+from grainstress.models.q3d.warp.spec import SEGMENT, make_params, make_spec
 from grainstress.formulae import lattice3d
 from grainstress.formulae.bind import bind_modules
 
@@ -55,7 +55,7 @@ def device_bytes(plan: Q3Plan, spec, B: int, rows_per_chunk: int) -> int:
 class Q3Kernel(WarpHost):
     """Warp 2+1-D q-model kernel specialised on a :class:`Q3Plan` (kernels cached on its spec)."""
 
-    strip_calls = STRIP_CALLS       # Philox blocks per strip (tests lower them: smaller unrolled code)
+    strip_calls = None              # Philox blocks per strip; None: STRIP_CALLS[precision] (tests lower it)
     segment = SEGMENT               # lines per thread
 
     def __init__(self, plan: Q3Plan, device: str = "cpu"):

@@ -3,7 +3,7 @@
 Thread geometry (``top`` and every ``row``): one thread per (realisation b, line segment g, strip s),
 s fastest; the thread owns the S = ``spec.strip`` columns x0 = s·S .. x0 + S - 1 of the
 ``spec.segment`` lines y0 = g·Ly .. of the layer.  A batch of B realisations of W × W grains
-launches B·(W/S)·⌈W/Ly⌉ threads per row: 65536 for B = 32, W = 1024 (S = 32 in float32, Ly = 16).
+launches B·(W/S)·⌈W/Ly⌉ threads per row: 262144 for B = 32, W = 1024 (S = 8 in float32, Ly = 16).
 
 ``row[c]``: row t+1 from row t for the row class c = t % period (the leg offsets of
 :mod:`grainstress.formulae.lattice3d` are constants of the generated code), one launch per row,
@@ -15,7 +15,7 @@ rows double-buffered (read the parity t % 2, write the other).  Emission by a ma
 * each parent's q's are computed **once** (:mod:`grainstress.models.qfamily.warp`), from one
   Philox call per draw and block of K = 4 (float32) or 2 (float64) neighbouring parents
   (:func:`grainstress.backends.warp.philox.layer_loader`: the layer keying of the NumPy reference);
-  the halo parent costs one more call per draw and line (1/8 of the strip's calls at S = 8K), and
+  the halo parent costs one more call per draw and line (1/2 of the strip's calls at S = 2K), and
   the first line of a segment is the halo line (1/Ly of the work);
 * the amounts of the legs that reach the *next* line (dy = oyB) wait in a ring of S + 1 parents
   (registers: every index is a compile-time constant); the child (i, jc = jp + oyA) is complete

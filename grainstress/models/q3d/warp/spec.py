@@ -20,7 +20,11 @@ from grainstress.formulae.uniform import COLUMNS_PER_CALL
 from grainstress.models.q3d.plan import Q3Plan
 from grainstress.models.qfamily.plan import QFamily, family_shape
 
-STRIP_CALLS = 8      # Philox blocks per strip: 32 columns in float32, 16 in float64 (module .row)
+# Philox blocks per strip, per precision: 8 columns a thread in float32, 2 in float64.  Narrow strips
+# keep the unrolled ring of S + 1 parents small enough for full occupancy; their halo calls (one more
+# per draw and line) cost less than the registers wide strips take (benchmarks/q3d_probe.py,
+# benchmarks/RESULTS.md section 0).  The strip changes no result: the keying is per parent.
+STRIP_CALLS = {"float32": 2, "float64": 1}
 SEGMENT = 16         # lines of a layer per thread
 
 
@@ -76,9 +80,11 @@ class Spec:
         return out
 
 
-def strip_for(width: int, precision: str, calls: int = STRIP_CALLS) -> int:
-    """Columns per thread: the largest multiple of K dividing ``width``, at most ``calls`` Philox blocks."""
+def strip_for(width: int, precision: str, calls: int | None = None) -> int:
+    """Columns per thread: the largest multiple of K dividing ``width``, at most ``calls`` Philox blocks
+    (default ``STRIP_CALLS[precision]``)."""
     K = COLUMNS_PER_CALL[precision]
+    calls = STRIP_CALLS[precision] if calls is None else calls
     best = K
     for m in range(1, calls + 1):
         if width % (m * K) == 0:
@@ -86,7 +92,7 @@ def strip_for(width: int, precision: str, calls: int = STRIP_CALLS) -> int:
     return best
 
 
-def make_spec(plan: Q3Plan, strip_calls: int = STRIP_CALLS, segment: int = SEGMENT) -> Spec:
+def make_spec(plan: Q3Plan, strip_calls: int | None = None, segment: int = SEGMENT) -> Spec:
     return Spec(precision=str(plan.precision), width=plan.width, lattice=plan.lattice, legs=plan.legs,
                 periodic=plan.periodic, family=family_shape(plan.family), overload=plan.overload.kind,
                 profile=plan.profile, hist=bool(plan.hist_depths), response=plan.response,
