@@ -3,8 +3,8 @@
 The runner's :class:`grainstress.observables.moments.MergeTree` merges a batch of granules
 [g0, g0 + G) as the aligned blocks of :func:`grainstress.observables.moments.blocks`, each a perfect
 binary tree of Chan merges (left before right at every level), and inserts each block's node.  Here
-the same merges run on the device: one thread per (block, element) walks its block's tree level by
-level, in place in a scratch copy of the granule summaries, with Chan's formula written exactly as
+the same merges run on the device, one launch per tree level with one thread per (block, pair, element),
+in place in a scratch copy of the granule summaries, with Chan's formula written exactly as
 :meth:`Moments.merge` evaluates it (float64, no contraction into FMAs: ``fuse_fp`` off; the counts
 are the same integers, converted once to float64), so every node is the host's bits.  Only the nodes
 (at most 2·log2 G of them per batch) cross to the host, instead of G granule summaries.
@@ -42,59 +42,71 @@ def _count(x: int, length: int, nb: int, per: wp.int64, unit: int):
 
 
 @wp.kernel
-def chan_blocks(mean: F2, m2: F2, starts: I1, levels: I1, nb: int, per: wp.int64, unit: int,
-                out_mean: F2, out_m2: F2):
-    """Launch dim (blocks, elements): block j's perfect-tree Chan merge of element e, in place in
-    ``mean``/``m2`` (a scratch copy), its node written to out_mean/out_m2[j, e]."""
-    j, e = wp.tid()
-    i0 = starts[j]
-    size = int(1)
-    for _l in range(levels[j]):
-        size = size * 2
-    half = int(1)
-    while half < size:
-        step = half * 2
-        a = int(i0)
-        while a < i0 + size:
-            b = a + half
-            na = _count(a, half, nb, per, unit)
-            nbb = _count(b, half, nb, per, unit)
-            n = na + nbb
-            ma = mean[a, e]
-            mb = mean[b, e]
-            sa = m2[a, e]
-            sb = m2[b, e]
-            delta = mb - ma
-            mu = wp.float64(ma)
-            s = wp.float64(sa)
-            if na == wp.float64(0.0):
-                mu = mb
-                s = sb
-            elif nbb == wp.float64(0.0):
-                mu = ma
-                s = sa
-            else:
-                mu = ma + delta * (nbb / n)
-                s = sa + sb + delta * delta * (na * nbb / n)
-            mean[a, e] = mu
-            m2[a, e] = s
-            a = a + step
-        half = step
-    out_mean[j, e] = mean[i0, e]
-    out_m2[j, e] = m2[i0, e]
+def chan_level(mean: F2, m2: F2, starts: I1, levels: I1, level: int, nb: int, per: wp.int64, unit: int):
+    """Launch dim (blocks, pairs, elements): level ``level`` of every block's perfect tree, in place in
+    ``mean``/``m2`` (a scratch copy).  Pair k of block j merges granule a = start_j + k·2^(level+1) with
+    b = a + 2^level into a; blocks of fewer levels and pairs beyond a block's do nothing.  The merges of
+    one level are independent, so running them in parallel (one launch per level) gives the bits of a
+    serial walk of the tree."""
+    j, k, e = wp.tid()
+    L = levels[j]
+    if level >= L:
+        return
+    if k >= (1 << (L - level - 1)):
+        return
+    half = 1 << level
+    a = starts[j] + k * 2 * half
+    b = a + half
+    na = _count(a, half, nb, per, unit)
+    nbb = _count(b, half, nb, per, unit)
+    n = na + nbb
+    ma = mean[a, e]
+    mb = mean[b, e]
+    sa = m2[a, e]
+    sb = m2[b, e]
+    delta = mb - ma
+    mu = wp.float64(ma)
+    s = wp.float64(sa)
+    if na == wp.float64(0.0):
+        mu = mb
+        s = sb
+    elif nbb == wp.float64(0.0):
+        mu = ma
+        s = sa
+    else:
+        mu = ma + delta * (nbb / n)
+        s = sa + sb + delta * delta * (na * nbb / n)
+    mean[a, e] = mu
+    m2[a, e] = s
 
 
 @wp.kernel
-def sum_blocks(counts: I2, starts: I1, levels: I1, out: I2):
-    """Launch dim (blocks, elements): the integer sum of block j's granules (exact in any order)."""
+def sum_level(counts: I2, starts: I1, levels: I1, level: int):
+    """Launch dim (blocks, pairs, elements): level ``level`` of every block's pairwise integer sum, in
+    place in ``counts`` (a scratch copy); exact in any order, done as a tree for the parallelism."""
+    j, k, e = wp.tid()
+    L = levels[j]
+    if level >= L:
+        return
+    if k >= (1 << (L - level - 1)):
+        return
+    half = 1 << level
+    a = starts[j] + k * 2 * half
+    counts[a, e] = counts[a, e] + counts[a + half, e]
+
+
+@wp.kernel
+def take_roots_f(src: F2, starts: I1, out: F2):
+    """Launch dim (blocks, elements): out[j, e] = src[start_j, e], each block's root."""
     j, e = wp.tid()
-    size = int(1)
-    for _l in range(levels[j]):
-        size = size * 2
-    tot = wp.int64(0)
-    for g in range(starts[j], starts[j] + size):
-        tot = tot + counts[g, e]
-    out[j, e] = tot
+    out[j, e] = src[starts[j], e]
+
+
+@wp.kernel
+def take_roots_i(src: I2, starts: I1, out: I2):
+    """Launch dim (blocks, elements): out[j, e] = src[start_j, e], each block's root."""
+    j, e = wp.tid()
+    out[j, e] = src[starts[j], e]
 
 
 @wp.kernel
@@ -115,14 +127,29 @@ def fractions(counts: I2, bins: int, frac: F2, zero: F2):
         zero[g, d * bins + k] = wp.float64(0.0)
 
 
+STD_CHUNK = wp.constant(64)      # granules per thread of the guard's maximum (then one thread per element over the chunks)
+
+
 @wp.kernel
-def std_max(m2: F2, ng: int, nb: int, per: wp.int64, out: F2):
-    """Launch dim (elements,): max over the batch's granules of sqrt(max(M2, 0) / max(n, 1))."""
-    e = wp.tid()
+def std_max_part(m2: F2, ng: int, nb: int, per: wp.int64, part: F2):
+    """Launch dim (chunks, elements): part[c, e] = max over granules [c·STD_CHUNK, ...) of
+    sqrt(max(M2, 0) / max(n, 1)) (a maximum: exact in any order)."""
+    c, e = wp.tid()
     best = wp.float64(0.0)
-    for g in range(ng):
+    g0 = c * STD_CHUNK
+    for g in range(g0, wp.min(ng, g0 + STD_CHUNK)):
         n = wp.max(_count(g, 1, nb, per, 0), wp.float64(1.0))
         best = wp.max(best, wp.sqrt(wp.max(m2[g, e], wp.float64(0.0)) / n))
+    part[c, e] = best
+
+
+@wp.kernel
+def max_rows(part: F2, rows: int, out: F2):
+    """Launch dim (elements,): out[0, e] = max over the ``rows`` rows of part."""
+    e = wp.tid()
+    best = wp.float64(0.0)
+    for c in range(rows):
+        best = wp.max(best, part[c, e])
     out[0, e] = best
 
 
@@ -155,6 +182,24 @@ class Premerger:
             self._scratch[key] = wp.empty(shape, dtype=dtype, device=self.device)
         return self._scratch[key]
 
+    def _roots(self, tag, src, starts, nbk):
+        """Each block's root (row start_j of ``src``), as a (blocks, elements) device array."""
+        out = self._buf(tag, (nbk, src.shape[1]), src.dtype)
+        kern = take_roots_f if src.dtype == wp.float64 else take_roots_i
+        wp.launch(kern, dim=out.shape, device=self.device, inputs=inputs(kern, src=src, starts=starts, out=out))
+        return out
+
+    def _std_max(self, key, m2, G, B, per):
+        """The guard's per-element maximum over the batch's G granules, as a (1, elements) device array."""
+        chunks = -(-G // STD_CHUNK)
+        part = self._buf("std_part", (chunks, m2.shape[1]), wp.float64)
+        wp.launch(std_max_part, dim=part.shape, device=self.device,
+                  inputs=inputs(std_max_part, m2=m2, ng=G, nb=B, per=wp.int64(per), part=part))
+        out = self._buf(("std", key), (1, m2.shape[1]), wp.float64)
+        wp.launch(max_rows, dim=m2.shape[1], device=self.device,
+                  inputs=inputs(max_rows, part=part, rows=chunks, out=out))
+        return out
+
     def run(self, table: dict, r0: int, B: int, G: int, request) -> tuple[list, dict]:
         """``(nodes, std_max)`` for the batch of B realisations starting at r0: ``table`` maps keys to
         :class:`Pending` entries or to integer count arrays (device) with a leading granule axis."""
@@ -165,6 +210,7 @@ class Premerger:
         nbk = len(blk)
         starts = wp.array(np.array([i for i, _ in blk], np.int32), dtype=wp.int32, device=dev)
         levels = wp.array(np.array([L for _, L in blk], np.int32), dtype=wp.int32, device=dev)
+        top = max(L for _, L in blk)           # launches per tree: one per level of the largest block
         got, std, merged = {}, {}, {}          # key -> downloads, guard maxima, (src, per) -> downloads
         entries = dict(table)
         counts = entries.get("hist_counts")
@@ -182,30 +228,29 @@ class Premerger:
                 m, shape = _flat(v.mean)
                 s2, _ = _flat(v.m2)
                 if key in request.std_max:
-                    out = self._buf(("std", key), (1, m.shape[1]), wp.float64)
-                    wp.launch(std_max, dim=m.shape[1], device=dev,
-                              inputs=inputs(std_max, m2=s2, ng=G, nb=B, per=wp.int64(v.per), out=out))
-                    std[key] = (out, shape, v.sel)
+                    std[key] = (self._std_max(key, s2, G, B, v.per), shape, v.sel)
                 src = (id(v.mean), id(v.m2), v.per)
                 if src not in merged:
                     sm = self._buf(("m", len(merged)), m.shape, wp.float64)
                     ss = self._buf(("s", len(merged)), m.shape, wp.float64)
                     wp.copy(sm, m)
                     wp.copy(ss, s2)
-                    om = self._buf(("om", len(merged)), (nbk, m.shape[1]), wp.float64)
-                    os_ = self._buf(("os", len(merged)), (nbk, m.shape[1]), wp.float64)
                     unit = 1 if key == "hist_frac" else 0
-                    wp.launch(chan_blocks, dim=(nbk, m.shape[1]), device=dev,
-                              inputs=inputs(chan_blocks, mean=sm, m2=ss, starts=starts, levels=levels, nb=B,
-                                            per=wp.int64(max(v.per, 1)), unit=unit, out_mean=om, out_m2=os_))
-                    merged[src] = (om, os_)
+                    for level in range(top):
+                        wp.launch(chan_level, dim=(nbk, 1 << (top - level - 1), m.shape[1]), device=dev,
+                                  inputs=inputs(chan_level, mean=sm, m2=ss, starts=starts, levels=levels,
+                                                level=level, nb=B, per=wp.int64(max(v.per, 1)), unit=unit))
+                    merged[src] = (self._roots(("om", len(merged)), sm, starts, nbk),
+                                   self._roots(("os", len(merged)), ss, starts, nbk))
                 todo.append((key, "m", src, shape, v))
             else:
                 c2, shape = _flat(v)
-                oc = self._buf(("c", key), (nbk, c2.shape[1]), wp.int64)
-                wp.launch(sum_blocks, dim=(nbk, c2.shape[1]), device=dev,
-                          inputs=inputs(sum_blocks, counts=c2, starts=starts, levels=levels, out=oc))
-                todo.append((key, "c", oc, shape, None))
+                sc = self._buf(("sc", key), c2.shape, wp.int64)
+                wp.copy(sc, c2)
+                for level in range(top):
+                    wp.launch(sum_level, dim=(nbk, 1 << (top - level - 1), c2.shape[1]), device=dev,
+                              inputs=inputs(sum_level, counts=sc, starts=starts, levels=levels, level=level))
+                todo.append((key, "c", self._roots(("c", key), sc, starts, nbk), shape, None))
         host = {src: (a.numpy().copy(), b.numpy().copy()) for src, (a, b) in merged.items()}
         for key, kind, ref, shape, v in todo:
             if kind == "c":
@@ -231,4 +276,4 @@ class Premerger:
         return nodes, std_host
 
 
-__all__ = ["Pending", "Premerger", "chan_blocks", "sum_blocks", "fractions", "std_max"]
+__all__ = ["Pending", "Premerger", "chan_level", "sum_level", "fractions", "std_max_part", "max_rows"]
