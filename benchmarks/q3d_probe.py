@@ -25,7 +25,8 @@ from pathlib import Path
 SIZES = {"ci": (8, 16, 8), "cpu": (16, 64, 32), "gpu": (64, 1024, 256)}      # silos, width, rows (gpu: the
 # benchmark layer of 64 x 1024^2 with 256 rows, so that about 20 cases fit in one device call)
 FAMILIES = {"uniform": {"family": "uniform"}, "bounded": {"family": "bounded", "q_max": 0.5},
-            "binary": {"family": "binary"}, "fixed": {"family": "fixed"}}
+            "binary": {"family": "binary"}, "fixed": {"family": "fixed"},
+            "spacings": {"family": "uniform", "sampler": "spacings"}}   # uniform q from N - 1 sorted uniforms
 # (strip_calls, segment): the kernel's default first (None: models/q3d/warp/spec.py's STRIP_CALLS of the
 # precision, 16 lines per thread), then explicit strips of 8 to 1 Philox blocks and other segments
 GEOMETRIES = ((None, 16), (8, 16), (4, 16), (2, 16), (1, 16), (None, 32), (None, 8))

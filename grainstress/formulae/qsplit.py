@@ -32,6 +32,13 @@ def leg_weight_shifted(log_e, log_e_max):
     return exp(log_e - log_e_max)
 
 
+def spacing(hi, lo):
+    """e_k = s_(k+1) - s_(k): the gap between consecutive sorted uniforms.  The N - 1 gaps of N - 1 sorted
+    uniforms on [0, 1] and the remainder are flat on the simplex (Dirichlet(1, ..., 1)), the law of the
+    normalised exponentials, with one draw fewer and no logarithm (``sampler = "spacings"``)."""
+    return hi - lo
+
+
 def leg_fraction(e, inv_sum, lam, base):
     """q_k = λ·e_k/Σe + (1-λ)/N; ``base`` = (1-λ)/N."""
     return lam * e * inv_sum + base

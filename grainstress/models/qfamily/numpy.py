@@ -32,6 +32,14 @@ def fractions(fam: QFamily, F, real, uniform: Callable[[int], np.ndarray], d0: i
             if fam.name == "bounded":
                 q = [F.leg_fraction(q[0], real(1.0), real(fam.lam), real(fam.base_fraction))]
             return q
+        if fam.spacings:
+            # the gaps of the N - 1 sorted uniforms (a sort only reorders: the same values as the
+            # compiled backends' compare-exchange networks), the last leg the remainder
+            srt = np.sort(np.stack(u), axis=0)
+            e = [srt[0]] + [F.spacing(srt[k], srt[k - 1]) for k in range(1, N - 1)]
+            lam = real(fam.lam if fam.name == "bounded" else 1.0)
+            base = real(fam.base_fraction if fam.name == "bounded" else 0.0)
+            return [F.leg_fraction(x, real(1.0), lam, base) for x in e]
         e = [F.leg_weight_uniform(x) for x in u]
     elif fam.name == "power":
         le = [F.leg_log_weight_power(x, real(fam.inv_gamma)) for x in u]

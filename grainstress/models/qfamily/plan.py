@@ -28,6 +28,12 @@ class QFamily:
     lam: float = 1.0          # bounded mixing weight λ
     p_arch: float = 0.0
     base: "QFamily | None" = None
+    sampler: str = "exponential"   # uniform/bounded, N >= 3: "exponential" or "spacings"
+
+    @property
+    def spacings(self) -> bool:
+        """Whether the flat simplex point comes from N - 1 sorted uniforms (N >= 3 only)."""
+        return self.sampler == "spacings" and self.name in ("uniform", "bounded") and self.legs > 2
 
     @property
     def draws(self) -> int:
@@ -41,6 +47,8 @@ class QFamily:
             return 1
         if self.name == "arching":
             return 2 + self.base.draws
+        if self.spacings:
+            return self.legs - 1
         return self.legs
 
     @property
@@ -49,13 +57,14 @@ class QFamily:
         return (1.0 - self.lam) / self.legs
 
     def describe(self) -> str:
+        tag = self.name + ("[spacings]" if self.spacings else "")
         if self.name == "power":
             return f"power(gamma={1.0 / self.inv_gamma:g})"
         if self.name == "bounded":
-            return f"bounded(lambda={self.lam:g})"
+            return f"{tag}(lambda={self.lam:g})"
         if self.name == "arching":
             return f"arching(p_arch={self.p_arch:g}, base={self.base.describe()})"
-        return self.name
+        return tag
 
 
 def resolve_family(q, legs: int) -> QFamily:
@@ -63,15 +72,16 @@ def resolve_family(q, legs: int) -> QFamily:
     if f == "power":
         return QFamily("power", legs, inv_gamma=1.0 / q.gamma)
     if f == "bounded":
-        return QFamily("bounded", legs, lam=(q.q_max - 1.0 / legs) / (1.0 - 1.0 / legs))
+        return QFamily("bounded", legs, lam=(q.q_max - 1.0 / legs) / (1.0 - 1.0 / legs), sampler=q.sampler)
     if f == "arching":
         return QFamily("arching", legs, p_arch=q.p_arch, base=resolve_family(q.base, legs))
-    return QFamily(f, legs)
+    return QFamily(f, legs, sampler=getattr(q, "sampler", "exponential"))
 
 
 def family_shape(f: QFamily) -> QFamily:
     """The family with its numbers zeroed: what the fractions' generated code depends on."""
-    return QFamily(f.name, f.legs, base=family_shape(f.base) if f.base is not None else None)
+    return QFamily(f.name, f.legs, base=family_shape(f.base) if f.base is not None else None,
+                   sampler="spacings" if f.spacings else "exponential")
 
 
 __all__ = ["QFamily", "resolve_family", "family_shape", "STREAM_Q"]

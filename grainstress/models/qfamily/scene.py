@@ -34,11 +34,18 @@ from pydantic import Field
 
 from grainstress.models.section import Section
 
+SAMPLER = Field("exponential", description=(
+    "how a flat simplex point is drawn for N >= 3: 'exponential' (E_k = -ln u_k normalised, N draws) or "
+    "'spacings' (the gaps of N - 1 sorted uniforms, N - 1 draws and no logarithm); the same law, other "
+    "streams; N = 2 draws q_0 = u either way"))
+
 
 class Uniform(Section):
-    """Flat on the simplex: q = (E_0..E_{N-1})/ΣE with E_k = -ln u_k (N draws; 1 draw for N=2)."""
+    """Flat on the simplex: q = (E_0..E_{N-1})/ΣE with E_k = -ln u_k (N draws; 1 draw for N=2), or with
+    ``sampler = "spacings"`` the gaps of N - 1 sorted uniforms (N - 1 draws)."""
 
     family: Literal["uniform"] = "uniform"
+    sampler: Literal["exponential", "spacings"] = SAMPLER
 
 
 class Power(Section):
@@ -53,6 +60,7 @@ class Bounded(Section):
 
     family: Literal["bounded"] = "bounded"
     q_max: float = Field(gt=0.0, lt=1.0, description="largest q, 1/N < q_max < 1")
+    sampler: Literal["exponential", "spacings"] = SAMPLER
 
 
 class Binary(Section):

@@ -6,7 +6,8 @@ operation for operation (eq. ``liudiscret`` with N legs; the last leg takes
 the remainder, see :func:`grainstress.formulae.qsplit.last_leg_amount`):
 
 * ``uniform``/``bounded``, N = 2: q_0 = u (one draw), λ-mixed for bounded;
-* ``uniform``/``bounded``, N >= 3, ``power``: e_k from u_k, normalised;
+* ``uniform``/``bounded``, N >= 3, ``power``: e_k from u_k, normalised (``sampler = "spacings"``: the
+  gaps of the N - 1 sorted u_k instead);
 * ``binary``: one draw picks the leg that carries everything;
 * ``fixed``: q = 1/N, no draw;
 * ``arching``: draw 0 decides, draw 1 is the binary leg, draws 2.. feed the base.
@@ -73,6 +74,26 @@ def _fractions(fam: QFamily, d0: int, F, real):
                 q[0] = F.leg_fraction(q[0], real(1.0), real(lam), real(base_q))
             return q
         return two_legs
+
+    if fam.spacings:
+        @ti.func
+        def spacings(u):
+            # N - 1 uniforms sorted by a compare-exchange network (the NumPy reference's np.sort), then
+            # their gaps; the last leg takes the remainder
+            v = ti.Vector.zero(real, N - 1)
+            for k in ti.static(range(N - 1)):
+                v[k] = u[d0 + k]
+            for i in ti.static(range(N - 2)):
+                for k in ti.static(range(N - 2 - i)):
+                    lo = ti.min(v[k], v[k + 1])
+                    v[k + 1] = ti.max(v[k], v[k + 1])
+                    v[k] = lo
+            q = ti.Vector.zero(real, N - 1)
+            q[0] = F.leg_fraction(v[0], real(1.0), real(lam), real(base_q))
+            for k in ti.static(range(1, N - 1)):
+                q[k] = F.leg_fraction(F.spacing(v[k], v[k - 1]), real(1.0), real(lam), real(base_q))
+            return q
+        return spacings
 
     if name not in ("uniform", "bounded", "power"):  # pragma: no cover - validated by the scene
         raise ValueError(name)

@@ -31,7 +31,9 @@ def fractions(fam: QFamily, precision: str, draws: int, d0: int, Params):
     WM = philox.words_type(draws)
     u = philox.uniform(precision, draws)
     simplex = name in ("uniform", "bounded") and N == 2
-    weights = name in ("uniform", "bounded", "power") and not simplex
+    spacings = fam.spacings
+    weights = name in ("uniform", "bounded", "power") and not simplex and not spacings
+    SV = wp.types.vector(length=max(N - 1, 1), dtype=real)
     base = fractions(fam.base, precision, draws, d0 + 2, Params) if name == "arching" else None
 
     @wp.func
@@ -45,6 +47,25 @@ def fractions(fam: QFamily, precision: str, draws: int, d0: int, Params):
             q[0] = Fp.uniform2_fraction(u(m, d0, s))
             if wp.static(name == "bounded"):
                 q[0] = Fp.leg_fraction(q[0], real(1.0), prm.lam, prm.base)
+        if wp.static(spacings):
+            # N - 1 uniforms sorted by a compare-exchange network (min/max return their operands: the
+            # sorted values are the NumPy reference's np.sort), then their gaps
+            v = SV()
+            for k in range(wp.static(N - 1)):
+                v[k] = u(m, d0 + k, s)
+            for i in range(wp.static(N - 2)):
+                for k in range(wp.static(N - 2 - i)):
+                    lo = wp.min(v[k], v[k + 1])
+                    v[k + 1] = wp.max(v[k], v[k + 1])
+                    v[k] = lo
+            lam = real(1.0)
+            bas = real(0.0)
+            if wp.static(name == "bounded"):
+                lam = prm.lam
+                bas = prm.base
+            q[0] = Fp.leg_fraction(v[0], real(1.0), lam, bas)
+            for k in range(1, wp.static(N - 1)):
+                q[k] = Fp.leg_fraction(Fp.spacing(v[k], v[k - 1]), real(1.0), lam, bas)
         if wp.static(weights):
             e = EV()
             if wp.static(name == "power"):
