@@ -50,6 +50,10 @@
 #   q3dprobe  the 2+1-D q-model's rate per q family and thread geometry (benchmarks/q3d_probe.py)
 #   s9b       q3dprobe, then the 2+1-D tensorial rates (issue 15); s9c the far tail and the restart table (17)
 #   s10       old/new rates on the wide shape (14), the q3d rates and CUDA equivalence at the new strips (15)
+#   restart   issue 17.1's table at --size gpu, resumable: each call adds ~11 cases to
+#             benchmarks/results/gpu-restart-table.jsonl (copy $OUT/restart_table.jsonl back after the call)
+# Order for the tenth session: q3dprobe (the new strips and the spacings sampler, 15), s7c with the new
+# pre-merge (19), s7d (17.2), then restart as often as time allows (17.1: 36 cases of the two settling readings).
 # Order for the next session (each one call, ~5-10 min, after `bash benchmarks/gpu_stage.sh 1 2` and part 2
 # carried with the first): cudataichi (closes issue 14's CUDA check), s9b, s9c, s7d (the cone width), s7c (19).
 set -uo pipefail
@@ -312,10 +316,19 @@ s10)  # ninth session's last call: issue 14's old/new Warp rates on the wide sha
     --backends warp,peers --out /tmp/kq3d 2>&1 | grep "G/s\|rror" | tee "$OUT/kernels_q3d.txt"
   cp /tmp/kq3d/kernels.json "$OUT/kernels_q3d.json" 2>/dev/null
   ;;
+restart)  # issue 17, part 1, resumable over calls: the restart table at --size gpu (1024a wide, 10^4 a, 2048
+  # realisations, ~47 s a case on an H100).  Starts from the committed benchmarks/results/gpu-restart-table.jsonl,
+  # so finished cases are skipped; copy $OUT/restart_table.jsonl back over it after each call.
+  # READINGS / DELTAS / TDS choose the cases (default: the two readings that settle on the CPU, Δ = 0.1 first)
+  cp benchmarks/results/gpu-restart-table.jsonl "$OUT/restart_table.jsonl" 2>/dev/null
+  timeout -k 10 "${LIMIT:-540}" python3 -m benchmarks.characteristics "$OUT/restart_table.jsonl" --table --size gpu \
+    --readings "${READINGS:-cic_staggered/reset,cic/reset}" --deltas "${DELTAS:-0.1,0.05,0.2}" \
+    --restart-depths "${TDS:-1,2,5,10,20,50}" 2>&1 | tail -20
+  ;;
 q3dprobe)  # issue 15: where the 2+1-D q-model's Warp time goes (q families: what the draws cost; strip and
   # segment: the thread geometry), 64 x 1024^2 x 256, f32 and f64 (benchmarks/q3d_probe.py; 2 files)
   timeout 500 python3 -m benchmarks.q3d_probe --size gpu --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart)"; exit 2 ;;
 esac
