@@ -41,6 +41,17 @@ def _count(x: int, length: int, nb: int, per: wp.int64, unit: int):
     return wp.float64(n)
 
 
+@wp.func
+def _pair(j: int, k: int, starts: I1, levels: I1, level: int):
+    """The left granule a = start_j + k·2^(level+1) of pair k of block j at ``level``, or -1 where the
+    block has no such level or pair."""
+    L = levels[j]
+    a = int(-1)
+    if level < L and k < (1 << (L - level - 1)):
+        a = starts[j] + k * (2 << level)
+    return a
+
+
 @wp.kernel
 def chan_level(mean: F2, m2: F2, starts: I1, levels: I1, level: int, nb: int, per: wp.int64, unit: int):
     """Launch dim (blocks, pairs, elements): level ``level`` of every block's perfect tree, in place in
@@ -49,13 +60,10 @@ def chan_level(mean: F2, m2: F2, starts: I1, levels: I1, level: int, nb: int, pe
     one level are independent, so running them in parallel (one launch per level) gives the bits of a
     serial walk of the tree."""
     j, k, e = wp.tid()
-    L = levels[j]
-    if level >= L:
-        return
-    if k >= (1 << (L - level - 1)):
+    a = _pair(j, k, starts, levels, level)
+    if a < 0:
         return
     half = 1 << level
-    a = starts[j] + k * 2 * half
     b = a + half
     na = _count(a, half, nb, per, unit)
     nbb = _count(b, half, nb, per, unit)
@@ -85,13 +93,10 @@ def sum_level(counts: I2, starts: I1, levels: I1, level: int):
     """Launch dim (blocks, pairs, elements): level ``level`` of every block's pairwise integer sum, in
     place in ``counts`` (a scratch copy); exact in any order, done as a tree for the parallelism."""
     j, k, e = wp.tid()
-    L = levels[j]
-    if level >= L:
-        return
-    if k >= (1 << (L - level - 1)):
+    a = _pair(j, k, starts, levels, level)
+    if a < 0:
         return
     half = 1 << level
-    a = starts[j] + k * 2 * half
     counts[a, e] = counts[a, e] + counts[a + half, e]
 
 
