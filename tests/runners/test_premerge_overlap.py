@@ -40,6 +40,9 @@ def test_premerged_runs_are_the_per_granule_bits_for_any_batch(name, tmp_path, m
     grainstress.run(_scene(name, **{"ensemble.batch": 32}), tmp_path / "ref.h5", progress=False)
     ref = _hashes(tmp_path / "ref.h5")
     monkeypatch.setenv("GRAINSTRESS_PREMERGE", "1")
+    # the batch computed ahead on a second thread too (the default on the CPU; on CUDA only when asked, and
+    # this is the check that asks: GRAINSTRESS_WARP_TEST_DEVICE=cuda)
+    monkeypatch.setenv("GRAINSTRESS_OVERLAP", "1")
     seen = []
     real = ensemble.check_premerged
     monkeypatch.setattr(ensemble, "check_premerged", lambda plan, nodes, *a: (seen.append(len(nodes)), real(plan, nodes, *a)))
