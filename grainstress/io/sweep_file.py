@@ -4,9 +4,8 @@ Every dimension is an HDF5 dimension scale holding its coordinate (as in the
 results files, :mod:`grainstress.io.hdf5`), so ``xarray.open_dataset(path,
 engine="h5netcdf")`` reads it.  Written directly with h5py rather than by
 ``Dataset.to_netcdf``: h5netcdf's writer looks every dimension up again for
-each variable, which measured 2.4 s for the ~100 variables of a small
-tensorial sweep on 2 cores (about 25 ms a variable), where h5py takes
-milliseconds.  Only what results hold is supported: numbers, booleans
+each variable, a cost per variable that dominates a sweep of many small
+variables.  Only what results hold is supported: numbers, booleans
 (stored as int8 with the attribute ``dtype = "bool"``, which xarray decodes)
 and strings (variable-length UTF-8), with string, number or list-of-string
 attributes.  The file is built in memory and written to ``PATH.partial``, then renamed over

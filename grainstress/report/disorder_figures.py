@@ -85,6 +85,76 @@ def _on_sites(x, t, density):
     return np.where((np.round(x).astype(int) + int(t)) % 2 == 0, 2.0 * density, 0.0)
 
 
+def _gwd_panels(out: Path, *, x, on, avg, sem, realisations, R0, R2, Rpt, Rpaper, t, xi_th, Rth, xi_g, sc_g, xi_b,
+                V_b, xi_s, sc_s, V_s) -> Path:
+    """Gwdfig's three panels: the response, the rescaled right-hand peak, what the disorder changes."""
+    fig, ax = axes(3)
+    a = ax[0, 0]
+    a.errorbar(x[on], avg[on], yerr=sem[on], fmt="o", ms=2, lw=0.6, label=f"simulation, {realisations} real.")
+    a.plot(x[on], R0[on], "-", color="0.6", lw=1.6, label="lattice, no disorder")
+    a.plot(x[on], Rpt[on], "k-", lw=0.8, label="lattice, 2nd order in σ")
+    a.plot(x[on], Rpaper[on], "r--", lw=1, label="eq. Gvw (c_R, α, γ+γ0)")
+    for s_ in (-1, 1):
+        a.axvline(s_ * C0 * t, color="k", lw=0.4, ls=":")
+    a.set_xlim(-1.3 * C0 * t, 1.3 * C0 * t)
+    a.set_xlabel("x (columns)")
+    a.set_ylabel(f"R(x, t={t}) per site")
+    a.legend(fontsize=8)
+    b = ax[0, 1]
+    right = (xi_th > -4) & (xi_th < 4)
+    b.plot(xi_th[right], Rth[right], "r-", lw=1, label="eq. Gvw, paper (ℓ_t = 1, t = 200)")
+    keep = (xi_g > -4) & (xi_g < 4)
+    b.plot(xi_g[keep], sc_g[keep], "r--", lw=1, label="eq. Gvw, mapped + γ0")
+    kb = on & (x > 0) & (np.abs(xi_b) < 4)
+    b.plot(xi_b[kb], R0[kb] * np.sqrt(2 * np.pi * V_b), "-", color="0.6", lw=1.6, label="lattice, no disorder")
+    ks = on & (x > 0) & (np.abs(xi_s) < 4)
+    b.errorbar(xi_s[ks], sc_s[ks], yerr=sem[ks] * np.sqrt(2 * np.pi * V_s), fmt="o", ms=2, lw=0.6,
+               label="simulation")
+    b.axhline(0, color="0.6", lw=0.5)
+    b.set_xlabel(r"$\xi_-$ (each curve: its own $c_R t$ and width)")
+    b.set_ylabel("rescaled right-hand peak")
+    b.legend(fontsize=8)
+    c = ax[0, 2]
+    c.errorbar(x[on], (avg - R0)[on], yerr=sem[on], fmt="o", ms=2, lw=0.6, label="simulation - no disorder")
+    c.plot(x[on], R2[on], "k-", lw=0.8, label="2nd order - no disorder")
+    c.plot(x[on], (Rpaper - R0)[on] / 50, "r--", lw=1, label="(eq. Gvw - no disorder) / 50")
+    c.axhline(0, color="0.6", lw=0.5)
+    c.set_xlim(0, 1.3 * C0 * t)
+    c.set_xlabel("x (columns)")
+    c.set_ylabel("change of R due to disorder")
+    c.legend(fontsize=8)
+    return save(fig, out / "Gwdfig.png")
+
+
+def _gwd_caption(*, s_lat, s_map, ell_map, t, realisations, g0, cR, alpha, gamma, neg, c_s, c_e, c_p, c_b, cRm,
+                 V_s, V_e, V_p, V_b, V_g, gam, min_pull, sc_g, xi_g) -> str:
+    """Gwdfig's caption: the measured peak speed and variance against second order and eqs. coeff1/ctes2."""
+    ratio = (c_b - cRm) / (c_b - c_p)                      # against the second-order values
+    wratio = (V_g - V_b) / (V_p - V_b)
+    return (
+        f"Averaged response for weak disorder σ/σ_c = 0.32, c0² = 0.6. Simulation: random symmetric model, "
+        f"uniform v of rms σ = {s_lat:.4f} constant over blocks of {CORR_ROWS} rows and independent per column "
+        f"(the paper's σ = {s_map:.4f}, ℓ_t = {ell_map:g}, ℓ_x = a: NOTES reading 21), tan ψ = 1, depth "
+        f"t = {t}, {realisations} realisations in {BATCHES} batches (error bars of derived numbers: "
+        f"their spread). Left: the simulation (points), the disorder-free lattice (grey, "
+        f"under the black line), the lattice to second order in σ (black), and eq. Gvw at the paper's c_R, α, "
+        f"γ for this disorder plus the lattice's own diffusion γ0 = (1 - c0²)/2 = {g0:.2f} (red dashed); dotted: "
+        f"±c0 t. Centre: the right-hand peak rescaled, each curve in its own units (ξ− = (x - X_+)/(2V_+)^1/2); "
+        f"solid red: the paper's figure (ℓ_t = ℓ_x = a, t = 200: c_R = {cR:.4f}, α = {alpha:.4f}, "
+        f"γ = {gamma:.4f}, rescaled by 2(4π|γ̂|t)^1/2), asymmetric and negative beyond ξ− = {neg.min():.2f}. "
+        f"Right: what the disorder changes, simulation against second order and against eq. Gvw (÷50). "
+        f"Peak speed (half-centroid X_+/t): simulation {c_s:.5f} ± {c_e:.5f}, second order {c_p:.5f}, no "
+        f"disorder {c_b:.5f} (= c0), eq. coeff1 {cRm:.5f}. Peak variance: simulation {V_s:.2f} ± {V_e:.2f}, "
+        f"second order {V_p:.2f}, no disorder {V_b:.2f} (= (1 - c0²)t), eq. Gvw with γ + γ0 "
+        f"({gam:.4f} + {g0:.2f}) {V_g:.2f}. The lattice does pull the peaks inside the cone, by what its own "
+        f"second-order (Born) term predicts, but eqs. coeff1 and ctes2 overstate the shift {ratio:.0f}-fold and "
+        f"the extra variance {wratio:.0f}-fold: a factor 2π of each is the normalisation of eq. sevect (NOTES "
+        f"reading 35, figure coeff1), the rest is the lattice (their H(q,τ) ≈ τ needs c0Λℓ_t << 1; the lattice "
+        f"has c0Λ = {C0 * np.pi:.1f} per row). No negative values (lowest site: {min_pull:.1f} standard errors); even the "
+        f"paper's own curve, with the lattice's γ0 added, dips only to -{abs(sc_g[xi_g > 0].min()):.4f} "
+        f"(centre, dashed).")
+
+
 def Gwdfig(size: str, out: Path) -> Figure:
     """Eq. ``Gvw`` (weak disorder σ/σ_c = 0.32) beside the simulated averaged response.
 
@@ -139,66 +209,13 @@ def Gwdfig(size: str, out: Path) -> Figure:
     neg = xi_th[(xi_th > 0) & (Rth < 0)]
     cone = on & (np.abs(x) <= t) & (sem > 0)
     min_pull = float((avg[cone] / sem[cone]).min())
-    fig, ax = axes(3)
-    a = ax[0, 0]
-    a.errorbar(x[on], avg[on], yerr=sem[on], fmt="o", ms=2, lw=0.6, label=f"simulation, {sim['realisations']} real.")
-    a.plot(x[on], R0[on], "-", color="0.6", lw=1.6, label="lattice, no disorder")
-    a.plot(x[on], Rpt[on], "k-", lw=0.8, label="lattice, 2nd order in σ")
-    a.plot(x[on], Rpaper[on], "r--", lw=1, label="eq. Gvw (c_R, α, γ+γ0)")
-    for s_ in (-1, 1):
-        a.axvline(s_ * C0 * t, color="k", lw=0.4, ls=":")
-    a.set_xlim(-1.3 * C0 * t, 1.3 * C0 * t)
-    a.set_xlabel("x (columns)")
-    a.set_ylabel(f"R(x, t={t}) per site")
-    a.legend(fontsize=8)
-    b = ax[0, 1]
-    right = (xi_th > -4) & (xi_th < 4)
-    b.plot(xi_th[right], Rth[right], "r-", lw=1, label="eq. Gvw, paper (ℓ_t = 1, t = 200)")
-    keep = (xi_g > -4) & (xi_g < 4)
-    b.plot(xi_g[keep], sc_g[keep], "r--", lw=1, label="eq. Gvw, mapped + γ0")
-    kb = on & (x > 0) & (np.abs(xi_b) < 4)
-    b.plot(xi_b[kb], R0[kb] * np.sqrt(2 * np.pi * V_b), "-", color="0.6", lw=1.6, label="lattice, no disorder")
-    ks = on & (x > 0) & (np.abs(xi_s) < 4)
-    b.errorbar(xi_s[ks], sc_s[ks], yerr=sem[ks] * np.sqrt(2 * np.pi * V_s), fmt="o", ms=2, lw=0.6,
-               label="simulation")
-    b.axhline(0, color="0.6", lw=0.5)
-    b.set_xlabel(r"$\xi_-$ (each curve: its own $c_R t$ and width)")
-    b.set_ylabel("rescaled right-hand peak")
-    b.legend(fontsize=8)
-    c = ax[0, 2]
-    c.errorbar(x[on], (avg - R0)[on], yerr=sem[on], fmt="o", ms=2, lw=0.6, label="simulation - no disorder")
-    c.plot(x[on], R2[on], "k-", lw=0.8, label="2nd order - no disorder")
-    c.plot(x[on], (Rpaper - R0)[on] / 50, "r--", lw=1, label="(eq. Gvw - no disorder) / 50")
-    c.axhline(0, color="0.6", lw=0.5)
-    c.set_xlim(0, 1.3 * C0 * t)
-    c.set_xlabel("x (columns)")
-    c.set_ylabel("change of R due to disorder")
-    c.legend(fontsize=8)
-    path = save(fig, out / "Gwdfig.png")
-    ratio = (c_b - cRm) / (c_b - c_p)                      # against the second-order values
-    wratio = (V_g - V_b) / (V_p - V_b)
-    caption = (
-        f"Averaged response for weak disorder σ/σ_c = 0.32, c0² = 0.6. Simulation: random symmetric model, "
-        f"uniform v of rms σ = {s_lat:.4f} constant over blocks of {CORR_ROWS} rows and independent per column "
-        f"(the paper's σ = {s_map:.4f}, ℓ_t = {ell_map:g}, ℓ_x = a: NOTES reading 21), tan ψ = 1, depth "
-        f"t = {t}, {sim['realisations']} realisations in {BATCHES} batches (error bars of derived numbers: "
-        f"their spread). Left: the simulation (points), the disorder-free lattice (grey, "
-        f"under the black line), the lattice to second order in σ (black), and eq. Gvw at the paper's c_R, α, "
-        f"γ for this disorder plus the lattice's own diffusion γ0 = (1 - c0²)/2 = {g0:.2f} (red dashed); dotted: "
-        f"±c0 t. Centre: the right-hand peak rescaled, each curve in its own units (ξ− = (x - X_+)/(2V_+)^1/2); "
-        f"solid red: the paper's figure (ℓ_t = ℓ_x = a, t = 200: c_R = {cR:.4f}, α = {alpha:.4f}, "
-        f"γ = {gamma:.4f}, rescaled by 2(4π|γ̂|t)^1/2), asymmetric and negative beyond ξ− = {neg.min():.2f}. "
-        f"Right: what the disorder changes, simulation against second order and against eq. Gvw (÷50). "
-        f"Peak speed (half-centroid X_+/t): simulation {c_s:.5f} ± {c_e:.5f}, second order {c_p:.5f}, no "
-        f"disorder {c_b:.5f} (= c0), eq. coeff1 {cRm:.5f}. Peak variance: simulation {V_s:.2f} ± {V_e:.2f}, "
-        f"second order {V_p:.2f}, no disorder {V_b:.2f} (= (1 - c0²)t), eq. Gvw with γ + γ0 "
-        f"({gam:.4f} + {g0:.2f}) {V_g:.2f}. The lattice does pull the peaks inside the cone, by what its own "
-        f"second-order (Born) term predicts, but eqs. coeff1 and ctes2 overstate the shift {ratio:.0f}-fold and "
-        f"the extra variance {wratio:.0f}-fold: a factor 2π of each is the normalisation of eq. sevect (NOTES "
-        f"reading 35, figure coeff1), the rest is the lattice (their H(q,τ) ≈ τ needs c0Λℓ_t << 1; the lattice "
-        f"has c0Λ = {C0 * np.pi:.1f} per row). No negative values (lowest site: {min_pull:.1f} standard errors); even the "
-        f"paper's own curve, with the lattice's γ0 added, dips only to -{abs(sc_g[xi_g > 0].min()):.4f} "
-        f"(centre, dashed).")
+    path = _gwd_panels(out, x=x, on=on, avg=avg, sem=sem, realisations=sim["realisations"], R0=R0, R2=R2, Rpt=Rpt,
+                       Rpaper=Rpaper, t=t, xi_th=xi_th, Rth=Rth, xi_g=xi_g, sc_g=sc_g, xi_b=xi_b, V_b=V_b,
+                       xi_s=xi_s, sc_s=sc_s, V_s=V_s)
+    caption = _gwd_caption(s_lat=s_lat, s_map=s_map, ell_map=ell_map, t=t, realisations=sim["realisations"],
+                           g0=g0, cR=cR, alpha=alpha, gamma=gamma, neg=neg, c_s=c_s, c_e=c_e, c_p=c_p, c_b=c_b,
+                           cRm=cRm, V_s=V_s, V_e=V_e, V_p=V_p, V_b=V_b, V_g=V_g, gam=gam, min_pull=min_pull,
+                           sc_g=sc_g, xi_g=xi_g)
     data = {"x": xth, "R_scaled": Rth, "xi_minus": xi_th,
             "sim_x": x, "sim_R": avg, "sim_sem": sem, "bare_R": R0, "pt_R": Rpt, "paper_R": Rpaper,
             "sim_cR": np.array(c_s), "sim_cR_sem": np.array(c_e), "sim_V": np.array(V_s), "sim_V_sem": np.array(V_e),
@@ -208,6 +225,63 @@ def Gwdfig(size: str, out: Path) -> Figure:
             "xi_dip_lo": np.array(neg.min()), "xi_dip_hi": np.array(neg.max()),
             "min_pull": np.array(min_pull), "wall": np.array(sim["wall"])}
     return Figure("Gwdfig", path, caption, data)
+
+
+def _gsd_paper_panel(a, lam, gam1, data: dict) -> None:
+    """Gsdfig's left panel: eq. Pvs at t = 100, 400, 1600 (the paper's figure); its curves into ``data``."""
+    for t in (100.0, 400.0, 1600.0):
+        xi = np.linspace(-4, 4, 801)
+        xx = xi * lam * t ** (2 / 3)
+        R = R_critical_x(xx, t, lam, gam1) * lam * t ** (2 / 3)
+        a.plot(xi, R, lw=1, label=f"t = {t:g}")
+        data[f"xi_{t:g}"], data[f"R_{t:g}"] = xi, R
+    a.set_xlabel(r"$\xi = x/(\lambda t^{2/3})$")
+    a.set_ylabel(r"$\lambda t^{2/3} R$")
+    a.set_title("eq. Pvs (paper, ℓ_t = 1)", fontsize=9)
+    a.legend(fontsize=8)
+
+
+def _gsd_scene(name: str, sig: float, scene_, ts: list, depths: list, W: int, lam: float, gamm: float, b,
+               data: dict) -> float:
+    """One Gsdfig scene: its half-centroid speeds and variances per depth against second order, their power
+    laws in t (errors: the spread of the batches' own fits), and for ``crit`` its responses on panel ``b``;
+    into ``data`` under ``name``.  Returns the simulation's wall time."""
+    tt = np.array(ts, float)
+    sim = _response_batches(scene_)
+    x = sim["x"]
+    cs, Vs, ce, Ve, cp, Vp = [], [], [], [], [], []
+    per_b = []
+    for t, d in zip(ts, depths):
+        c_, V_, c_e, V_e = _moments(x, sim[d]["batch"], t)
+        cs.append(c_), Vs.append(V_), ce.append(c_e), Ve.append(V_e)
+        xp, R0, R2 = lt.random_symmetric_response(C0SQ, sig, CORR_ROWS, t, W)
+        c2, V2 = lt.second_order_moments(xp, R0, R2, t)
+        cp.append(c2), Vp.append(V2)
+        per_b.append([lt.half_moments(x, bb, t) for bb in sim[d]["batch"]])
+        if name == "crit":
+            on = (np.round(x).astype(int) + t) % 2 == 0
+            xi = x / (lam * t ** (2 / 3))
+            sc = lam * t ** (2 / 3) / 2.0              # site weight -> density (sub-lattice spacing 2)
+            line, = b.plot(xi[on], sim[d]["mean"][on] * sc, "o-", ms=1.5, lw=0.6, label=f"simulation t = {t}")
+            xs = np.linspace(-12, 12, 961)
+            b.plot(xs, R_critical_x(xs * lam * t ** (2 / 3), t, lam, gamm) * lam * t ** (2 / 3), "--",
+                   color=line.get_color(), lw=0.8)
+            data[f"sim_R_{t}"] = sim[d]["mean"]
+            data["sim_x"] = x
+    per_b = np.array(per_b)                       # (depth, batch, 2)
+    lx = np.log(tt)
+    xa = [np.polyfit(lx, np.log(per_b[:, k, 0] * tt), 1)[0] for k in range(per_b.shape[1])]
+    wa = [np.polyfit(lx, 0.5 * np.log(per_b[:, k, 1]), 1)[0] for k in range(per_b.shape[1])]
+    data[f"{name}_sigma"] = np.array(sig)
+    data[f"{name}_c"], data[f"{name}_c_sem"] = np.array(cs), np.array(ce)
+    data[f"{name}_V"], data[f"{name}_V_sem"] = np.array(Vs), np.array(Ve)
+    data[f"{name}_pt_c"], data[f"{name}_pt_V"] = np.array(cp), np.array(Vp)
+    data[f"{name}_pt_w_exp"] = np.array(np.polyfit(lx, 0.5 * np.log(np.array(Vp)), 1)[0])
+    data[f"{name}_x_exp"] = np.array(np.polyfit(lx, np.log(np.array(cs) * tt), 1)[0])
+    data[f"{name}_x_exp_sem"] = np.array(np.std(xa, ddof=1) / np.sqrt(len(xa)))
+    data[f"{name}_w_exp"] = np.array(np.polyfit(lx, 0.5 * np.log(np.array(Vs)), 1)[0])
+    data[f"{name}_w_exp_sem"] = np.array(np.std(wa, ddof=1) / np.sqrt(len(wa)))
+    return sim["wall"]
 
 
 def Gsdfig(size: str, out: Path) -> Figure:
@@ -225,16 +299,7 @@ def Gsdfig(size: str, out: Path) -> Figure:
     lam, gam1 = lambda_critical(C0SQ), gamma_critical(C0SQ)
     fig, ax = axes(3)
     data = {}
-    for t in (100.0, 400.0, 1600.0):
-        xi = np.linspace(-4, 4, 801)
-        xx = xi * lam * t ** (2 / 3)
-        R = R_critical_x(xx, t, lam, gam1) * lam * t ** (2 / 3)
-        ax[0, 0].plot(xi, R, lw=1, label=f"t = {t:g}")
-        data[f"xi_{t:g}"], data[f"R_{t:g}"] = xi, R
-    ax[0, 0].set_xlabel(r"$\xi = x/(\lambda t^{2/3})$")
-    ax[0, 0].set_ylabel(r"$\lambda t^{2/3} R$")
-    ax[0, 0].set_title("eq. Pvs (paper, ℓ_t = 1)", fontsize=9)
-    ax[0, 0].legend(fontsize=8)
+    _gsd_paper_panel(ax[0, 0], lam, gam1, data)
     big = {"silo.width": 2 * 400 + 32, "silo.height": 401, "observe.response.depths": [101, 201, 401],
            "observe.response.source": 400 + 16, "ensemble.realisations": 4000}
     scenes = {"crit": scene("Gsdfig-critical", size, big), "bound": scene("Gsdfig-bound", size, big)}
@@ -251,41 +316,7 @@ def Gsdfig(size: str, out: Path) -> Figure:
     wall = 0.0
     tt = np.array(ts, float)
     for name, sig in (("crit", s_crit), ("bound", s_bound)):
-        sim = _response_batches(scenes[name])
-        wall += sim["wall"]
-        x = sim["x"]
-        cs, Vs, ce, Ve, cp, Vp = [], [], [], [], [], []
-        per_b = []
-        for t, d in zip(ts, depths):
-            c_, V_, c_e, V_e = _moments(x, sim[d]["batch"], t)
-            cs.append(c_), Vs.append(V_), ce.append(c_e), Ve.append(V_e)
-            xp, R0, R2 = lt.random_symmetric_response(C0SQ, sig, CORR_ROWS, t, W)
-            c2, V2 = lt.second_order_moments(xp, R0, R2, t)
-            cp.append(c2), Vp.append(V2)
-            per_b.append([lt.half_moments(x, bb, t) for bb in sim[d]["batch"]])
-            if name == "crit":
-                on = (np.round(x).astype(int) + t) % 2 == 0
-                xi = x / (lam * t ** (2 / 3))
-                sc = lam * t ** (2 / 3) / 2.0              # site weight -> density (sub-lattice spacing 2)
-                line, = b.plot(xi[on], sim[d]["mean"][on] * sc, "o-", ms=1.5, lw=0.6, label=f"simulation t = {t}")
-                xs = np.linspace(-12, 12, 961)
-                b.plot(xs, R_critical_x(xs * lam * t ** (2 / 3), t, lam, gamm) * lam * t ** (2 / 3), "--",
-                       color=line.get_color(), lw=0.8)
-                data[f"sim_R_{t}"] = sim[d]["mean"]
-                data["sim_x"] = x
-        per_b = np.array(per_b)                       # (depth, batch, 2)
-        lx = np.log(tt)
-        xa = [np.polyfit(lx, np.log(per_b[:, k, 0] * tt), 1)[0] for k in range(per_b.shape[1])]
-        wa = [np.polyfit(lx, 0.5 * np.log(per_b[:, k, 1]), 1)[0] for k in range(per_b.shape[1])]
-        data[f"{name}_sigma"] = np.array(sig)
-        data[f"{name}_c"], data[f"{name}_c_sem"] = np.array(cs), np.array(ce)
-        data[f"{name}_V"], data[f"{name}_V_sem"] = np.array(Vs), np.array(Ve)
-        data[f"{name}_pt_c"], data[f"{name}_pt_V"] = np.array(cp), np.array(Vp)
-        data[f"{name}_pt_w_exp"] = np.array(np.polyfit(lx, 0.5 * np.log(np.array(Vp)), 1)[0])
-        data[f"{name}_x_exp"] = np.array(np.polyfit(lx, np.log(np.array(cs) * tt), 1)[0])
-        data[f"{name}_x_exp_sem"] = np.array(np.std(xa, ddof=1) / np.sqrt(len(xa)))
-        data[f"{name}_w_exp"] = np.array(np.polyfit(lx, 0.5 * np.log(np.array(Vs)), 1)[0])
-        data[f"{name}_w_exp_sem"] = np.array(np.std(wa, ddof=1) / np.sqrt(len(wa)))
+        wall += _gsd_scene(name, sig, scenes[name], ts, depths, W, lam, gamm, b, data)
     b.set_xlim(-12, 12)
     b.set_xlabel(r"$\xi = x/(\lambda t^{2/3})$")
     b.set_ylabel(r"$\lambda t^{2/3} R$")

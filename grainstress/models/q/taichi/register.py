@@ -25,9 +25,9 @@ longer than it must.
 The leg offsets depend on the parity of t for even N (figure ``liufig``), so
 even N compiles one body per parity; odd N has one.
 
-Never chosen by ``auto`` (:meth:`.kernel.QKernel.design_for`): on an H100 it did not beat the sweep
-(163 against 172 G/s, narrow float32), so the Taichi/Warp gap of the q-model is not the row's memory
-traffic; ``GRAINSTRESS_TAICHI_DESIGN = reg`` selects it.
+Never chosen by ``auto`` (:meth:`.kernel.QKernel.design_for`): it did not beat the sweep on a GPU and
+compiles several times longer on a CPU (``benchmarks/RESULTS.md``); ``GRAINSTRESS_TAICHI_DESIGN = reg``
+selects it.
 """
 
 import taichi as ti
