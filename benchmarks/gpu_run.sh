@@ -52,8 +52,10 @@
 #   s10       old/new rates on the wide shape (14), the q3d rates and CUDA equivalence at the new strips (15)
 #   restart   issue 17.1's table at --size gpu, resumable: each call adds ~11 cases to
 #             benchmarks/results/gpu-restart-table.jsonl (copy $OUT/restart_table.jsonl back after the call)
+#   charprof  where a characteristics generation's time goes at the table's size (cProfile, nsys if present)
 # Order for the tenth session: q3dprobe (the new strips and the spacings sampler, 15), s7c with the new
-# pre-merge (19), s7d (17.2), then restart as often as time allows (17.1: 36 cases of the two settling readings).
+# pre-merge (19), charprof, s7d (17.2), then restart as often as time allows (17.1: 36 cases of the two
+# settling readings).
 # Order for the next session (each one call, ~5-10 min, after `bash benchmarks/gpu_stage.sh 1 2` and part 2
 # carried with the first): cudataichi (closes issue 14's CUDA check), s9b, s9c, s7d (the cone width), s7c (19).
 set -uo pipefail
@@ -316,6 +318,17 @@ s10)  # ninth session's last call: issue 14's old/new Warp rates on the wide sha
     --backends warp,peers --out /tmp/kq3d 2>&1 | grep "G/s\|rror" | tee "$OUT/kernels_q3d.txt"
   cp /tmp/kq3d/kernels.json "$OUT/kernels_q3d.json" 2>/dev/null
   ;;
+charprof)  # issue 17.1/19: where a characteristics generation's ~2.3 ms go at the restart table's gpu size
+  # (1024 wide, 2048 realisations, float64; 4000 generations): host profile, then nsys's kernel table if present
+  args="--time --backend warp --device cuda --width 1024 --realisations 2048 --batch 2048 --height 4000 --delta 0.1 --restart-depth 10"
+  timeout 150 python3 -m cProfile -s tottime -m benchmarks.characteristics /tmp/x $args 2>&1 | grep -v "^Module" | head -40 > "$OUT/charprof.txt"
+  nsys=$(command -v nsys || ls /opt/nvidia/nsight-systems/*/bin/nsys /usr/local/cuda/bin/nsys 2>/dev/null | head -1)
+  if [ -n "$nsys" ]; then
+    timeout 200 "$nsys" profile --stats=true -o /tmp/charprof python3 -m benchmarks.characteristics /tmp/x $args 2>&1 \
+      | grep -A25 "cuda_gpu_kern_sum\|CUDA Kernel Statistics" | head -40 > "$OUT/charprof_nsys.txt"
+  else echo "no nsys" > "$OUT/charprof_nsys.txt"; fi
+  head -12 "$OUT/charprof.txt"; head -20 "$OUT/charprof_nsys.txt"
+  ;;
 restart)  # issue 17, part 1, resumable over calls: the restart table at --size gpu (1024a wide, 10^4 a, 2048
   # realisations, ~47 s a case on an H100).  Starts from the committed benchmarks/results/gpu-restart-table.jsonl,
   # so finished cases are skipped; copy $OUT/restart_table.jsonl back over it after each call.
@@ -330,5 +343,5 @@ q3dprobe)  # issue 15: where the 2+1-D q-model's Warp time goes (q families: wha
   timeout 500 python3 -m benchmarks.q3d_probe --size gpu --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart | charprof)"; exit 2 ;;
 esac
