@@ -53,9 +53,10 @@
 #   restart   issue 17.1's table at --size gpu, resumable: each call adds ~11 cases to
 #             benchmarks/results/gpu-restart-table.jsonl (copy $OUT/restart_table.jsonl back after the call)
 #   charprof  where a characteristics generation's time goes at the table's size (cProfile, nsys if present)
+#   full17/full17b  issue 17's tests at --full size (parts 1, 3, 4; part 2's cone width and figure coeff1)
 # Order for the tenth session: q3dprobe (the new strips and the spacings sampler, 15), s7c with the new
-# pre-merge (19), charprof, s7d (17.2), then restart as often as time allows (17.1: 36 cases of the two
-# settling readings).
+# pre-merge (19), charprof, full17, full17b (17.2; replaces s7d), then restart as often as time allows
+# (17.1: 36 cases of the two settling readings).
 # Order for the next session (each one call, ~5-10 min, after `bash benchmarks/gpu_stage.sh 1 2` and part 2
 # carried with the first): cudataichi (closes issue 14's CUDA check), s9b, s9c, s7d (the cone width), s7c (19).
 set -uo pipefail
@@ -318,6 +319,22 @@ s10)  # ninth session's last call: issue 14's old/new Warp rates on the wide sha
     --backends warp,peers --out /tmp/kq3d 2>&1 | grep "G/s\|rror" | tee "$OUT/kernels_q3d.txt"
   cp /tmp/kq3d/kernels.json "$OUT/kernels_q3d.json" 2>/dev/null
   ;;
+full17)  # issue 17's tests at --full size on the GPU, parts 1, 3, 4: the far tail (1e10 sites), the restart
+  # statements (256a x 128), and the report's figures restarts (256 x 1600a x 512), tail (gpu size) and notension
+  # (W = 1000 x 256) with their tests (tests/test_report.py --figures)
+  timeout 200 python3 -m pytest -q -p no:cacheprovider --full -m "slow or not slow" -rs \
+    tests/validation/test_bounded_q_far_tail.py tests/models/characteristics/test_restart_statements.py 2>&1 \
+    | tail -8 | tee "$OUT/full17_tests.txt"
+  timeout 350 python3 -m pytest -q -p no:cacheprovider --full -m "slow or not slow" tests/test_report.py \
+    --figures restarts,tail,notension --durations=5 2>&1 | tail -12 | tee "$OUT/full17_report.txt"
+  ;;
+full17b)  # issue 17, part 2, at --full size: the cone width test at the gpu size (W = 2048, M = 64, 65536
+  # realisations: the s7d run, asserted), then figure coeff1 at full size with its tests
+  timeout 330 python3 -m pytest -q -p no:cacheprovider --full tests/models/tensorial/test_band_noise.py -k cone_width \
+    --durations=3 2>&1 | tail -6 | tee "$OUT/full17b_cone.txt"
+  timeout 250 python3 -m pytest -q -p no:cacheprovider --full tests/test_report.py --figures coeff1 --durations=3 \
+    2>&1 | tail -8 | tee "$OUT/full17b_report.txt"
+  ;;
 charprof)  # issue 17.1/19: where a characteristics generation's ~2.3 ms go at the restart table's gpu size
   # (1024 wide, 2048 realisations, float64; 4000 generations): host profile, then nsys's kernel table if present
   args="--time --backend warp --device cuda --width 1024 --realisations 2048 --batch 2048 --height 4000 --delta 0.1 --restart-depth 10"
@@ -343,5 +360,5 @@ q3dprobe)  # issue 15: where the 2+1-D q-model's Warp time goes (q families: wha
   timeout 500 python3 -m benchmarks.q3d_probe --size gpu --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart | charprof)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart | charprof | full17 | full17b)"; exit 2 ;;
 esac

@@ -44,6 +44,9 @@ def run_interrupted(scene, path, batches: int = 2) -> None:
 def pytest_addoption(parser):
     parser.addoption("--full", action="store_true", default=False,
                      help="validation suite at full (GPU) size instead of the CI size")
+    parser.addoption("--figures", default="",
+                     help="tests/test_report.py: build only these report figures (comma-separated); the tests of "
+                          "the others skip (for --full runs of a few figures on a GPU)")
 
 
 @pytest.fixture(scope="session")

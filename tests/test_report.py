@@ -5,13 +5,27 @@ import pytest
 from grainstress.report import build_report, cone_figures
 
 
+class Built(dict):
+    """The report's figures by name; a figure left out by ``--figures`` skips the tests that read it."""
+
+    def __missing__(self, name):
+        pytest.skip(f"figure {name} not built (--figures)")
+
+
+def only_figures(config) -> list[str] | None:
+    return [f for f in config.getoption("--figures").split(",") if f] or None
+
+
 @pytest.fixture(scope="module")
-def figs(tmp_path_factory, full):
+def figs(tmp_path_factory, full, request):
     out = tmp_path_factory.mktemp("report")
-    return {f.name: f for f in build_report(out, "full" if full else "ci")}, out   # --full: the full-size figures
+    built = build_report(out, "full" if full else "ci", only=only_figures(request.config))   # --full: full size
+    return Built({f.name: f for f in built}), out
 
 
-def test_report_writes_every_figure_and_the_page(figs):
+def test_report_writes_every_figure_and_the_page(figs, request):
+    if only_figures(request.config):
+        pytest.skip("--figures: only some figures were built")
     figs, out = figs
     page = (out / "report.md").read_text()
     from grainstress.report import FIGURES

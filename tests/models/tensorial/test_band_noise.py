@@ -145,16 +145,21 @@ def test_lattice_second_order_damping_is_ctes2_over_two_pi_with_the_lattice_mome
     assert abs(ratio / ((L + 3) / (L - 1)) - 1.0) <= 0.5 * eps ** 2, ratio
 
 
-def test_cone_width_benchmark_at_ci_size_follows_the_second_order():
-    """``python -m benchmarks.cone_width --size ci`` (W = 256, M = 8, 1024 realisations, NumPy): the simulated
+def test_cone_width_benchmark_follows_the_second_order(full):
+    """``python -m benchmarks.cone_width --size ci`` (W = 256, M = 8, 1024 realisations, NumPy; ``--full``: the
+    ``gpu`` size, W = 2048, M = 64, depths to 1281, 65536 realisations, Warp CUDA float32): the simulated
     extra width ΔV at each depth is the lattice second order within 4 errors of the 16 sub-ensembles plus
     its relative next order σ²; and the second order's own slope between t = 96 and 160 rows is already the
     k ≪ Λ damping 2·D_R of :func:`born_small_k` within 10 % (the peaks are 9-12 columns wide against
     1/Λ = 5: measured 6 %), which is eq. ctes2/2π × (L + 3)/(L - 1) within the next order in ε (ε²/2)."""
     from benchmarks.cone_width import SIZES, measure
+    from grainstress.backends.select import cuda_present
 
-    r = measure(SIZES["ci"])
-    sg = SIZES["ci"]["sigma"]
+    if full and not cuda_present():
+        pytest.skip("--full: the gpu size needs CUDA (1.7e11 site-updates)")
+    size = SIZES["gpu" if full else "ci"]
+    r = measure(size)
+    sg = size["sigma"]
     for w in r["rows"]:
         assert abs(w["sim"] - w["born"]) <= 4 * w["sem"] + sg ** 2 * w["born"], w
     assert abs(r["slope_born"] / r["two_D_R_lattice"] - 1.0) <= 0.10, r
