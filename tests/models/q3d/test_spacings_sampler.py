@@ -98,13 +98,14 @@ def test_backends_reproduce_the_reference_bit_for_bit(backend):
 
 @pytest.mark.parametrize("backend", ["warp", "taichi"])
 def test_the_2d_q_model_with_three_legs_reproduces_the_reference(backend):
-    """The 2D kernels share the family code: N = 3 on a 2D row, float64, the same histogram counts and
-    statistics to the order of their float64 sums (rtol 1e-12, as tests/models/q's equivalence suites)."""
+    """The 2D kernels share the family code: N = 3 on a 2D row with the bounded family (the 2+1-D case above
+    takes uniform), float64: the same histogram counts, and statistics to rtol 1e-12 (the order of their float64
+    sums, as tests/models/q's equivalence suites)."""
     pytest.importorskip(backend)
     from grainstress.testing.equivalence import assert_equivalent
 
     d = {"silo": {"width": 32, "height": 16}, "ensemble": {"realisations": 96, "seed": 5, "batch": 64},
-         "model": {"kind": "q", "legs": 3, "q": SPACINGS},
+         "model": {"kind": "q", "legs": 3, "q": {"family": "bounded", "q_max": 0.6, "sampler": "spacings"}},
          "observe": {"depths": [4, 16], "histogram": {"bins": 16, "u_max": 4.0}, "profile": True}}
     ref = grainstress.run(grainstress.Scene.from_dict(d)).dataset
     out = grainstress.run(grainstress.Scene.from_dict({**d, "run": {"backend": backend, "device": "cpu"}})).dataset
