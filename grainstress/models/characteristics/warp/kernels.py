@@ -59,6 +59,7 @@ from grainstress.backends.warp.prims import REAL, _floor_int, _select  # shared 
 
 MODULE_OPTIONS = {"fuse_fp": False, "enable_backward": False, "max_unroll": 1}
 ROW_SLOTS = ("ft_s", "ft_m2", "fx_s", "fx_m2", "t_s", "t_m2", "arch", "cx")
+UNROLL = 8      # points per step of the per-realisation profile sums (``observe``): loads in flight per thread
 
 
 def _namespace(precision: str) -> dict:
@@ -503,6 +504,35 @@ def _observe(kernel, precision: str, response: bool):
             j = O.nearest_column(i, half, f64(xi[i, b]), W)
             buf[k, j, b] = buf[k, j, b] + f64(v[i, b])
 
+    @wp.func
+    def run_sum(v: A, i0: int, b: int, s: f64):
+        # s + v[i0] + ... + v[i0 + UNROLL - 1], in increasing i: the loads are independent of the sum, so
+        # they are in flight together (a thread's sum is a serial chain; one load at a time left the
+        # per-realisation kernel waiting on memory for every point)
+        for k in range(wp.static(UNROLL)):
+            s = s + f64(v[i0 + k, b])
+        return s
+
+    @wp.func
+    def run_sum_shifted(v: A, i0: int, b: int, shift: f64, s: f64):
+        for k in range(wp.static(UNROLL)):
+            s = s + (shift + f64(v[i0 + k, b]))
+        return s
+
+    @wp.func
+    def run_dev(v: A, i0: int, b: int, m: f64, q: f64):
+        for k in range(wp.static(UNROLL)):
+            e = f64(v[i0 + k, b]) - m
+            q = q + e * e
+        return q
+
+    @wp.func
+    def run_dev_shifted(v: A, i0: int, b: int, shift: f64, m: f64, q: f64):
+        for k in range(wp.static(UNROLL)):
+            e = (shift + f64(v[i0 + k, b])) - m
+            q = q + e * e
+        return q
+
     @kernel
     def observe(xi: A, eta: A, fx: A, ft: A, gx: A, gt: A, arch: I2, W: int, n: int, tau0: f64,
                 slot: int, rows: D3, profile: int, hd: int, mean_d: f64, umax: f64, bpu: f64, bins: int,
@@ -515,23 +545,38 @@ def _observe(kernel, precision: str, response: bool):
             s_x = f64(0.0)
             s_d = f64(0.0)
             na = int(0)
-            for i in range(W):
-                s_t = s_t + f64(ft[i, b])
-                s_x = s_x + f64(fx[i, b])
-                s_d = s_d + (f64(n) * tau0 + f64(eta[i, b]))
-                na = na + arch[i, b]
+            depth = f64(n) * tau0            # the generation's depth: point i's is depth + η_i
+            tail = W - W % UNROLL            # runs of UNROLL points, then the rest one by one
+            i = int(0)
+            while i < tail:
+                s_t = run_sum(ft, i, b, s_t)
+                s_x = run_sum(fx, i, b, s_x)
+                s_d = run_sum_shifted(eta, i, b, depth, s_d)
+                i = i + UNROLL
+            for j in range(tail, W):
+                s_t = s_t + f64(ft[j, b])
+                s_x = s_x + f64(fx[j, b])
+                s_d = s_d + (depth + f64(eta[j, b]))
+            for j in range(W):
+                na = na + arch[j, b]
             m_t = s_t * inv
             m_x = s_x * inv
             m_d = s_d * inv
             q_t = f64(0.0)
             q_x = f64(0.0)
             q_d = f64(0.0)
-            for i in range(W):
-                e = f64(ft[i, b]) - m_t
+            i = int(0)
+            while i < tail:
+                q_t = run_dev(ft, i, b, m_t, q_t)
+                q_x = run_dev(fx, i, b, m_x, q_x)
+                q_d = run_dev_shifted(eta, i, b, depth, m_d, q_d)
+                i = i + UNROLL
+            for j in range(tail, W):
+                e = f64(ft[j, b]) - m_t
                 q_t = q_t + e * e
-                e = f64(fx[i, b]) - m_x
+                e = f64(fx[j, b]) - m_x
                 q_x = q_x + e * e
-                e = (f64(n) * tau0 + f64(eta[i, b])) - m_d
+                e = (depth + f64(eta[j, b])) - m_d
                 q_d = q_d + e * e
             rows[0, slot, b] = s_t
             rows[1, slot, b] = q_t
