@@ -304,14 +304,21 @@ def _restart(kernel, precision: str, response: bool):
         d[i, b] = di
         f[i, b] = Fp.cell_fraction(xi[i, b], di)
 
+    R = _chains(precision)
+
     @kernel
     def window(d: I2, lohi: I2, W: int):
         b = wp.tid()
         lo = d[0, b]
         hi = d[0, b]
-        for i in range(1, W):
-            lo = wp.min(lo, d[i, b])
-            hi = wp.max(hi, d[i, b])
+        tail = W - W % UNROLL
+        i = int(0)
+        while i < tail:
+            lo, hi = R.minmax(d, i, b, lo, hi)
+            i = i + UNROLL
+        for j in range(tail, W):
+            lo = wp.min(lo, d[j, b])
+            hi = wp.max(hi, d[j, b])
         lohi[b, 0] = lo
         lohi[b, 1] = hi
 
@@ -349,6 +356,7 @@ def _restart_schedule(kernel, precision: str, spec: tuple) -> dict:
     A, I2, I1, R1 = _restart_arrays(real)
     rule, reset, by_depth = spec
     staggered, ngp = rule == "cic_staggered", rule == "nearest_conservative"
+    R = _chains(precision)
 
     @kernel
     def due(eta: A, k: I1, go: I1, phase: R1, eta_new: R1, W: int, n: int, tau0: f64, t_d: f64):
@@ -358,8 +366,13 @@ def _restart_schedule(kernel, precision: str, spec: tuple) -> dict:
         e = real(0.0)
         if wp.static(by_depth):
             s = f64(0.0)
-            for i in range(W):
-                s = s + f64(eta[i, b])
+            tail = W - W % UNROLL
+            i = int(0)
+            while i < tail:
+                s = R.sum(eta, i, b, s)
+                i = i + UNROLL
+            for j in range(tail, W):
+                s = s + f64(eta[j, b])
             g = wp.where(O.depth_due(O.mean_depth(n, s, W, tau0), k[b], t_d), 1, 0)
             e = real(s / f64(W))
         ph = real(0.0)
@@ -487,28 +500,18 @@ def _restart_gathers(kernel, precision: str, response: bool, spec: tuple) -> dic
     return {"deposit_v": deposit_v, "nearest_v": nearest_v}
 
 
-def _observe(kernel, precision: str, response: bool):
-    """``observe``: the per-realisation statistics of one generation."""
-    real, Fp, O, f64 = _types(precision)
+@lru_cache(maxsize=None)
+def _chains(precision: str) -> types.SimpleNamespace:
+    """Runs of UNROLL points of a per-realisation loop (one thread per realisation b, the points i in
+    increasing order): sums, centred squares, and the min/max of the cell offsets.  Each adds in the loop's
+    own order, so the bits are those of the plain loop; the run's loads do not wait on the sum, so they are
+    in flight together (a plain loop left the thread waiting on memory once per point)."""
+    real, f64 = REAL[precision], wp.float64
     A = wp.array2d(dtype=real)
-    I2 = wp.array2d(dtype=wp.int32)
-    D3 = wp.array3d(dtype=wp.float64)
-    C3 = wp.array3d(dtype=wp.int32)
-
-    @wp.func
-    def bin_columns(buf: D3, k: int, b: int, xi: A, v: A, half: int, W: int):
-        # Σ of v over the points of each column (nearest undisordered position), points in increasing i
-        for j in range(W):
-            buf[k, j, b] = f64(0.0)
-        for i in range(W):
-            j = O.nearest_column(i, half, f64(xi[i, b]), W)
-            buf[k, j, b] = buf[k, j, b] + f64(v[i, b])
 
     @wp.func
     def run_sum(v: A, i0: int, b: int, s: f64):
-        # s + v[i0] + ... + v[i0 + UNROLL - 1], in increasing i: the loads are independent of the sum, so
-        # they are in flight together (a thread's sum is a serial chain; one load at a time left the
-        # per-realisation kernel waiting on memory for every point)
+        # s + v[i0] + ... + v[i0 + UNROLL - 1], in increasing i
         for k in range(wp.static(UNROLL)):
             s = s + f64(v[i0 + k, b])
         return s
@@ -533,6 +536,37 @@ def _observe(kernel, precision: str, response: bool):
             q = q + e * e
         return q
 
+    return types.SimpleNamespace(sum=run_sum, sum_shifted=run_sum_shifted, dev=run_dev,
+                                 dev_shifted=run_dev_shifted, minmax=_run_minmax)
+
+
+@wp.func
+def _run_minmax(d: wp.array2d(dtype=wp.int32), i0: int, b: int, lo: int, hi: int):
+    """(min, max) of lo, hi and d[i0 .. i0 + UNROLL - 1, b] (one precision-free copy for every module)."""
+    for k in range(wp.static(UNROLL)):
+        lo = wp.min(lo, d[i0 + k, b])
+        hi = wp.max(hi, d[i0 + k, b])
+    return lo, hi
+
+
+def _observe(kernel, precision: str, response: bool):
+    """``observe``: the per-realisation statistics of one generation."""
+    real, Fp, O, f64 = _types(precision)
+    R = _chains(precision)
+    A = wp.array2d(dtype=real)
+    I2 = wp.array2d(dtype=wp.int32)
+    D3 = wp.array3d(dtype=wp.float64)
+    C3 = wp.array3d(dtype=wp.int32)
+
+    @wp.func
+    def bin_columns(buf: D3, k: int, b: int, xi: A, v: A, half: int, W: int):
+        # Σ of v over the points of each column (nearest undisordered position), points in increasing i
+        for j in range(W):
+            buf[k, j, b] = f64(0.0)
+        for i in range(W):
+            j = O.nearest_column(i, half, f64(xi[i, b]), W)
+            buf[k, j, b] = buf[k, j, b] + f64(v[i, b])
+
     @kernel
     def observe(xi: A, eta: A, fx: A, ft: A, gx: A, gt: A, arch: I2, W: int, n: int, tau0: f64,
                 slot: int, rows: D3, profile: int, hd: int, mean_d: f64, umax: f64, bpu: f64, bins: int,
@@ -549,9 +583,9 @@ def _observe(kernel, precision: str, response: bool):
             tail = W - W % UNROLL            # runs of UNROLL points, then the rest one by one
             i = int(0)
             while i < tail:
-                s_t = run_sum(ft, i, b, s_t)
-                s_x = run_sum(fx, i, b, s_x)
-                s_d = run_sum_shifted(eta, i, b, depth, s_d)
+                s_t = R.sum(ft, i, b, s_t)
+                s_x = R.sum(fx, i, b, s_x)
+                s_d = R.sum_shifted(eta, i, b, depth, s_d)
                 i = i + UNROLL
             for j in range(tail, W):
                 s_t = s_t + f64(ft[j, b])
@@ -567,9 +601,9 @@ def _observe(kernel, precision: str, response: bool):
             q_d = f64(0.0)
             i = int(0)
             while i < tail:
-                q_t = run_dev(ft, i, b, m_t, q_t)
-                q_x = run_dev(fx, i, b, m_x, q_x)
-                q_d = run_dev_shifted(eta, i, b, depth, m_d, q_d)
+                q_t = R.dev(ft, i, b, m_t, q_t)
+                q_x = R.dev(fx, i, b, m_x, q_x)
+                q_d = R.dev_shifted(eta, i, b, depth, m_d, q_d)
                 i = i + UNROLL
             for j in range(tail, W):
                 e = f64(ft[j, b]) - m_t
