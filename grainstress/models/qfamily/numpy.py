@@ -24,21 +24,22 @@ def fractions(fam: QFamily, F, real, uniform: Callable[[int], np.ndarray], d0: i
     """
     N = fam.legs
     u = [uniform(d0 + d) for d in range(fam.draws)] if fam.name != "arching" else None
+    # the bounded family's mix λ·s + (1-λ)/N of a flat simplex point s (λ = 1, no floor otherwise)
+    lam = real(fam.lam if fam.name == "bounded" else 1.0)
+    base = real(fam.base_fraction if fam.name == "bounded" else 0.0)
     if fam.name == "fixed":
         return [real(1.0 / N)] * (N - 1)
     if fam.name in ("uniform", "bounded"):
         if N == 2:
             q = [F.uniform2_fraction(u[0])]
             if fam.name == "bounded":
-                q = [F.leg_fraction(q[0], real(1.0), real(fam.lam), real(fam.base_fraction))]
+                q = [F.leg_fraction(q[0], real(1.0), lam, base)]
             return q
         if fam.spacings:
             # the gaps of the N - 1 sorted uniforms (a sort only reorders: the same values as the
             # compiled backends' compare-exchange networks), the last leg the remainder
             srt = np.sort(np.stack(u), axis=0)
             e = [srt[0]] + [F.spacing(srt[k], srt[k - 1]) for k in range(1, N - 1)]
-            lam = real(fam.lam if fam.name == "bounded" else 1.0)
-            base = real(fam.base_fraction if fam.name == "bounded" else 0.0)
             return [F.leg_fraction(x, real(1.0), lam, base) for x in e]
         e = [F.leg_weight_uniform(x) for x in u]
     elif fam.name == "power":
@@ -61,8 +62,6 @@ def fractions(fam: QFamily, F, real, uniform: Callable[[int], np.ndarray], d0: i
     for x in e[1:]:
         s = s + x
     inv = real(1.0) / s
-    lam = real(fam.lam if fam.name == "bounded" else 1.0)
-    base = real(fam.base_fraction if fam.name == "bounded" else 0.0)
     return [F.leg_fraction(e[k], inv, lam, base) for k in range(N - 1)]
 
 

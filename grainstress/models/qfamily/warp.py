@@ -39,6 +39,12 @@ def fractions(fam: QFamily, precision: str, draws: int, d0: int, Params):
     @wp.func
     def q_of(m: WM, s: int, prm: Params):
         q = QV()
+        # the bounded family's mix λ·s + (1-λ)/N of a flat simplex point s (λ = 1, no floor otherwise)
+        lam = real(1.0)
+        bas = real(0.0)
+        if wp.static(name == "bounded"):
+            lam = prm.lam
+            bas = prm.base
         if wp.static(name == "fixed"):
             for k in range(wp.static(N - 1)):
                 q[k] = prm.qfix
@@ -46,7 +52,7 @@ def fractions(fam: QFamily, precision: str, draws: int, d0: int, Params):
             # N = 2, flat q: one draw, q_0 = u
             q[0] = Fp.uniform2_fraction(u(m, d0, s))
             if wp.static(name == "bounded"):
-                q[0] = Fp.leg_fraction(q[0], real(1.0), prm.lam, prm.base)
+                q[0] = Fp.leg_fraction(q[0], real(1.0), lam, bas)
         if wp.static(spacings):
             # N - 1 uniforms sorted by a compare-exchange network (min/max return their operands: the
             # sorted values are the NumPy reference's np.sort), then their gaps
@@ -58,11 +64,6 @@ def fractions(fam: QFamily, precision: str, draws: int, d0: int, Params):
                     lo = wp.min(v[k], v[k + 1])
                     v[k + 1] = wp.max(v[k], v[k + 1])
                     v[k] = lo
-            lam = real(1.0)
-            bas = real(0.0)
-            if wp.static(name == "bounded"):
-                lam = prm.lam
-                bas = prm.base
             q[0] = Fp.leg_fraction(v[0], real(1.0), lam, bas)
             for k in range(1, wp.static(N - 1)):
                 q[k] = Fp.leg_fraction(Fp.spacing(v[k], v[k - 1]), real(1.0), lam, bas)
@@ -84,11 +85,6 @@ def fractions(fam: QFamily, precision: str, draws: int, d0: int, Params):
             for k in range(1, wp.static(N)):
                 tot = tot + e[k]
             inv = real(1.0) / tot
-            lam = real(1.0)
-            bas = real(0.0)
-            if wp.static(name == "bounded"):
-                lam = prm.lam
-                bas = prm.base
             for k in range(wp.static(N - 1)):
                 q[k] = Fp.leg_fraction(e[k], inv, lam, bas)
         if wp.static(name == "binary"):
