@@ -59,7 +59,7 @@ from grainstress.backends.warp.prims import REAL, _floor_int, _select  # shared 
 
 MODULE_OPTIONS = {"fuse_fp": False, "enable_backward": False, "max_unroll": 1}
 ROW_SLOTS = ("ft_s", "ft_m2", "fx_s", "fx_m2", "t_s", "t_m2", "arch", "cx")
-UNROLL = 8      # points per step of the per-realisation profile sums (``observe``): loads in flight per thread
+UNROLL = 8      # points per step of the per-realisation loops (:func:`_chains`): loads in flight per thread
 
 
 def _namespace(precision: str) -> dict:
@@ -309,16 +309,7 @@ def _restart(kernel, precision: str, response: bool):
     @kernel
     def window(d: I2, lohi: I2, W: int):
         b = wp.tid()
-        lo = d[0, b]
-        hi = d[0, b]
-        tail = W - W % UNROLL
-        i = int(0)
-        while i < tail:
-            lo, hi = R.minmax(d, i, b, lo, hi)
-            i = i + UNROLL
-        for j in range(tail, W):
-            lo = wp.min(lo, d[j, b])
-            hi = wp.max(hi, d[j, b])
+        lo, hi = R.window(d, b, W)
         lohi[b, 0] = lo
         lohi[b, 1] = hi
 
@@ -365,14 +356,7 @@ def _restart_schedule(kernel, precision: str, spec: tuple) -> dict:
         g = int(1)
         e = real(0.0)
         if wp.static(by_depth):
-            s = f64(0.0)
-            tail = W - W % UNROLL
-            i = int(0)
-            while i < tail:
-                s = R.sum(eta, i, b, s)
-                i = i + UNROLL
-            for j in range(tail, W):
-                s = s + f64(eta[j, b])
+            s = R.total(eta, b, W, f64(0.0))
             g = wp.where(O.depth_due(O.mean_depth(n, s, W, tau0), k[b], t_d), 1, 0)
             e = real(s / f64(W))
         ph = real(0.0)
@@ -502,50 +486,62 @@ def _restart_gathers(kernel, precision: str, response: bool, spec: tuple) -> dic
 
 @lru_cache(maxsize=None)
 def _chains(precision: str) -> types.SimpleNamespace:
-    """Runs of UNROLL points of a per-realisation loop (one thread per realisation b, the points i in
-    increasing order): sums, centred squares, and the min/max of the cell offsets.  Each adds in the loop's
-    own order, so the bits are those of the plain loop; the run's loads do not wait on the sum, so they are
-    in flight together (a plain loop left the thread waiting on memory once per point)."""
+    """Per-realisation loops over the W points of realisation b (one thread per realisation), in
+    increasing i: sums, centred squares, and the min/max of the cell offsets.  Each takes the points in
+    runs of UNROLL, adding them in the loop's own order, so the bits are those of the plain loop; a run's
+    loads do not wait on the sum, so they are in flight together (a plain loop left the thread waiting on
+    memory once per point).  ``shift`` is added to every point first (the generation's depth for η, else 0:
+    0 + x is x for every x but -0, which changes no sum (s starts at +0 and, rounding to nearest, is never
+    -0) and no square (e·e drops the sign), so the plain sums keep their bits)."""
     real, f64 = REAL[precision], wp.float64
     A = wp.array2d(dtype=real)
 
     @wp.func
-    def run_sum(v: A, i0: int, b: int, s: f64):
-        # s + v[i0] + ... + v[i0 + UNROLL - 1], in increasing i
-        for k in range(wp.static(UNROLL)):
-            s = s + f64(v[i0 + k, b])
+    def total(v: A, b: int, W: int, shift: f64):
+        s = f64(0.0)
+        tail = W - W % UNROLL
+        i = int(0)
+        while i < tail:
+            for k in range(wp.static(UNROLL)):
+                s = s + (shift + f64(v[i + k, b]))
+            i = i + UNROLL
+        for j in range(tail, W):
+            s = s + (shift + f64(v[j, b]))
         return s
 
     @wp.func
-    def run_sum_shifted(v: A, i0: int, b: int, shift: f64, s: f64):
-        for k in range(wp.static(UNROLL)):
-            s = s + (shift + f64(v[i0 + k, b]))
-        return s
-
-    @wp.func
-    def run_dev(v: A, i0: int, b: int, m: f64, q: f64):
-        for k in range(wp.static(UNROLL)):
-            e = f64(v[i0 + k, b]) - m
+    def squares(v: A, b: int, W: int, shift: f64, m: f64):
+        q = f64(0.0)
+        tail = W - W % UNROLL
+        i = int(0)
+        while i < tail:
+            for k in range(wp.static(UNROLL)):
+                e = (shift + f64(v[i + k, b])) - m
+                q = q + e * e
+            i = i + UNROLL
+        for j in range(tail, W):
+            e = (shift + f64(v[j, b])) - m
             q = q + e * e
         return q
 
-    @wp.func
-    def run_dev_shifted(v: A, i0: int, b: int, shift: f64, m: f64, q: f64):
-        for k in range(wp.static(UNROLL)):
-            e = (shift + f64(v[i0 + k, b])) - m
-            q = q + e * e
-        return q
-
-    return types.SimpleNamespace(sum=run_sum, sum_shifted=run_sum_shifted, dev=run_dev,
-                                 dev_shifted=run_dev_shifted, minmax=_run_minmax)
+    return types.SimpleNamespace(total=total, squares=squares, window=_cell_window)
 
 
 @wp.func
-def _run_minmax(d: wp.array2d(dtype=wp.int32), i0: int, b: int, lo: int, hi: int):
-    """(min, max) of lo, hi and d[i0 .. i0 + UNROLL - 1, b] (one precision-free copy for every module)."""
-    for k in range(wp.static(UNROLL)):
-        lo = wp.min(lo, d[i0 + k, b])
-        hi = wp.max(hi, d[i0 + k, b])
+def _cell_window(d: wp.array2d(dtype=wp.int32), b: int, W: int):
+    """(min, max) of d[0 .. W-1, b] in runs of UNROLL (one precision-free copy for every module)."""
+    lo = d[0, b]
+    hi = d[0, b]
+    tail = W - W % UNROLL
+    i = int(0)
+    while i < tail:
+        for k in range(wp.static(UNROLL)):
+            lo = wp.min(lo, d[i + k, b])
+            hi = wp.max(hi, d[i + k, b])
+        i = i + UNROLL
+    for j in range(tail, W):
+        lo = wp.min(lo, d[j, b])
+        hi = wp.max(hi, d[j, b])
     return lo, hi
 
 
@@ -575,43 +571,19 @@ def _observe(kernel, precision: str, response: bool):
         b = wp.tid()
         inv = f64(1.0) / f64(W)
         if profile != 0:
-            s_t = f64(0.0)
-            s_x = f64(0.0)
-            s_d = f64(0.0)
             na = int(0)
             depth = f64(n) * tau0            # the generation's depth: point i's is depth + η_i
-            tail = W - W % UNROLL            # runs of UNROLL points, then the rest one by one
-            i = int(0)
-            while i < tail:
-                s_t = R.sum(ft, i, b, s_t)
-                s_x = R.sum(fx, i, b, s_x)
-                s_d = R.sum_shifted(eta, i, b, depth, s_d)
-                i = i + UNROLL
-            for j in range(tail, W):
-                s_t = s_t + f64(ft[j, b])
-                s_x = s_x + f64(fx[j, b])
-                s_d = s_d + (depth + f64(eta[j, b]))
+            s_t = R.total(ft, b, W, f64(0.0))
+            s_x = R.total(fx, b, W, f64(0.0))
+            s_d = R.total(eta, b, W, depth)
             for j in range(W):
                 na = na + arch[j, b]
             m_t = s_t * inv
             m_x = s_x * inv
             m_d = s_d * inv
-            q_t = f64(0.0)
-            q_x = f64(0.0)
-            q_d = f64(0.0)
-            i = int(0)
-            while i < tail:
-                q_t = R.dev(ft, i, b, m_t, q_t)
-                q_x = R.dev(fx, i, b, m_x, q_x)
-                q_d = R.dev_shifted(eta, i, b, depth, m_d, q_d)
-                i = i + UNROLL
-            for j in range(tail, W):
-                e = f64(ft[j, b]) - m_t
-                q_t = q_t + e * e
-                e = f64(fx[j, b]) - m_x
-                q_x = q_x + e * e
-                e = (depth + f64(eta[j, b])) - m_d
-                q_d = q_d + e * e
+            q_t = R.squares(ft, b, W, f64(0.0), m_t)
+            q_x = R.squares(fx, b, W, f64(0.0), m_x)
+            q_d = R.squares(eta, b, W, depth, m_d)
             rows[0, slot, b] = s_t
             rows[1, slot, b] = q_t
             rows[2, slot, b] = s_x
