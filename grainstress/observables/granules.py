@@ -12,7 +12,8 @@ import numpy as np
 from grainstress.observables.moments import GRANULE, Moments
 
 
-def _split(x: np.ndarray, granule: int):
+def split_granules(x: np.ndarray, granule: int = GRANULE) -> list[np.ndarray]:
+    """Full granules as one (n_granules, granule, ...) view, then a short last granule as (1, k, ...)."""
     full = (x.shape[0] // granule) * granule
     parts = []
     if full:
@@ -29,14 +30,14 @@ def granule_moments(x: np.ndarray, site_axes: tuple[int, ...] = (), granule: int
     Returns Moments of shape (n_granules, remaining axes...).
     """
     axes = (1,) + tuple(a + 1 for a in site_axes)
-    parts = [Moments.of(p, axes) for p in _split(np.asarray(x, np.float64), granule)]
+    parts = [Moments.of(p, axes) for p in split_granules(np.asarray(x, np.float64), granule)]
     return Moments(np.concatenate([p.n for p in parts]), np.concatenate([p.mean for p in parts]),
                    np.concatenate([p.m2 for p in parts]))
 
 
 def granule_counts(x: np.ndarray, granule: int = GRANULE) -> np.ndarray:
     """Sum of integer counts over the realisations of each granule: (n_granules, ...)."""
-    return np.concatenate([p.sum(axis=1) for p in _split(np.asarray(x, np.int64), granule)])
+    return np.concatenate([p.sum(axis=1) for p in split_granules(np.asarray(x, np.int64), granule)])
 
 
 def n_granules(batch: int, granule: int = GRANULE) -> int:

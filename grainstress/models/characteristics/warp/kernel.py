@@ -40,7 +40,7 @@ import numpy as np
 import warp as wp
 
 from grainstress.models.characteristics.plan import CPlan
-from grainstress.observables.granules import granule_counts, granule_moments, n_granules
+from grainstress.observables.granules import granule_counts, granule_moments, n_granules, split_granules
 from grainstress.observables.moments import GRANULE, Moments
 from grainstress.backends.numpy.observe import RowObservers
 from grainstress.backends.contract import BatchResult
@@ -206,14 +206,20 @@ class CKernel:
                                 source=p.response_source, rbuf=rbuf, rxbuf=rxbuf, pd=pd, pbuf=pbuf))
 
     def _flush(self, obs: RowObservers, pending: list, rows, B: int):
-        """Merge the per-realisation row statistics of ``pending`` generations into granule moments."""
+        """Merge the per-realisation row statistics of ``pending`` generations into granule moments.
+
+        The site moments of all pending generations are cut into granules in one vectorised call
+        (:func:`site_moments`): a per-generation, per-granule Python loop here cost more host time than
+        a generation's kernels on CUDA."""
         p, W = self.plan, self.plan.width
-        R = rows.numpy()                                               # (slots, RC, B)
+        R = rows.numpy()[:, :len(pending)]                             # (slots, pending, B)
+        if p.profile:
+            prof, shear, depth = (site_moments(R[a], R[a + 1], W) for a in (0, 2, 4))
         for j, n in enumerate(pending):
             if p.profile:
-                obs._add("profile", site_moments(R[0, j], R[1, j], W))
-                obs._add("profile_shear", site_moments(R[2, j], R[3, j], W))
-                obs._add("gen_depth", site_moments(R[4, j], R[5, j], W))
+                obs._add("profile", prof[j])
+                obs._add("profile_shear", shear[j])
+                obs._add("gen_depth", depth[j])
                 obs._add("arch_fraction", granule_moments(R[6, j]))
             if p.response:
                 cx = R[7, j]
@@ -243,18 +249,30 @@ class CKernel:
                 obs._add("pressure", granule_moments(P[pd].T))
 
 
-def site_moments(sums: np.ndarray, m2: np.ndarray, width: int) -> Moments:
-    """Granule moments over (realisations × points) from each realisation's sum and centred M2 (Chan merge)."""
-    parts_n, parts_mean, parts_m2 = [], [], []
-    for g0 in range(0, sums.shape[0], GRANULE):
-        s, q = sums[g0:g0 + GRANULE], m2[g0:g0 + GRANULE]
-        n = s.shape[0] * width
-        mean = s.sum() / n
-        dev = s / width - mean
-        parts_n.append(n)
-        parts_mean.append(mean)
-        parts_m2.append(q.sum() + width * (dev * dev).sum())
-    return Moments(np.asarray(parts_n, np.int64), np.asarray(parts_mean), np.asarray(parts_m2))
+def site_moments(sums: np.ndarray, m2: np.ndarray, width: int) -> list[Moments] | Moments:
+    """Granule moments over (realisations × points) from each realisation's sum and centred M2 (Chan merge).
+
+    ``sums``, ``m2``: (B,) or (rows, B), per realisation its sum S_r and centred M2_r over its ``width``
+    points.  Per granule of n realisations: mean = ΣS_r/(n·W), M2 = ΣM2_r + W·Σ(S_r/W - mean)².  Returns
+    one :class:`Moments` of shape (n_granules,) for a 1-D input, else a list of them, one per row.  The
+    granules are reduced along a contiguous last axis, so each granule's sums are the bits of reducing
+    that granule alone (pairwise summation per row).
+    """
+    one = sums.ndim == 1
+    sums, m2 = np.atleast_2d(sums), np.atleast_2d(m2)
+    ns, means, m2s = [], [], []
+    for s, q in zip(split_granules(sums.T, GRANULE), split_granules(m2.T, GRANULE)):
+        s = np.ascontiguousarray(np.moveaxis(s, -1, 0))                # (rows, granules, k)
+        q = np.ascontiguousarray(np.moveaxis(q, -1, 0))
+        n = s.shape[-1] * width
+        mean = s.sum(axis=-1) / n
+        dev = s / width - mean[..., None]
+        ns.append(np.full(mean.shape[-1], n, np.int64))
+        means.append(mean)
+        m2s.append(q.sum(axis=-1) + width * (dev * dev).sum(axis=-1))
+    n, mean, m2 = np.concatenate(ns), np.concatenate(means, -1), np.concatenate(m2s, -1)
+    out = [Moments(n, mean[j], m2[j]) for j in range(mean.shape[0])]
+    return out[0] if one else out
 
 
 def _sorted_granules(obs: RowObservers) -> list[dict]:
