@@ -54,7 +54,10 @@
 #             benchmarks/results/gpu-restart-table.jsonl (copy $OUT/restart_table.jsonl back after the call)
 #   charprof  where a characteristics generation's time goes at the table's size (cProfile, nsys if present)
 #   full17/full17b  issue 17's tests at --full size (parts 1, 3, 4; part 2's cone width and figure coeff1)
-# Order for the tenth session: q3dprobe (the new strips and the spacings sampler, 15), s7c with the new
+#   t10a/t10c the tenth session's calls: t10a (issue 19: s7c with shorter limits) carried with part 2, then
+#             t10c (CUDA suites of the changed kernels, benchmarks/taichi_gap.py with ncu, the q3d families),
+#             then restart with the time left (LIMIT=seconds)
+# Order planned in the ninth session: q3dprobe (the new strips and the spacings sampler, 15), s7c with the new
 # pre-merge (19), charprof, full17, full17b (17.2; replaces s7d), then restart as often as time allows
 # (17.1: 36 cases of the two settling readings).
 # Order for the next session (each one call, ~5-10 min, after `bash benchmarks/gpu_stage.sh 1 2` and part 2
@@ -355,10 +358,41 @@ restart)  # issue 17, part 1, resumable over calls: the restart table at --size 
     --readings "${READINGS:-cic_staggered/reset,cic/reset}" --deltas "${DELTAS:-0.1,0.05,0.2}" \
     --restart-depths "${TDS:-1,2,5,10,20,50}" 2>&1 | tail -20
   ;;
+t10a)  # tenth session, with part 2: issue 19's pre-merge (CUDA bits, the level-parallel merge's per-batch cost),
+  # the CLI against the kernel (4e6 x 32 x 1024 with a histogram), the CUDA C++ ceiling (s7c, shorter limits)
+  tests 110 tests/backends/test_warp_premerge.py tests/runners/test_premerge_overlap.py | tee "$OUT/premerge_tests.txt"
+  timeout 80 python3 -m benchmarks premerge --gpu --columns 32 --rows 256 --realisations 4194304 --batch 262144 \
+    --out "$OUT/premerge_hist" 2>&1 | tail -14
+  timeout 180 python3 -m benchmarks endtoend --gpu --scenes ensemble --out /tmp/e2e_ens 2>&1 \
+    | tee "$OUT/endtoend_ensemble.log" | tail -8
+  cp /tmp/e2e_ens/endtoend.json "$OUT/endtoend_ensemble.json" 2>/dev/null
+  timeout 160 python3 -m benchmarks.cuda_ceiling --repeat 3 --out /tmp/ceiling 2>&1 | tee "$OUT/ceiling.log" | tail -30
+  cp /tmp/ceiling/ceiling.md "$OUT/" 2>/dev/null
+  ;;
+t10c)  # tenth session: the CUDA suites of the kernels changed since the last device call (the spacings sampler,
+  # the characteristics loops and host merge), Taichi's code beside Warp's (benchmarks/taichi_gap.py: rates,
+  # ptxas registers/spills, SASS mix; Nsight Compute on both sweep kernels), the q3d families at the new strips
+  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 150 python3 -m pytest -q -p no:cacheprovider \
+    tests/models/q3d/test_spacings_sampler.py tests/models/characteristics/test_warp_matches_numpy.py 2>&1 \
+    | tail -6 | tee "$OUT/suites.txt"
+  timeout 130 python3 -m benchmarks.taichi_gap --out /tmp/tgap 2>&1 | tail -12
+  cp /tmp/tgap/taichi_gap.md "$OUT/" 2>/dev/null; tar -C /tmp/tgap -czf "$OUT/taichi_gap.tgz" . 2>/dev/null
+  ncu=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu /usr/local/cuda/bin/ncu 2>/dev/null | head -1)
+  for be in taichi warp; do
+    [ -n "$ncu" ] || { echo "no ncu" > "$OUT/ncu_$be.txt"; continue; }
+    timeout 90 "$ncu" --clock-control none --kernel-name regex:sweep --launch-skip 1 --launch-count 2 \
+      --section SpeedOfLight --section Occupancy --section LaunchStats --section WarpStateStats \
+      --section SchedulerStats --section ComputeWorkloadAnalysis --section InstructionStats \
+      python3 -m benchmarks.taichi_gap --out /tmp/tgap_$be --backends $be --silos 32768 --repeat 1 > "$OUT/ncu_$be.txt" 2>&1
+    grep -E "Registers Per|Achieved Occupancy|Compute \(SM\) Th|Memory Th|Issue Slots Busy|Executed Ipc A|Duration|Grid Size" \
+      "$OUT/ncu_$be.txt" | head -16
+  done
+  timeout 130 python3 -m benchmarks.q3d_probe --size gpu --families-only --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
+  ;;
 q3dprobe)  # issue 15: where the 2+1-D q-model's Warp time goes (q families: what the draws cost; strip and
   # segment: the thread geometry), 64 x 1024^2 x 256, f32 and f64 (benchmarks/q3d_probe.py; 2 files)
   timeout 500 python3 -m benchmarks.q3d_probe --size gpu --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart | charprof | full17 | full17b)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart | charprof | full17 | full17b | t10a | t10c)"; exit 2 ;;
 esac

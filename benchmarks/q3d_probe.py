@@ -64,6 +64,8 @@ def main(argv=None):
     ap.add_argument("--precisions", default="float32,float64")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--out", required=True)
+    ap.add_argument("--families-only", action="store_true",
+                    help="only the q families and Philox-7 at the default geometry (no strip/segment scan)")
     a = ap.parse_args(argv)
     from grainstress.backends.select import cuda_present
 
@@ -91,7 +93,7 @@ def main(argv=None):
         for family in FAMILIES:                      # the draws' cost, at the default geometry
             record(precision, family, *GEOMETRIES[0])
         record(precision, "uniform", *GEOMETRIES[0], rng="philox4x32-7")
-        for geometry in GEOMETRIES[1:]:              # the geometry, on the benchmark's family
+        for geometry in () if a.families_only else GEOMETRIES[1:]:   # the geometry, on the benchmark's family
             record(precision, "uniform", *geometry)
     lines = [f"# 2+1-D q-model, Warp {device}, {silos} x {width}^2 x {rows} (G site-updates/s)", "",
              "| precision | q | rng | strip_calls | segment | rate |", "| --- | --- | --- | --- | --- | --- |"]

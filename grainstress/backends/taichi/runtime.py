@@ -18,6 +18,10 @@ precision before ``real(...)`` rounds it once, like NumPy's
 ``np.float32(python_float)``); ``default_ip=i32``.  Taichi silently falls
 back to the CPU when CUDA cannot start; :func:`ensure` detects that and
 raises instead.
+
+``GRAINSTRESS_TAICHI_ASM=1`` (for profiling, :mod:`benchmarks.taichi_gap`): Taichi writes each kernel's
+generated assembly (PTX on CUDA) to the working directory, with the offline cache off so that every
+kernel is compiled in the process.
 """
 from __future__ import annotations
 
@@ -62,8 +66,9 @@ def ensure(device: str) -> str:
     # ti.init prints "[Taichi] Starting on arch=..." unconditionally; keep stdout clean.  It also sets
     # flush-to-zero in this thread: kept() gives the thread IEEE subnormals back (backends/fpenv.py)
     with kept(), contextlib.redirect_stdout(io.StringIO()) if not _VERBOSE else contextlib.nullcontext():
+        asm = bool(os.environ.get("GRAINSTRESS_TAICHI_ASM"))
         ti.init(arch=arch, default_fp=ti.f64, default_ip=ti.i32, fast_math=False,
-                log_level=ti.WARN, offline_cache=True)
+                log_level=ti.WARN, offline_cache=not asm, **({"print_kernel_asm": True} if asm else {}))
     got = ti.lang.impl.current_cfg().arch
     if device == "cuda" and got != ti.cuda:
         _ARCH["device"] = "cpu"  # Taichi fell back to the CPU: that runtime stays usable

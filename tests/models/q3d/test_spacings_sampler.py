@@ -13,7 +13,11 @@ of the default sampler's normalised exponentials, from one draw fewer and no log
   state is the same bits on CUDA too), in 2+1 D and in the 2D q-model with N = 3, and the stream is
   not the default sampler's;
 * N = 2 draws q_0 = u under either sampler (the same bits); a bad sampler is refused with its key.
+
+``GRAINSTRESS_WARP_TEST_DEVICE=cuda`` runs the Warp cases on CUDA (the same bits are asserted there).
 """
+import os
+
 import numpy as np
 import pytest
 
@@ -27,6 +31,12 @@ from grainstress.models.qfamily.plan import QFamily
 from grainstress.models.registry import make_kernel
 from tests.models.q3d.equivalence import check
 from tests.models.q3d.helpers import scene
+
+DEVICE = os.environ.get("GRAINSTRESS_WARP_TEST_DEVICE", "cpu")
+
+
+def device_of(backend: str) -> str:
+    return DEVICE if backend == "warp" else "cpu"
 
 SPACINGS = {"family": "uniform", "sampler": "spacings"}
 
@@ -88,7 +98,7 @@ def test_backends_reproduce_the_reference_bit_for_bit(backend):
     pytest.importorskip(backend)
     sc = scene(width=8, height=7, lattice="square", q=SPACINGS, realisations=70, batch=32, corr=False)
     ref = grainstress.run(sc).dataset
-    out = grainstress.run(sc.replace(**{"run.backend": backend, "run.device": "cpu"})).dataset
+    out = grainstress.run(sc.replace(**{"run.backend": backend, "run.device": device_of(backend)})).dataset
     assert out.attrs["backend"] == backend
     check(ref, out, 8, 1e-12)                                        # response samples: the same bits
     default = grainstress.run(scene(width=8, height=7, lattice="square", realisations=70, batch=32,
@@ -108,7 +118,8 @@ def test_the_2d_q_model_with_three_legs_reproduces_the_reference(backend):
          "model": {"kind": "q", "legs": 3, "q": {"family": "bounded", "q_max": 0.6, "sampler": "spacings"}},
          "observe": {"depths": [4, 16], "histogram": {"bins": 16, "u_max": 4.0}, "profile": True}}
     ref = grainstress.run(grainstress.Scene.from_dict(d)).dataset
-    out = grainstress.run(grainstress.Scene.from_dict({**d, "run": {"backend": backend, "device": "cpu"}})).dataset
+    run = {"backend": backend, "device": device_of(backend)}
+    out = grainstress.run(grainstress.Scene.from_dict({**d, "run": run})).dataset
     assert out.attrs["backend"] == backend
     np.testing.assert_array_equal(ref.hist_counts.values, out.hist_counts.values)
     assert_equivalent(ref, out, rtol=1e-12, atol=0.0)
