@@ -17,7 +17,8 @@ Rates are site-updates/s = realisations x columns x rows / wall time.
   picks (for ``observers``: what the observers cost in the kernel, apart from the runner);
 * **cli**: ``grainstress run SCENE.toml -o OUT.h5 --overwrite -q`` called in this process (typer's
   app, after the kernel timings compiled the kernels): scene file, runner, batches, merge tree,
-  the HDF5 file after every batch, the figure; best of ``--repeat``;
+  the HDF5 file after every batch, the figure; best of ``--repeat``; **cli --no-figure**: the same without
+  the figure (a fixed cost of a few tenths of a second, whatever the ensemble);
   a warm-up run of 32 realisations first pays the process's one-time imports and first figure;
 * **api**: ``grainstress.run(scene, OUT.h5)`` (the same without the CLI's figure), then the figure alone
   (``grainstress.plot.save``, ``figure_s``);
@@ -143,6 +144,11 @@ def run_endtoend(args):
             best = min(_cli(["run", str(toml), "-o", str(h5), "--overwrite", "-q"]) for _ in range(args.repeat_cli))
             row["cli_s"] = best
             row["cli_gs"] = sites / best / 1e9
+            nofig = min(_cli(["run", str(toml), "-o", str(h5), "--overwrite", "-q", "--no-figure"])
+                        for _ in range(args.repeat_cli))
+            row["cli_no_figure_s"] = nofig
+            row["cli_no_figure_gs"] = sites / nofig / 1e9
+            row["ratio_cli_no_figure_kernel"] = row["cli_no_figure_gs"] / row["kernel_gs"]
             row["file_MB"] = h5.stat().st_size / 1e6
             t0 = time.perf_counter()
             res = grainstress.run(sc, Path(tmp) / f"{name}-api.h5", overwrite=True, progress=False)
@@ -169,7 +175,8 @@ def run_endtoend(args):
             print(f"{name}: kernel {row['kernel_gs']:.3g} G/s ({row['kernel_backend']}), same scene "
                   f"{row['kernel_same_scene_gs']:.3g}, cli {row['cli_gs']:.3g} ({best:.2f} s), api {row['api_gs']:.3g}"
                   + (f", new process {row['cli_new_process_gs']:.3g}" if cold else "")
-                  + f"; cli/kernel {row['ratio_cli_kernel']:.2f} (target {TARGETS[name]})", flush=True)
+                  + f"; cli/kernel {row['ratio_cli_kernel']:.2f}, without the figure "
+                  f"{row['ratio_cli_no_figure_kernel']:.2f} (target {TARGETS[name]})", flush=True)
     machine = f"{platform.node()} ({platform.processor() or platform.machine()})"
     if args.gpu:
         try:
@@ -182,14 +189,17 @@ def run_endtoend(args):
     md = [f"# End to end: `grainstress run` against the kernel ({size} size, {machine}, {args.precision}, "
           f"backend {args.backend})", "",
           "| scene | realisations x columns x rows | kernel G/s (batch, scheme) | kernel, same scene G/s (batch) | "
-          "cli G/s (s) | api G/s (s) | figure s | new process G/s (s) | cli / kernel | target | cli / same scene |",
-          "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+          "cli G/s (s) | cli --no-figure G/s (s) | api G/s (s) | figure s | new process G/s (s) | cli / kernel | "
+          "cli --no-figure / kernel | target | cli / same scene |",
+          "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         newp = (f"{r['cli_new_process_gs']:.3g} ({r['cli_new_process_s']:.1f})" if "cli_new_process_gs" in r
                 else "–")
         md.append(f"| {r['scene']} | {r['realisations']} x {r['columns']} x {r['rows']} | {r['kernel_gs']:.3g} "
                   f"({r['kernel_batch']}, {r['kernel_backend']}) | {r['kernel_same_scene_gs']:.3g} ({r['runner_batch']}) | "
-                  f"{r['cli_gs']:.3g} ({r['cli_s']:.2f}) | {r['api_gs']:.3g} ({r['api_s']:.2f}) | {r['figure_s']:.2f} | {newp} | **{r['ratio_cli_kernel']:.2f}** | "
+                  f"{r['cli_gs']:.3g} ({r['cli_s']:.2f}) | {r['cli_no_figure_gs']:.3g} ({r['cli_no_figure_s']:.2f}) | "
+                  f"{r['api_gs']:.3g} ({r['api_s']:.2f}) | {r['figure_s']:.2f} | {newp} | **{r['ratio_cli_kernel']:.2f}** | "
+                  f"**{r['ratio_cli_no_figure_kernel']:.2f}** | "
                   f"{r['target']} {'met' if r['met'] else 'not met'} | {r['ratio_cli_same_scene']:.2f} |")
     md += ["", *[f"* {r['scene']}: {r['summary']}" for r in rows]]
     (out / "endtoend.md").write_text("\n".join(md) + "\n")

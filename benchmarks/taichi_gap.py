@@ -97,7 +97,11 @@ def main(argv=None):
     ap.add_argument("--backends", default="warp,taichi")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--arch", type=int, default=90)
+    ap.add_argument("--analyse", action="store_true", help="only re-analyse the PTX of a finished run in --out")
     a = ap.parse_args(argv)
+    if a.analyse:
+        analyse(Path(a.out).resolve(), a.arch)
+        return
     out = Path(a.out).resolve()
     (out / "taichi").mkdir(parents=True, exist_ok=True)
     (out / "warp").mkdir(parents=True, exist_ok=True)
@@ -122,16 +126,40 @@ def main(argv=None):
             ptx = [Path(p) for p in sorted(glob.glob(str(out / backend / "*")))
                    if p.endswith((".ptx", ".s")) or "nvptx" in p]
         row["ptx"] = {p.name: p.stat().st_size for p in ptx}
-        big = max(ptx, key=lambda p: p.stat().st_size) if ptx else None
-        if big is not None and a.device == "cuda":
-            if big.suffix != ".ptx":
-                big = Path(shutil.copy(big, big.with_suffix(".ptx")))
-            row["sass"] = sass_mix(big, a.arch)
         result["backends"][backend] = row
-        print(f"{backend}: {rate:.1f} G/s ({a.shape} {a.precision}), largest assembly {big.name if big else None}",
-              flush=True)
+        print(f"{backend}: {rate:.1f} G/s ({a.shape} {a.precision})", flush=True)
     (out / "taichi_gap.json").write_text(json.dumps(result, indent=1))
-    lines = [f"# Taichi against Warp, q-model {a.shape} {silos} x {columns} x {rows}, {a.precision}, {a.device}", ""]
+    if a.device == "cuda":
+        analyse(out, a.arch)
+
+
+def kernel_ptx(out: Path, backend: str) -> list[Path]:
+    """The PTX files of ``backend`` under ``out`` that define a kernel of the scene (Taichi repeats its runtime
+    module's functions, ``runtime_*``, in every file; those are left out)."""
+    found = []
+    for p in sorted((out / backend).glob("*.ptx")):
+        if ".clean" in p.name or ".isa" in p.name:
+            continue
+        entries = re.findall(r"\.entry\s+([A-Za-z0-9_]+)", p.read_text(errors="replace"))
+        if any(not e.startswith("runtime_") for e in entries):
+            found.append(p)
+    return found
+
+
+def analyse(out: Path, arch: int = 90):
+    """ptxas/SASS counts of every scene kernel in ``out`` (a finished run's directory; run again on another
+    machine with the CUDA toolkit when the GPU machine lacked it), into taichi_gap.json/.md."""
+    result = json.loads((out / "taichi_gap.json").read_text())
+    for backend, row in result["backends"].items():
+        row["sass"] = {}
+        for ptx in kernel_ptx(out, backend):
+            for name, k in sass_mix(ptx, arch).items():
+                if not name.startswith("runtime_"):
+                    row["sass"][name] = k
+    (out / "taichi_gap.json").write_text(json.dumps(result, indent=1))
+    silos, columns, rows = result["shape"]
+    lines = [f"# Taichi against Warp, q-model {silos} x {columns} x {rows}, {result['precision']}, {result['device']}",
+             ""]
     for backend, row in result["backends"].items():
         lines.append(f"## {backend}: {row['rate']:.1f} G site-updates/s")
         for name, k in (row.get("sass") or {}).items():
@@ -144,6 +172,7 @@ def main(argv=None):
         lines.append("")
     (out / "taichi_gap.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
+    return result
 
 
 if __name__ == "__main__":

@@ -95,6 +95,8 @@ def run(scene: Optional[str] = typer.Argument(None, help="scene TOML file or bui
         overwrite: bool = typer.Option(False, "--overwrite", help="replace an existing OUT"),
         set_: List[str] = typer.Option([], "--set", help="override a scene key, e.g. --set ensemble.realisations=100"),
         quiet: bool = typer.Option(False, "-q", "--quiet", help="no progress bar, no summary"),
+        figure: bool = typer.Option(True, "--figure/--no-figure",
+                                    help="write OUT.png beside the results (later: grainstress plot OUT.h5)"),
         workers: Optional[int] = typer.Option(None, "--workers", min=1, help="Dask LocalCluster of N processes (loopback)"),
         scheduler: Optional[str] = typer.Option(None, "--scheduler", help="join a Dask scheduler, e.g. tls://host:8786"),
         gpus: bool = typer.Option(False, "--gpus", help="dask-cuda LocalCUDACluster, one worker per GPU"),
@@ -103,7 +105,10 @@ def run(scene: Optional[str] = typer.Argument(None, help="scene TOML file or bui
         tls_key: Optional[Path] = typer.Option(None, "--tls-key", help="client private key (PEM)"),
         dashboard: bool = typer.Option(False, "--dashboard", help="serve the Dask dashboard of the cluster "
                                        "--workers/--gpus start, on 127.0.0.1:8787")):
-    """Run a scene and write OUT.h5 and OUT.png, the figure that fits it (a pile's pressure profile, P(w/<w>), ...)."""
+    """Run a scene and write OUT.h5 and OUT.png, the figure that fits it (a pile's pressure profile, P(w/<w>), ...).
+
+    The figure is a fixed cost of a few tenths of a second, whatever the ensemble; ``--no-figure`` leaves it
+    to a later ``grainstress plot OUT.h5`` (scripted or short GPU runs, where it is most of the wall time)."""
     from grainstress.plot import save as save_figure
     from grainstress.runners.ensemble import run as run_scene
 
@@ -131,7 +136,7 @@ def run(scene: Optional[str] = typer.Argument(None, help="scene TOML file or bui
         _fail(f"error: {err}")
     except KeyboardInterrupt:
         _fail(f"interrupted; completed batches are in {out} (continue with --resume)", 130)
-    png = _save(save_figure, res, _figure_path(out.with_suffix(".png")))
+    png = _save(save_figure, res, _figure_path(out.with_suffix(".png"))) if figure else None
     if not quiet:
         typer.echo(res.provenance["run_summary"])
         typer.echo(f"wrote {out}" + (f" and {png}" if png else ""))

@@ -45,3 +45,39 @@ def test_q3d_probe_times_every_family_and_geometry_at_ci_size(tmp_path):
     assert len(rows) == len(FAMILIES) + 1 + len(GEOMETRIES) - 1      # + uniform q on Philox-7
     assert all(x["error"] is None and x["rate"] > 0 for x in rows), rows
     assert (tmp_path / "q3d_probe.md").exists()
+
+
+def test_the_ceiling_benchmarks_warp_rows_count_every_site():
+    """``benchmarks.cuda_ceiling``'s Warp rows (timed beside the CUDA C++ kernel; the tenth session's GPU call lost
+    them to a kernel that returns its granules stacked): Warp on the CPU, every grain of the bottom row counted
+    once in the histogram the ceiling's counts are compared with."""
+    from benchmarks.cuda_ceiling.__main__ import warp_rate
+
+    silos, cols = 40, 32
+    gs, scheme, counts = warp_rate((silos, cols, 9), "float32", "auto", 1, device="cpu")
+    assert gs > 0 and scheme in ("reg", "tile", "sweep", "rows")
+    assert counts.sum() == silos * cols
+
+
+def test_taichi_gap_times_both_backends_and_keeps_taichis_assembly(tmp_path):
+    """``python -m benchmarks.taichi_gap`` (a GPU phase, with Nsight Compute around it) on the CPU: both rates,
+    and Taichi's generated assembly written under OUT/taichi (GRAINSTRESS_TAICHI_ASM, in a child process so
+    that this process's Taichi runtime is not the one configured)."""
+    r = subprocess.run([sys.executable, "-m", "benchmarks.taichi_gap", "--device", "cpu", "--repeat", "1",
+                        "--out", str(tmp_path)], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    result = json.loads((tmp_path / "taichi_gap.json").read_text())
+    assert set(result["backends"]) == {"warp", "taichi"}
+    assert all(row["rate"] > 0 for row in result["backends"].values())
+    assert result["backends"]["taichi"]["ptx"], "Taichi wrote no assembly"
+
+
+def test_endtoend_times_the_cli_with_and_without_its_figure_at_ci_size(tmp_path):
+    """``python -m benchmarks endtoend`` (a GPU phase of issue 19): every timing of the ensemble scene is made."""
+    r = subprocess.run([sys.executable, "-m", "benchmarks", "endtoend", "--size", "ci", "--scenes", "ensemble",
+                        "--out", str(tmp_path)], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    (row,) = json.loads((tmp_path / "endtoend.json").read_text())["rows"]
+    for key in ("kernel_gs", "kernel_same_scene_gs", "cli_gs", "cli_no_figure_gs", "api_gs"):
+        assert row[key] > 0, key
+    assert row["figure_s"] > 0 and (tmp_path / "endtoend.md").exists()

@@ -47,6 +47,16 @@ def test_run_writes_h5_and_png_and_refuses_to_overwrite(tmp_path):
     assert r.exit_code == 0 and (tmp_path / "p.png").stat().st_size > 1000
 
 
+def test_run_no_figure_writes_the_results_alone_and_plot_draws_them_later(tmp_path):
+    out = tmp_path / "o.h5"
+    r = runner.invoke(app, ["run", "-o", str(out), "--no-figure", *SMALL])
+    assert r.exit_code == 0, r.output
+    assert out.exists() and not out.with_suffix(".png").exists()
+    assert r.output.strip().splitlines()[-1] == f"wrote {out}"
+    r = runner.invoke(app, ["plot", str(out)])
+    assert r.exit_code == 0 and out.with_suffix(".png").stat().st_size > 1000
+
+
 def test_python_dash_m_grainstress(tmp_path):
     r = subprocess.run([sys.executable, "-m", "grainstress", "scenes"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and "default" in r.stdout

@@ -66,17 +66,20 @@ def host_check(args):
     return lines
 
 
-def warp_rate(shape, precision, scheme, repeat):
+def warp_rate(shape, precision, scheme, repeat, device="cuda"):
     """(G/s, scheme run, bottom-row histogram counts) of Warp's kernel on the bench scene."""
+    from grainstress.observables.moments import stack
+
     from ..kernels import warp_variant
     from ..shapes import bench_scene, time_kernel
 
     backend, rng, family = warp_variant("warp" if scheme == "auto" else f"warp[{scheme}]")
     silos, cols, rows = shape
-    scene = bench_scene(silos, cols, rows, precision, backend, "cuda", q=family, rng=rng)
+    scene = bench_scene(silos, cols, rows, precision, backend, device, q=family, rng=rng)
     best, kernel = time_kernel(scene, silos, repeat)
     res = kernel.run_batch(0, silos)
-    counts = sum(np.asarray(g["hist_counts"], dtype=np.int64) for g in res.granules).reshape(-1, BINS + 2).sum(axis=0)
+    # a list of granule dicts or one stacked dict (granule axis first), as a kernel returns them
+    counts = np.asarray(stack(res.granules)["hist_counts"], np.int64).sum(axis=0).reshape(-1, BINS + 2).sum(axis=0)
     return silos * cols * rows / best / 1e9, str(getattr(kernel.spec, "scheme", "?")), counts
 
 
