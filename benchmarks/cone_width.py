@@ -98,9 +98,12 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", choices=sorted(SIZES), default="ci")
     ap.add_argument("--out", type=Path, default=Path("benchmarks/results/cone_width"))
+    ap.add_argument("--realisations", type=int, default=0,
+                    help="override the size's realisations (e.g. 1/16 of them: one sub-ensemble's cost)")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    r = measure(SIZES[args.size])
+    size = dict(SIZES[args.size], **({"realisations": args.realisations} if args.realisations else {}))
+    r = measure(size)
     (args.out / "cone_width.json").write_text(json.dumps(r, indent=1))
     text = markdown(r)
     (args.out / "cone_width.md").write_text(text)

@@ -57,6 +57,9 @@
 #   t10a/t10c the tenth session's calls: t10a (issue 19: s7c with shorter limits) carried with part 2, then
 #             t10c (CUDA suites of the changed kernels, benchmarks/taichi_gap.py with ncu, the q3d families),
 #             then restart with the time left (LIMIT=seconds)
+# Order for the eleventh session: t11a (with part 2), t11b, then full17 and full17b (17's report figures at
+# --full; full17b only once t11a has timed the cone width), then restart for cic at Δ = 0.2, t_D >= 10
+# (READINGS=cic DELTAS=0.2 TDS=10,20,50), then the CUDA suites of whatever kernel changed.
 # Order planned in the ninth session: q3dprobe (the new strips and the spacings sampler, 15), s7c with the new
 # pre-merge (19), charprof, full17, full17b (17.2; replaces s7d), then restart as often as time allows
 # (17.1: 36 cases of the two settling readings).
@@ -389,10 +392,43 @@ t10c)  # tenth session: the CUDA suites of the kernels changed since the last de
   done
   timeout 130 python3 -m benchmarks.q3d_probe --size gpu --families-only --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
   ;;
+t11a)  # eleventh session, with part 2: issue 17.2's cone width at the gpu size, timed first on 1/16 of its
+  # realisations (32 groups of 128: one sub-ensemble's cost, kernels compiled), then whole if the time allows;
+  # then Taichi's reg design profiled as t10c profiled its sweep (issue 19)
+  timeout 150 python3 -m benchmarks.cone_width --size gpu --realisations 4096 --out "$OUT/cone_width_4096" 2>&1 \
+    | grep -v "^Module\|^Warp" | tail -8
+  GRAINSTRESS_TAICHI_DESIGN=reg timeout 200 python3 -m benchmarks.taichi_gap --out /tmp/tgap_reg 2>&1 | tail -6
+  cp /tmp/tgap_reg/taichi_gap.md "$OUT/taichi_gap_reg.md" 2>/dev/null
+  tar -C /tmp/tgap_reg -czf "$OUT/taichi_gap_reg.tgz" taichi taichi_gap.json 2>/dev/null
+  ncu=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu /usr/local/cuda/bin/ncu 2>/dev/null | head -1)
+  GRAINSTRESS_TAICHI_DESIGN=reg timeout 120 "$ncu" --clock-control none --kernel-name regex:sweep --launch-skip 1 \
+    --launch-count 2 --section SpeedOfLight --section Occupancy --section LaunchStats --section WarpStateStats \
+    --section SchedulerStats --section ComputeWorkloadAnalysis --section InstructionStats \
+    python3 -m benchmarks.taichi_gap --out /tmp/tgap_reg_ncu --backends taichi --silos 32768 --repeat 1 \
+    > "$OUT/ncu_taichi_reg.txt" 2>&1
+  grep -E "Registers Per|Achieved Occupancy|Issue Slots Busy|Executed Instructions  |Duration|Grid Size" \
+    "$OUT/ncu_taichi_reg.txt" | head -12
+  ;;
+t11b)  # eleventh session: where the 2+1-D q-model's row kernel spends its time (Nsight Compute on a row launch,
+  # fixed q and uniform q, f32; issue 15), then the CLI against the kernel with and without its figure and the
+  # every-observer scene (issue 19)
+  ncu=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu /usr/local/cuda/bin/ncu 2>/dev/null | head -1)
+  for fam in fixed uniform; do
+    timeout 100 "$ncu" --clock-control none --kernel-name regex:row --launch-skip 4 --launch-count 1 \
+      --section SpeedOfLight --section MemoryWorkloadAnalysis --section Occupancy --section LaunchStats \
+      --section WarpStateStats --section SchedulerStats --section ComputeWorkloadAnalysis \
+      --section InstructionStats python3 -m benchmarks.q3d_probe --size gpu --families-only --only-family $fam \
+      --precisions float32 --repeat 1 --out /tmp/q3n_$fam > "$OUT/ncu_q3d_$fam.txt" 2>&1
+    grep -E "Registers Per|Achieved Occupancy|DRAM Throughput|L1/TEX Hit|L2 Hit|Issue Slots Busy|Duration" \
+      "$OUT/ncu_q3d_$fam.txt" | head -10
+  done
+  timeout 380 python3 -m benchmarks endtoend --gpu --out /tmp/e2e 2>&1 | tee "$OUT/endtoend.log" | tail -8
+  cp /tmp/e2e/endtoend.json "$OUT/endtoend.json" 2>/dev/null
+  ;;
 q3dprobe)  # issue 15: where the 2+1-D q-model's Warp time goes (q families: what the draws cost; strip and
   # segment: the thread geometry), 64 x 1024^2 x 256, f32 and f64 (benchmarks/q3d_probe.py; 2 files)
   timeout 500 python3 -m benchmarks.q3d_probe --size gpu --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart | charprof | full17 | full17b | t10a | t10c)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart | charprof | full17 | full17b | t10a | t10c | t11a | t11b)"; exit 2 ;;
 esac

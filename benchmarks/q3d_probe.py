@@ -66,6 +66,8 @@ def main(argv=None):
     ap.add_argument("--out", required=True)
     ap.add_argument("--families-only", action="store_true",
                     help="only the q families and Philox-7 at the default geometry (no strip/segment scan)")
+    ap.add_argument("--only-family", default=None, choices=sorted(FAMILIES),
+                    help="with --families-only: this family alone (a profiler's run)")
     a = ap.parse_args(argv)
     from grainstress.backends.select import cuda_present
 
@@ -90,9 +92,10 @@ def main(argv=None):
         (out / "q3d_probe.json").write_text(json.dumps(dict(device=device, size=a.size, rows=rows_out), indent=1))
 
     for precision in a.precisions.split(","):
-        for family in FAMILIES:                      # the draws' cost, at the default geometry
+        for family in [a.only_family] if a.only_family else FAMILIES:   # the draws' cost, at the default geometry
             record(precision, family, *GEOMETRIES[0])
-        record(precision, "uniform", *GEOMETRIES[0], rng="philox4x32-7")
+        if not a.only_family:
+            record(precision, "uniform", *GEOMETRIES[0], rng="philox4x32-7")
         for geometry in () if a.families_only else GEOMETRIES[1:]:   # the geometry, on the benchmark's family
             record(precision, "uniform", *geometry)
     lines = [f"# 2+1-D q-model, Warp {device}, {silos} x {width}^2 x {rows} (G site-updates/s)", "",
