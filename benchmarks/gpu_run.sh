@@ -105,6 +105,17 @@ old_new_rates() {  # issue 14: Warp auto (q-model, tensorial), the pre-layout tr
     cp "/tmp/k_$tree/kernels.json" "$OUT/kernels_${tree}_$shapes.json" 2>/dev/null
   done
 }
+premerge_cli_ceiling() {  # issue 19: the pre-merge's CUDA bits and per-batch cost, the CLI against the kernel
+  # (4e6 x 32 x 1024), the CUDA C++ ceiling; the four arguments are the steps' time limits in seconds
+  tests "$1" tests/backends/test_warp_premerge.py tests/runners/test_premerge_overlap.py | tee "$OUT/premerge_tests.txt"
+  timeout "$2" python3 -m benchmarks premerge --gpu --columns 32 --rows 256 --realisations 4194304 --batch 262144 \
+    --out "$OUT/premerge_hist" 2>&1 | tail -14
+  timeout "$3" python3 -m benchmarks endtoend --gpu --scenes ensemble --out /tmp/e2e_ens 2>&1 \
+    | tee "$OUT/endtoend_ensemble.log" | tail -8
+  cp /tmp/e2e_ens/endtoend.json "$OUT/endtoend_ensemble.json" 2>/dev/null
+  timeout "$4" python3 -m benchmarks.cuda_ceiling --repeat 3 --out /tmp/ceiling 2>&1 | tee "$OUT/ceiling.log" | tail -30
+  cp /tmp/ceiling/ceiling.md /tmp/ceiling/ceiling.json "$OUT/" 2>/dev/null
+}
 case "$what" in
 probe)  # where the time goes (benchmarks/probe.py), Nsight Compute on the REG kernels (6 files)
   tests 120 tests/models/q/test_warp_equivalence.py -k "reg or tile or philox7" | tee "$OUT/cuda_tests.txt"
@@ -262,14 +273,7 @@ s7b)  # seventh session: the CUDA equivalence suites of every model (2D and 2+1-
     --readings cic 2>&1 | tail -20
   ;;
 s7c)  # seventh session: issue 19's pre-merge bits and per-batch cost, the CLI against the kernel, the CUDA C++ ceiling
-  tests 110 tests/backends/test_warp_premerge.py tests/runners/test_premerge_overlap.py | tee "$OUT/premerge_tests.txt"
-  timeout 90 python3 -m benchmarks premerge --gpu --columns 32 --rows 256 --realisations 4194304 --batch 262144 \
-    --out "$OUT/premerge_hist" 2>&1 | tail -14
-  timeout 200 python3 -m benchmarks endtoend --gpu --scenes ensemble --out /tmp/e2e_ens 2>&1 \
-    | tee "$OUT/endtoend_ensemble.log" | tail -8
-  cp /tmp/e2e_ens/endtoend.json "$OUT/endtoend_ensemble.json" 2>/dev/null
-  timeout 170 python3 -m benchmarks.cuda_ceiling --repeat 3 --out /tmp/ceiling 2>&1 | tee "$OUT/ceiling.log" | tail -30
-  cp /tmp/ceiling/ceiling.md "$OUT/" 2>/dev/null
+  premerge_cli_ceiling 110 90 200 170
   ;;
 s7d)  # issue 17, part 2: the simulated extra width of the cone at depth (D_R of eq. ctes2), Warp CUDA float32,
   # W = 2048, M = 64, depths to 1281, 65536 realisations (benchmarks/cone_width.py --size gpu; 2 files)
@@ -363,14 +367,7 @@ restart)  # issue 17, part 1, resumable over calls: the restart table at --size 
   ;;
 t10a)  # tenth session, with part 2: issue 19's pre-merge (CUDA bits, the level-parallel merge's per-batch cost),
   # the CLI against the kernel (4e6 x 32 x 1024 with a histogram), the CUDA C++ ceiling (s7c, shorter limits)
-  tests 110 tests/backends/test_warp_premerge.py tests/runners/test_premerge_overlap.py | tee "$OUT/premerge_tests.txt"
-  timeout 80 python3 -m benchmarks premerge --gpu --columns 32 --rows 256 --realisations 4194304 --batch 262144 \
-    --out "$OUT/premerge_hist" 2>&1 | tail -14
-  timeout 180 python3 -m benchmarks endtoend --gpu --scenes ensemble --out /tmp/e2e_ens 2>&1 \
-    | tee "$OUT/endtoend_ensemble.log" | tail -8
-  cp /tmp/e2e_ens/endtoend.json "$OUT/endtoend_ensemble.json" 2>/dev/null
-  timeout 160 python3 -m benchmarks.cuda_ceiling --repeat 3 --out /tmp/ceiling 2>&1 | tee "$OUT/ceiling.log" | tail -30
-  cp /tmp/ceiling/ceiling.md "$OUT/" 2>/dev/null
+  premerge_cli_ceiling 110 80 180 160
   ;;
 t10c)  # tenth session: the CUDA suites of the kernels changed since the last device call (the spacings sampler,
   # the characteristics loops and host merge), Taichi's code beside Warp's (benchmarks/taichi_gap.py: rates,
