@@ -40,8 +40,8 @@ def test_premerged_runs_are_the_per_granule_bits_for_any_batch(name, tmp_path, m
     grainstress.run(_scene(name, **{"ensemble.batch": 32}), tmp_path / "ref.h5", progress=False)
     ref = _hashes(tmp_path / "ref.h5")
     monkeypatch.setenv("GRAINSTRESS_PREMERGE", "1")
-    # the batch computed ahead on a second thread too (the default on the CPU; on CUDA only when asked, and
-    # this is the check that asks: GRAINSTRESS_WARP_TEST_DEVICE=cuda)
+    # the batch computed ahead on a second thread too (the default on every device; on CUDA this is the check
+    # of Warp's launches from that thread: GRAINSTRESS_WARP_TEST_DEVICE=cuda)
     monkeypatch.setenv("GRAINSTRESS_OVERLAP", "1")
     seen = []
     real = ensemble.check_premerged

@@ -45,10 +45,11 @@ class WarpHost:
 
     @property
     def overlap(self) -> bool:
-        """run_batch may run on a thread of its own (the runner's prefetch: runners/overlap.py).  On CUDA only
-        when ``GRAINSTRESS_OVERLAP=1`` asks for it: Warp CUDA launches from a second Python thread have not
-        been run on a GPU yet (benchmarks/gpu_run.sh premerge checks them), so a GPU run stays on one thread."""
-        return self.device == "cpu" or os.environ.get("GRAINSTRESS_OVERLAP") == "1"
+        """run_batch may run on a thread of its own (the runner's prefetch: runners/overlap.py), on the CPU and
+        on CUDA (Warp's launches from the second thread keep the bits: tests/runners/test_premerge_overlap.py
+        on an H100, benchmarks/RESULTS.md §0, tenth session); ``GRAINSTRESS_OVERLAP=0`` keeps one thread."""
+        return os.environ.get("GRAINSTRESS_OVERLAP", "1") != "0"
+
     profile_slots = (("prof", "S1", "S2", "nominal"),)   # output, shifted-sum slots, shift constant
     outflow_slots = (("out", ("LL", "LR")),)             # output, (left, right) slots
     hist_slots = (("hu", 0, "ones"),)                    # output, first hub slot, shift constant
