@@ -57,8 +57,8 @@
 #   t10a/t10c the tenth session's calls: t10a (issue 19: s7c with shorter limits) carried with part 2, then
 #             t10c (CUDA suites of the changed kernels, benchmarks/taichi_gap.py with ncu, the q3d families),
 #             then restart with the time left (LIMIT=seconds)
-# Order for the eleventh session: t11a (with part 2), t11b, then full17 and full17b (17's report figures at
-# --full; full17b only once t11a has timed the cone width), then restart for cic at Δ = 0.2, t_D >= 10
+# Order for the eleventh session: t11a (with part 2), t11c (17's report figures at --full), t11b, then the cone
+# width at the gpu size if t11a's 1/16 run says it fits a call, then restart for cic at Δ = 0.2, t_D >= 10
 # (READINGS=cic DELTAS=0.2 TDS=10,20,50), then the CUDA suites of whatever kernel changed.
 # Order planned in the ninth session: q3dprobe (the new strips and the spacings sampler, 15), s7c with the new
 # pre-merge (19), charprof, full17, full17b (17.2; replaces s7d), then restart as often as time allows
@@ -336,7 +336,8 @@ full17)  # issue 17's tests at --full size on the GPU, parts 1, 3, 4: the far ta
     tests/validation/test_bounded_q_far_tail.py tests/models/characteristics/test_restart_statements.py 2>&1 \
     | tail -8 | tee "$OUT/full17_tests.txt"
   timeout 350 python3 -m pytest -q -p no:cacheprovider --full -m "slow or not slow" tests/test_report.py \
-    --figures restarts,tail,notension --durations=5 2>&1 | tail -12 | tee "$OUT/full17_report.txt"
+    tests/models/characteristics/test_restart_figure.py --figures tail,notension --durations=5 2>&1 | tail -12 \
+    | tee "$OUT/full17_report.txt"
   ;;
 full17b)  # issue 17, part 2, at --full size: the cone width test at the gpu size (W = 2048, M = 64, 65536
   # realisations: the s7d run, asserted), then figure coeff1 at full size with its tests
@@ -422,10 +423,18 @@ t11b)  # eleventh session: where the 2+1-D q-model's row kernel spends its time 
   timeout 380 python3 -m benchmarks endtoend --gpu --out /tmp/e2e 2>&1 | tee "$OUT/endtoend.log" | tail -8
   cp /tmp/e2e/endtoend.json "$OUT/endtoend.json" 2>/dev/null
   ;;
+t11c)  # eleventh session: issue 17's report figures at --full on the GPU (restarts with its tests, tail and
+  # notension; parts 1, 3, 4; the far tail and restart-statement tests passed in the tenth session), then coeff1
+  timeout 330 python3 -m pytest -q -p no:cacheprovider --full -m "slow or not slow" tests/test_report.py \
+    tests/models/characteristics/test_restart_figure.py --figures tail,notension --durations=6 2>&1 | tail -12 \
+    | tee "$OUT/full17_report.txt"
+  timeout 240 python3 -m pytest -q -p no:cacheprovider --full tests/test_report.py --figures coeff1 --durations=3 \
+    2>&1 | tail -8 | tee "$OUT/full17b_report.txt"
+  ;;
 q3dprobe)  # issue 15: where the 2+1-D q-model's Warp time goes (q families: what the draws cost; strip and
   # segment: the thread geometry), 64 x 1024^2 x 256, f32 and f64 (benchmarks/q3d_probe.py; 2 files)
   timeout 500 python3 -m benchmarks.q3d_probe --size gpu --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart | charprof | full17 | full17b | t10a | t10c | t11a | t11b)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart | charprof | full17 | full17b | t10a | t10c | t11a | t11b | t11c)"; exit 2 ;;
 esac

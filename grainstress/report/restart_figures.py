@@ -10,7 +10,8 @@ deepest cycle on a log scale, u relative to the measured mean (for the non-conse
 falls below d·w_g), the fraction of negative F_t in the legend; the drift exponent α between the last two
 cycles' var(u) with its jackknife error (:mod:`grainstress.observables.stationarity`; the tail exponent β
 is in the table of ``python -m benchmarks.characteristics --table``, benchmarks/RESULTS.md).
-Sizes: CI 32 columns × 400a, 128 realisations per reading; full 256 × 1600a, 512.
+Sizes: CI 32 columns × 400a, 128 realisations per reading; full 256 × 1600a, 512; the built-in scene's
+``run.backend = "auto"``: NumPy on a CPU, Warp on CUDA where a GPU is present (one batch a reading).
 """
 from __future__ import annotations
 
@@ -38,8 +39,8 @@ def _run(s):
     granules = []
     R = s.ensemble.realisations
     with np.errstate(all="ignore"):
-        for r0 in range(0, R, 128):
-            granules += k.run_batch(r0, min(R, r0 + 128)).granules
+        for r0 in range(0, R, 512):
+            granules += k.run_batch(r0, min(R, r0 + 512)).granules
     return plan, Granules.from_batches(granules, sorted(set(plan.hist_depths)))
 
 
@@ -58,8 +59,7 @@ def restarts(size: str, out: Path) -> Figure:
         s = scene("characteristics", size, None, **{"silo.width": W, "silo.height": H, "ensemble.realisations": R,
                                                     "model.delta": DELTA, "model.restart_depth": T_D,
                                                     "observe.depths": observed, "observe.profile": True,
-                                                    "observe.histogram": {"bins": 120, "u_max": 6.0},
-                                                    "run.backend": "numpy", **keys})
+                                                    "observe.histogram": {"bins": 120, "u_max": 6.0}, **keys})
         plan, gr = _run(s)
         G = gr.n.shape[0]
         # var(u) per cycle and granule (each granule's own moments), then mean and spread over granules
