@@ -41,6 +41,9 @@ def _scene(name, model, backend, precision="float64", width=24, height=12, obser
 
 
 _Q_UNIFORM = {"kind": "q", "legs": 2, "q": {"family": "uniform"}}
+_Q3D = {"kind": "q3d", "lattice": "square", "q": {"family": "uniform"}}
+_LOBS = {"depths": [1, 4, 8], "histogram": {"bins": 12, "u_max": 4.0}, "profile": True,
+         "response": {"depths": [4, 8], "samples": 2}, "correlation": {"max_lag": 3}}
 _PILE_OBS = {"depths": [6, 12], "profile": True, "pressure": True, "histogram": {"bins": 12, "u_max": 4.0}}
 
 CASES = {
@@ -115,6 +118,30 @@ CASES = {
                                        "warp", "float32",
                                        observe={"depths": [6, 12], "histogram": {"bins": 12, "u_max": 4.0},
                                                 "profile": True, "response": {"depths": [6, 12], "samples": 2}}),
+    # 2+1 D (added in the tenth session, recorded on the tree before the q3d row kernels' strip addressing
+    # changed): the q-model on both lattices, families and samplers, every backend; the tensorial models
+    "q3d-square-uniform-numpy": _scene("l1", _Q3D, "numpy", width=8, height=8, observe=_LOBS),
+    "q3d-square-uniform-warp-f32": _scene("l2", _Q3D, "warp", "float32", width=16, height=8, observe=_LOBS),
+    "q3d-triangular-bounded-open-warp": _scene("l3", {"kind": "q3d", "lattice": "triangular",
+                                                      "q": {"family": "bounded", "q_max": 0.5}}, "warp", width=12,
+                                               height=9, silo={"boundary": "open"}, observe=_LOBS,
+                                               load={"overload": {"kind": "random", "A0": 0.5, "mean": 1.0}}),
+    "q3d-square-spacings-warp-f32": _scene("l4", {"kind": "q3d", "lattice": "square",
+                                                  "q": {"family": "uniform", "sampler": "spacings"}}, "warp",
+                                           "float32", width=16, height=8, observe=_LOBS),
+    "q3d-triangular-uniform-taichi": _scene("l5", {"kind": "q3d", "lattice": "triangular",
+                                                   "q": {"family": "uniform"}}, "taichi", width=8, height=8,
+                                            observe=_LOBS),
+    "three-leg-3d-square-warp": _scene("l6", {"kind": "three_leg_3d", "lattice": "square", "tan_psi": 1.2,
+                                              "p": {"kind": "uniform", "p_max": 0.6}}, "warp", width=12, height=9,
+                                       observe=_LOBS),
+    "random-symmetric-3d-triangular-numpy-f32": _scene("l7", {"kind": "random_symmetric_3d", "lattice": "triangular",
+                                                              "c0": 0.5, "sigma": 0.2, "tan_psi": 0.9},
+                                                       "numpy", "float32", width=10, height=8, observe=_LOBS,
+                                                       silo={"boundary": "open"}),
+    "three-leg-3d-square-taichi": _scene("l8", {"kind": "three_leg_3d", "lattice": "square", "tan_psi": 1.2,
+                                                "p": {"kind": "uniform", "p_max": 0.6}}, "taichi", width=12, height=9,
+                                         observe=_LOBS),
 }
 
 
