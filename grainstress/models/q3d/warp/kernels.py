@@ -160,6 +160,7 @@ def _strip_geometry(spec: Spec, c: int) -> types.SimpleNamespace:
 
 
 def _first_line(spec: Spec, geo: types.SimpleNamespace, wrap, amounts, load_words, RM, WM):
+    index, slot = site.indexed(spec)[:2]
     """``first_line``: the ring of a segment's halo line, the next-line legs of its S + 1 parents."""
     real, W, K, D, S = REAL[spec.precision], spec.width, spec.K, spec.draws, spec.strip
     periodic, resp, Params = spec.periodic, spec.response, PARAMS[spec.precision]
@@ -167,14 +168,14 @@ def _first_line(spec: Spec, geo: types.SimpleNamespace, wrap, amounts, load_word
     OXB, HALO, HLANE, PL, NPL = geo.OXB, geo.HALO, geo.HLANE, geo.PL, geo.NPL
 
     @wp.func
-    def first_line(wa: A2, ga: A2, b: int, r: wp.uint32, t: int, x0: int, jp: int, hxw: int, hv: bool,
+    def first_line(wa: A2, ga: A2, b: int, r: wp.uint32, t: int, s: int, x0: int, jp: int, hxw: int, hv: bool,
                    prm: Params):
         ring = RM()
         ringg = RM()
         jpw = wrap(jp)
         lv = wp.static(periodic) or (jp >= 0 and jp < W)
         mh = load_words(prm.seed, r, hxw // K, t, jpw, STREAM_Q)
-        Th, Tgh = amounts(wa, ga, b, mh, HLANE, hxw, jpw, hv and lv, prm)
+        Th, Tgh = amounts(wa, ga, b, mh, HLANE, index(hxw, jpw), hv and lv, prm)
         m = WM()
         for sl in range(wp.static(S + 1)):
             T = Th
@@ -182,7 +183,8 @@ def _first_line(spec: Spec, geo: types.SimpleNamespace, wrap, amounts, load_word
             if wp.static(sl != HALO):
                 if wp.static((sl - OXB) % K == 0):
                     m = load_words(prm.seed, r, (x0 + wp.static(sl - OXB)) // K, t, jpw, STREAM_Q)
-                T, Tg = amounts(wa, ga, b, m, wp.static((sl - OXB) % K), x0 + wp.static(sl - OXB), jpw, lv, prm)
+                T, Tg = amounts(wa, ga, b, m, wp.static((sl - OXB) % K), slot(s, wp.static(sl - OXB), jpw), lv,
+                                prm)
             for p in range(wp.static(NPL)):
                 ring[wp.static(sl), p] = T[wp.static(PL[p])]
                 if wp.static(resp):
@@ -205,7 +207,7 @@ def _row_kernel(spec: Spec, c: int, kernel):
     WM = philox.words_type(D)
     load_words = philox.layer_loader(D, spec.rng)
     amounts = site.parent(spec)
-    _, store = site.layout(spec)
+    index, slot, _, store_at = site.indexed(spec)
     observe, write = site.observer(spec), site.writer(spec)
     geo = _strip_geometry(spec, c)
     OXB, OYA, OYB, HALO, HLANE = geo.OXB, geo.OYA, geo.OYB, geo.HALO, geo.HLANE
@@ -231,7 +233,7 @@ def _row_kernel(spec: Spec, c: int, kernel):
             hx = x0 + S
         hxw = wrap(hx)
         hv = wp.static(periodic) or (hx >= 0 and hx < W)
-        ring, ringg, calls = first_line(wa, ga, b, r, t, x0, y0 - OYB, hxw, hv, prm)
+        ring, ringg, calls = first_line(wa, ga, b, r, t, s, x0, y0 - OYB, hxw, hv, prm)
         for l in range(1, LY + 1):
             jp = y0 - OYB + l
             jc = jp + OYA
@@ -241,7 +243,7 @@ def _row_kernel(spec: Spec, c: int, kernel):
             lv = wp.static(periodic) or (jp >= 0 and jp < W)
             mh = load_words(prm.seed, r, hxw // K, t, jpw, STREAM_Q)
             calls += D
-            Th, Tgh = amounts(wa, ga, b, mh, HLANE, hxw, jpw, hv and lv, prm)
+            Th, Tgh = amounts(wa, ga, b, mh, HLANE, index(hxw, jpw), hv and lv, prm)
             m = WM()
             Tp = TV()            # the amounts of slot sl - 1 of this line (loaded, response)
             Tgp = TV()
@@ -252,8 +254,8 @@ def _row_kernel(spec: Spec, c: int, kernel):
                     if wp.static((sl - OXB) % K == 0):
                         m = load_words(prm.seed, r, (x0 + wp.static(sl - OXB)) // K, t, jpw, STREAM_Q)
                         calls += D
-                    T, Tg = amounts(wa, ga, b, m, wp.static((sl - OXB) % K), x0 + wp.static(sl - OXB), jpw, lv,
-                                    prm)
+                    T, Tg = amounts(wa, ga, b, m, wp.static((sl - OXB) % K), slot(s, wp.static(sl - OXB), jpw),
+                                    lv, prm)
                 if wp.static(sl >= 1):
                     # child sl - 1 of line jc: both its parents of this line are split; w_g, then legs by k
                     v = prm.wg
@@ -272,9 +274,10 @@ def _row_kernel(spec: Spec, c: int, kernel):
                             if wp.static(resp):
                                 vg = vg + ringg[wp.static(sl - 1 + DS[k]), wp.static(RI[k])]
                     i = x0 + wp.static(sl - 1)
-                    store(wb, b, i, jc, v)
+                    n = slot(s, wp.static(sl - 1), jc)
+                    store_at(wb, b, n, v)
                     if wp.static(resp):
-                        store(gb, b, i, jc, vg)
+                        store_at(gb, b, n, vg)
                     acc = observe(acc, v, vg, i, jc, b, mu, s1, hd, rd, prm, counts, rbuf)
                     # slot sl - 1 of the previous line is read by no later child: it takes this line's
                     for p in range(wp.static(NPL)):

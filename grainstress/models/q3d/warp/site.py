@@ -51,10 +51,42 @@ def layout(spec: Spec):
 
 
 @lru_cache(maxsize=None)
+def indexed(spec: Spec):
+    """``(index(i, j), slot(s, k, j), load_at(buf, b, n), store_at(buf, b, n, v))``: the same layout by index.
+
+    ``slot`` is the index of column s·S + k of line j for 0 <= k < S, the columns a thread owns: with k a
+    compile-time constant it is j·W + s plus a constant, where ``index`` (any column, e.g. a wrapped halo)
+    computes i % S and i // S of a signed i.  The row kernels address their strip this way (the same
+    addresses, so the same bits) because the general form cost about 20 integer instructions per load and
+    store of a grain (benchmarks/sass_budget.py, benchmarks/RESULTS.md section 0, tenth session).
+    """
+    real, W, S, NS = REAL[spec.precision], spec.width, spec.strip, spec.nstrips
+    A2 = wp.array2d(dtype=real)
+
+    @wp.func
+    def index(i: int, j: int):
+        return j * W + (i % S) * NS + i // S
+
+    @wp.func
+    def slot(s: int, k: int, j: int):
+        return j * W + k * NS + s
+
+    @wp.func
+    def load_at(buf: A2, b: int, n: int):
+        return buf[b, n]
+
+    @wp.func
+    def store_at(buf: A2, b: int, n: int, v: real):
+        buf[b, n] = v
+
+    return index, slot, load_at, store_at
+
+
+@lru_cache(maxsize=None)
 def parent(spec: Spec):
-    """``T, Tg = amounts(wa, ga, b, m, lane, i, j, valid, prm)``: the leg amounts of the parent (i, j)
-    (loaded channel and response) from the Philox words ``m`` of its block; a parent outside open
-    sides (``valid`` false) holds nothing and sends nothing."""
+    """``T, Tg = amounts(wa, ga, b, m, lane, n, valid, prm)``: the leg amounts of the parent at index n of
+    the layout (:func:`indexed`; loaded channel and response) from the Philox words ``m`` of its block; a
+    parent outside open sides (``valid`` false) holds nothing and sends nothing."""
     real, N, D = REAL[spec.precision], spec.legs, spec.draws
     A2 = wp.array2d(dtype=real)
     Params = PARAMS[spec.precision]
@@ -62,18 +94,18 @@ def parent(spec: Spec):
     TV = wp.types.vector(length=N, dtype=real)
     q_of = family.fractions(spec.family, spec.precision, D, 0, Params)
     split = family.amounts(N, spec.precision)
-    load, _ = layout(spec)
+    load_at = indexed(spec)[2]
     resp = spec.response
 
     @wp.func
-    def amounts(wa: A2, ga: A2, b: int, m: WM, lane: int, i: int, j: int, valid: bool, prm: Params):
+    def amounts(wa: A2, ga: A2, b: int, m: WM, lane: int, n: int, valid: bool, prm: Params):
         q = q_of(m, lane, prm)
         wv = real(0.0)
         gv = real(0.0)
         if valid:
-            wv = load(wa, b, i, j)
+            wv = load_at(wa, b, n)
             if wp.static(resp):
-                gv = load(ga, b, i, j)
+                gv = load_at(ga, b, n)
         Tg = TV()
         if wp.static(resp):
             Tg = split(q, gv)
