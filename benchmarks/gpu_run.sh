@@ -57,7 +57,7 @@
 #   t10a/t10c the tenth session's calls: t10a (issue 19: s7c with shorter limits) carried with part 2, then
 #             t10c (CUDA suites of the changed kernels, benchmarks/taichi_gap.py with ncu, the q3d families),
 #             then restart with the time left (LIMIT=seconds)
-# Order for the eleventh session: t11a (with part 2), t11c (17's report figures at --full), t11b, then the cone
+# Order for the eleventh session: t11a (with part 2), t11c (17's report figures at --full), t11b, t11d, then the cone
 # width at the gpu size if t11a's 1/16 run says it fits a call, then restart for cic at Δ = 0.2, t_D >= 10
 # (READINGS=cic DELTAS=0.2 TDS=10,20,50), then the CUDA suites of whatever kernel changed.
 # Order planned in the ninth session: q3dprobe (the new strips and the spacings sampler, 15), s7c with the new
@@ -407,20 +407,23 @@ t11a)  # eleventh session, with part 2: issue 17.2's cone width at the gpu size,
   grep -E "Registers Per|Achieved Occupancy|Issue Slots Busy|Executed Instructions  |Duration|Grid Size" \
     "$OUT/ncu_taichi_reg.txt" | head -12
   ;;
-t11b)  # eleventh session: where the 2+1-D q-model's row kernel spends its time (Nsight Compute on a row launch,
-  # fixed q and uniform q, f32; issue 15), then the CLI against the kernel with and without its figure and the
-  # every-observer scene (issue 19)
+t11b)  # eleventh session, issue 15: the q3d CUDA equivalence (with the new prefetch variant), the families plain and
+  # prefetching at the new strips (q3d_probe --families-only), Nsight Compute on one row launch (fixed, uniform; f32)
+  tests 110 tests/models/q3d/test_warp_equivalence.py | tee "$OUT/q3d_suite.txt"
+  timeout 170 python3 -m benchmarks.q3d_probe --size gpu --families-only --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
   ncu=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu /usr/local/cuda/bin/ncu 2>/dev/null | head -1)
   for fam in fixed uniform; do
-    timeout 100 "$ncu" --clock-control none --kernel-name regex:row --launch-skip 4 --launch-count 1 \
+    timeout 80 "$ncu" --clock-control none --kernel-name regex:row --launch-skip 4 --launch-count 1 \
       --section SpeedOfLight --section MemoryWorkloadAnalysis --section Occupancy --section LaunchStats \
       --section WarpStateStats --section SchedulerStats --section ComputeWorkloadAnalysis \
       --section InstructionStats python3 -m benchmarks.q3d_probe --size gpu --families-only --only-family $fam \
-      --precisions float32 --repeat 1 --out /tmp/q3n_$fam > "$OUT/ncu_q3d_$fam.txt" 2>&1
+      --no-prefetch --precisions float32 --repeat 1 --out /tmp/q3n_$fam > "$OUT/ncu_q3d_$fam.txt" 2>&1
     grep -E "Registers Per|Achieved Occupancy|DRAM Throughput|L1/TEX Hit|L2 Hit|Issue Slots Busy|Duration" \
       "$OUT/ncu_q3d_$fam.txt" | head -10
   done
-  timeout 380 python3 -m benchmarks endtoend --gpu --out /tmp/e2e 2>&1 | tee "$OUT/endtoend.log" | tail -8
+  ;;
+t11d)  # eleventh session, issue 19: the CLI against the kernel with and without its figure, both scenes
+  timeout 500 python3 -m benchmarks endtoend --gpu --out /tmp/e2e 2>&1 | tee "$OUT/endtoend.log" | tail -8
   cp /tmp/e2e/endtoend.json "$OUT/endtoend.json" 2>/dev/null
   ;;
 t11c)  # eleventh session: issue 17's report figures at --full on the GPU (restarts with its tests, tail and
@@ -436,5 +439,5 @@ q3dprobe)  # issue 15: where the 2+1-D q-model's Warp time goes (q families: wha
   timeout 500 python3 -m benchmarks.q3d_probe --size gpu --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart | charprof | full17 | full17b | t10a | t10c | t11a | t11b | t11c)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart | charprof | full17 | full17b | t10a | t10c | t11a | t11b | t11c | t11d)"; exit 2 ;;
 esac

@@ -8,7 +8,8 @@ benchmark scene of :mod:`benchmarks.layers` (square lattice, N = 4, histogram at
   draw at all: the kernel's memory and arithmetic without its random numbers), and uniform q with
   ``run.rng = "philox4x32-7"`` (seven Philox rounds instead of ten);
 * the thread geometry: Philox blocks per strip (``Q3Kernel.strip_calls``: a thread's strip is
-  ``strip_calls`` x K columns) and lines per thread (``Q3Kernel.segment``).
+  ``strip_calls`` x K columns) and lines per thread (``Q3Kernel.segment``);
+* each family again with ``Q3Kernel.prefetch`` (the next line's parents loaded while this line splits).
 
 Each rate is G site-updates/s (grains per second), best of ``--repeat`` after a warm-up batch, so
 the ratios within one run say what the draws cost and whether a narrower strip (better coalesced
@@ -43,17 +44,17 @@ def scene(silos, width, rows, precision, device, q, rng="philox4x32-10"):
         "run": {"backend": "warp", "device": device, "precision": precision, "rng": rng}})
 
 
-def rate(sc, silos, width, rows, repeat, strip_calls, segment):
+def rate(sc, silos, width, rows, repeat, strip_calls, segment, prefetch=False):
     from grainstress.models.q3d.warp.kernel import Q3Kernel
 
     from .shapes import time_kernel
 
-    saved = Q3Kernel.strip_calls, Q3Kernel.segment
-    Q3Kernel.strip_calls, Q3Kernel.segment = strip_calls, segment
+    saved = Q3Kernel.strip_calls, Q3Kernel.segment, Q3Kernel.prefetch
+    Q3Kernel.strip_calls, Q3Kernel.segment, Q3Kernel.prefetch = strip_calls, segment, prefetch
     try:
         best, _ = time_kernel(sc, silos, repeat)
     finally:
-        Q3Kernel.strip_calls, Q3Kernel.segment = saved
+        Q3Kernel.strip_calls, Q3Kernel.segment, Q3Kernel.prefetch = saved
     return silos * width * width * rows / best / 1e9
 
 
@@ -66,6 +67,7 @@ def main(argv=None):
     ap.add_argument("--out", required=True)
     ap.add_argument("--families-only", action="store_true",
                     help="only the q families and Philox-7 at the default geometry (no strip/segment scan)")
+    ap.add_argument("--no-prefetch", action="store_true", help="leave out the Q3Kernel.prefetch rows")
     ap.add_argument("--only-family", default=None, choices=sorted(FAMILIES),
                     help="with --families-only: this family alone (a profiler's run)")
     a = ap.parse_args(argv)
@@ -76,31 +78,36 @@ def main(argv=None):
     out, rows_out = Path(a.out), []
     out.mkdir(parents=True, exist_ok=True)
 
-    def record(precision, family, strip_calls, segment, rng="philox4x32-10"):
+    def record(precision, family, strip_calls, segment, rng="philox4x32-10", prefetch=False):
         t0 = time.perf_counter()
         try:
             g = rate(scene(silos, width, rows, precision, device, FAMILIES[family], rng), silos, width, rows,
-                     a.repeat, strip_calls, segment)
+                     a.repeat, strip_calls, segment, prefetch)
             err = None
         except Exception as e:  # a geometry that does not apply here is reported, not fatal
             g, err = None, f"{type(e).__name__}: {e}"
         r = dict(precision=precision, family=family, rng=rng, strip_calls=strip_calls, segment=segment, rate=g,
-                 error=err, seconds=time.perf_counter() - t0)
+                 error=err, seconds=time.perf_counter() - t0, prefetch=prefetch)
         rows_out.append(r)
-        print(f"{precision} {family:8s} {rng} strip_calls={strip_calls or 'default'} segment={segment:3d}  "
+        print(f"{precision} {family:8s} {rng} strip_calls={strip_calls or 'default'} segment={segment:3d} "
+              f"{'prefetch ' if prefetch else ''} "
               + (f"{g:9.3f} G/s" if g is not None else err), flush=True)
         (out / "q3d_probe.json").write_text(json.dumps(dict(device=device, size=a.size, rows=rows_out), indent=1))
 
     for precision in a.precisions.split(","):
         for family in [a.only_family] if a.only_family else FAMILIES:   # the draws' cost, at the default geometry
             record(precision, family, *GEOMETRIES[0])
+            if not a.no_prefetch:                    # the next line's parents loaded during this line's work
+                record(precision, family, *GEOMETRIES[0], prefetch=True)
         if not a.only_family:
             record(precision, "uniform", *GEOMETRIES[0], rng="philox4x32-7")
         for geometry in () if a.families_only else GEOMETRIES[1:]:   # the geometry, on the benchmark's family
             record(precision, "uniform", *geometry)
     lines = [f"# 2+1-D q-model, Warp {device}, {silos} x {width}^2 x {rows} (G site-updates/s)", "",
-             "| precision | q | rng | strip_calls | segment | rate |", "| --- | --- | --- | --- | --- | --- |"]
+             "| precision | q | rng | strip_calls | segment | prefetch | rate |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
     lines += [f"| {r['precision']} | {r['family']} | {r['rng']} | {r['strip_calls'] or 'default'} | {r['segment']} | "
+              f"{'yes' if r['prefetch'] else 'no'} | "
               + (f"{r['rate']:.2f}" if r["rate"] is not None else r["error"]) + " |" for r in rows_out]
     (out / "q3d_probe.md").write_text("\n".join(lines) + "\n")
 

@@ -42,7 +42,9 @@ def test_q3d_probe_times_every_family_and_geometry_at_ci_size(tmp_path):
     from grainstress.models.q3d.warp.spec import SEGMENT
     assert GEOMETRIES[0] == (Q3Kernel.strip_calls, SEGMENT)  # the first row is the kernel's own geometry
     rows = json.loads((tmp_path / "q3d_probe.json").read_text())["rows"]
-    assert len(rows) == len(FAMILIES) + 1 + len(GEOMETRIES) - 1      # + uniform q on Philox-7
+    # each family plain and prefetching, uniform q on Philox-7, then the other geometries
+    assert len(rows) == 2 * len(FAMILIES) + 1 + len(GEOMETRIES) - 1
+    assert sum(x["prefetch"] for x in rows) == len(FAMILIES)
     assert all(x["error"] is None and x["rate"] > 0 for x in rows), rows
     assert (tmp_path / "q3d_probe.md").exists()
 

@@ -53,3 +53,19 @@ def test_warp_f32_triangular_open_power_random_overload_matches_numpy(monkeypatc
                precision="float32", realisations=40, overload={"kind": "random", "A0": 0.5, "mean": 1.0})
     ref, out, _ = run_both(sc, monkeypatch)
     check(ref, out, 8, rtol_f32(3, 9), moved=8, exact_samples=False)
+
+
+@pytest.mark.parametrize("lattice, boundary, precision", [("square", "periodic", "float64"),
+                                                          ("triangular", "open", "float32")])
+def test_prefetching_the_next_line_keeps_every_bit(lattice, boundary, precision, monkeypatch):
+    """``Q3Kernel.prefetch`` (the row kernels load line l + 1's parents while they split line l,
+    :func:`grainstress.models.q3d.warp.site.line_loader`) reads the same parents in the same order: every
+    dataset is the same bits as the default path's, with a response, open sides and a partial last segment."""
+    sc = scene(width=8, height=9, lattice=lattice, boundary=boundary, precision=precision, realisations=40,
+               q={"family": "bounded", "q_max": 0.5}).replace(**{"run.backend": "warp", "run.device": DEVICE})
+    monkeypatch.setattr(wk.Q3Kernel, "strip_calls", 1)
+    monkeypatch.setattr(wk.Q3Kernel, "segment", 3)
+    plain = grainstress.run(sc).dataset
+    monkeypatch.setattr(wk.Q3Kernel, "prefetch", True)
+    assert make_kernel(sc).spec.prefetch
+    assert_equivalent(plain, grainstress.run(sc).dataset, rtol=0.0, atol=0.0)

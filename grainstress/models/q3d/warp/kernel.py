@@ -57,6 +57,7 @@ class Q3Kernel(WarpHost):
 
     strip_calls = None              # Philox blocks per strip; None: STRIP_CALLS[precision] (tests lower it)
     segment = SEGMENT               # lines per thread
+    prefetch = False                # load the next line's parents during this line's work (probe variant)
 
     def __init__(self, plan: Q3Plan, device: str = "cpu"):
         self._open(plan, device)
@@ -64,7 +65,7 @@ class Q3Kernel(WarpHost):
         if plan.width % K:
             raise ValueError(f"silo.width: the warp kernel of model.kind = 'q3d' needs a multiple of {K} in "
                              f"{plan.precision}, got {plan.width}; use run.backend = 'numpy' or 'taichi'")
-        self.spec = make_spec(plan, self.strip_calls, self.segment)
+        self.spec = make_spec(plan, self.strip_calls, self.segment, self.prefetch)
         self.k = kernels.build(self.spec)
         self.prm = make_params(plan)
         self.batch_budget_bytes = self._budget()

@@ -207,10 +207,13 @@ def _row_kernel(spec: Spec, c: int, kernel):
     WM = philox.words_type(D)
     load_words = philox.layer_loader(D, spec.rng)
     amounts = site.parent(spec)
+    split_of = site.split_values(spec)
     index, slot, _, store_at = site.indexed(spec)
     observe, write = site.observer(spec), site.writer(spec)
     geo = _strip_geometry(spec, c)
     OXB, OYA, OYB, HALO, HLANE = geo.OXB, geo.OYA, geo.OYB, geo.HALO, geo.HLANE
+    load_line = site.line_loader(spec, HALO, OXB)
+    prefetch = spec.prefetch
     PL, NPL, DS, CUR, RI = geo.PL, geo.NPL, geo.DS, geo.CUR, geo.RI
     RM = wp.types.matrix(shape=(S + 1, NPL), dtype=real)
 
@@ -234,6 +237,10 @@ def _row_kernel(spec: Spec, c: int, kernel):
         hxw = wrap(hx)
         hv = wp.static(periodic) or (hx >= 0 and hx < W)
         ring, ringg, calls = first_line(wa, ga, b, r, t, s, x0, y0 - OYB, hxw, hv, prm)
+        if wp.static(prefetch):              # the parents of the first line of the march, loaded together
+            j1 = y0 - OYB + 1
+            j1w = wrap(j1)
+            P, PG = load_line(wa, ga, b, s, index(hxw, j1w), hv, j1w, wp.static(periodic) or (j1 >= 0 and j1 < W))
         for l in range(1, LY + 1):
             jp = y0 - OYB + l
             jc = jp + OYA
@@ -243,7 +250,17 @@ def _row_kernel(spec: Spec, c: int, kernel):
             lv = wp.static(periodic) or (jp >= 0 and jp < W)
             mh = load_words(prm.seed, r, hxw // K, t, jpw, STREAM_Q)
             calls += D
-            Th, Tgh = amounts(wa, ga, b, mh, HLANE, index(hxw, jpw), hv and lv, prm)
+            if wp.static(prefetch):
+                Pc = P
+                PGc = PG
+                if l < LY:                   # the next line's parents are in flight while this one splits
+                    jn = jp + 1
+                    jnw = wrap(jn)
+                    P, PG = load_line(wa, ga, b, s, index(hxw, jnw), hv, jnw,
+                                      wp.static(periodic) or (jn >= 0 and jn < W))
+                Th, Tgh = split_of(mh, HLANE, Pc[HALO], PGc[HALO], prm)
+            else:
+                Th, Tgh = amounts(wa, ga, b, mh, HLANE, index(hxw, jpw), hv and lv, prm)
             m = WM()
             Tp = TV()            # the amounts of slot sl - 1 of this line (loaded, response)
             Tgp = TV()
@@ -254,8 +271,11 @@ def _row_kernel(spec: Spec, c: int, kernel):
                     if wp.static((sl - OXB) % K == 0):
                         m = load_words(prm.seed, r, (x0 + wp.static(sl - OXB)) // K, t, jpw, STREAM_Q)
                         calls += D
-                    T, Tg = amounts(wa, ga, b, m, wp.static((sl - OXB) % K), slot(s, wp.static(sl - OXB), jpw),
-                                    lv, prm)
+                    if wp.static(prefetch):
+                        T, Tg = split_of(m, wp.static((sl - OXB) % K), Pc[sl], PGc[sl], prm)
+                    else:
+                        T, Tg = amounts(wa, ga, b, m, wp.static((sl - OXB) % K), slot(s, wp.static(sl - OXB), jpw),
+                                        lv, prm)
                 if wp.static(sl >= 1):
                     # child sl - 1 of line jc: both its parents of this line are split; w_g, then legs by k
                     v = prm.wg

@@ -84,35 +84,86 @@ def indexed(spec: Spec):
 
 
 @lru_cache(maxsize=None)
-def parent(spec: Spec):
-    """``T, Tg = amounts(wa, ga, b, m, lane, n, valid, prm)``: the leg amounts of the parent at index n of
-    the layout (:func:`indexed`; loaded channel and response) from the Philox words ``m`` of its block; a
-    parent outside open sides (``valid`` false) holds nothing and sends nothing."""
+def split_values(spec: Spec):
+    """``T, Tg = split_of(m, lane, wv, gv, prm)``: the leg amounts of a parent holding ``wv`` (and ``gv``, the
+    response channel) from the Philox words ``m`` of its block (lane ``lane``)."""
     real, N, D = REAL[spec.precision], spec.legs, spec.draws
-    A2 = wp.array2d(dtype=real)
     Params = PARAMS[spec.precision]
     WM = philox.words_type(D)
     TV = wp.types.vector(length=N, dtype=real)
     q_of = family.fractions(spec.family, spec.precision, D, 0, Params)
     split = family.amounts(N, spec.precision)
+    resp = spec.response
+
+    @wp.func
+    def split_of(m: WM, lane: int, wv: real, gv: real, prm: Params):
+        q = q_of(m, lane, prm)
+        Tg = TV()
+        if wp.static(resp):
+            Tg = split(q, gv)
+        return split(q, wv), Tg
+
+    return split_of
+
+
+@lru_cache(maxsize=None)
+def parent(spec: Spec):
+    """``T, Tg = amounts(wa, ga, b, m, lane, n, valid, prm)``: the leg amounts of the parent at index n of
+    the layout (:func:`indexed`; loaded channel and response) from the Philox words ``m`` of its block; a
+    parent outside open sides (``valid`` false) holds nothing and sends nothing."""
+    real = REAL[spec.precision]
+    A2 = wp.array2d(dtype=real)
+    Params = PARAMS[spec.precision]
+    WM = philox.words_type(spec.draws)
+    split_of = split_values(spec)
     load_at = indexed(spec)[2]
     resp = spec.response
 
     @wp.func
     def amounts(wa: A2, ga: A2, b: int, m: WM, lane: int, n: int, valid: bool, prm: Params):
-        q = q_of(m, lane, prm)
         wv = real(0.0)
         gv = real(0.0)
         if valid:
             wv = load_at(wa, b, n)
             if wp.static(resp):
                 gv = load_at(ga, b, n)
-        Tg = TV()
-        if wp.static(resp):
-            Tg = split(q, gv)
-        return split(q, wv), Tg
+        return split_of(m, lane, wv, gv, prm)
 
     return amounts
+
+
+@lru_cache(maxsize=None)
+def line_loader(spec: Spec, halo: int, oxb: int):
+    """``P, PG = load_line(wa, ga, b, s, hn, hv, jpw, lv)``: the S + 1 parents of a thread's strip on one line
+    (slot ``halo`` is the halo column at index hn, valid with hv; slot sl otherwise is column s·S + sl - oxb),
+    loaded together, 0 where a parent lies beyond open sides (``lv``: the line is inside).  The row kernels
+    with ``spec.prefetch`` load line l + 1 this way while they split line l, so that a line's loads are in
+    flight during the previous line's arithmetic."""
+    real, S = REAL[spec.precision], spec.strip
+    A2 = wp.array2d(dtype=real)
+    PV = wp.types.vector(length=S + 1, dtype=real)
+    slot, load_at = indexed(spec)[1], indexed(spec)[2]
+    resp = spec.response
+
+    @wp.func
+    def load_line(wa: A2, ga: A2, b: int, s: int, hn: int, hv: bool, jpw: int, lv: bool):
+        P = PV()
+        PG = PV()
+        for sl in range(wp.static(S + 1)):
+            if wp.static(sl == halo):
+                if hv and lv:
+                    P[sl] = load_at(wa, b, hn)
+                    if wp.static(resp):
+                        PG[sl] = load_at(ga, b, hn)
+            else:
+                if lv:
+                    n = slot(s, wp.static(sl - oxb), jpw)
+                    P[sl] = load_at(wa, b, n)
+                    if wp.static(resp):
+                        PG[sl] = load_at(ga, b, n)
+        return P, PG
+
+    return load_line
 
 
 @lru_cache(maxsize=None)

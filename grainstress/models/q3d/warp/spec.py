@@ -44,6 +44,7 @@ class Spec:
     rng: str
     strip: int               # columns per thread: a multiple of K dividing the width
     segment: int             # lines per thread (the last segment of a layer may be shorter)
+    prefetch: bool = False   # row kernels load line l + 1 while they split line l (site.line_loader)
 
     @property
     def K(self) -> int:
@@ -92,12 +93,13 @@ def strip_for(width: int, precision: str, calls: int | None = None) -> int:
     return best
 
 
-def make_spec(plan: Q3Plan, strip_calls: int | None = None, segment: int = SEGMENT) -> Spec:
+def make_spec(plan: Q3Plan, strip_calls: int | None = None, segment: int = SEGMENT, prefetch: bool = False) -> Spec:
     return Spec(precision=str(plan.precision), width=plan.width, lattice=plan.lattice, legs=plan.legs,
                 periodic=plan.periodic, family=family_shape(plan.family), overload=plan.overload.kind,
                 profile=plan.profile, hist=bool(plan.hist_depths), response=plan.response,
                 corr=bool(plan.corr_depths), rng=plan.rng,
-                strip=strip_for(plan.width, plan.precision, strip_calls), segment=min(segment, plan.width))
+                strip=strip_for(plan.width, plan.precision, strip_calls), segment=min(segment, plan.width),
+                prefetch=prefetch)
 
 
 def _params_struct(real):
