@@ -422,8 +422,10 @@ t11b)  # eleventh session, issue 15: the q3d CUDA equivalence (with the new pref
       "$OUT/ncu_q3d_$fam.txt" | head -10
   done
   ;;
-t11d)  # eleventh session, issue 19: the CLI against the kernel with and without its figure, both scenes
-  timeout 500 python3 -m benchmarks endtoend --gpu --out /tmp/e2e 2>&1 | tee "$OUT/endtoend.log" | tail -8
+t11d)  # eleventh session, issue 19: the wide f32 shape on this card (4 x 2^22 x 512, target 400 G/s), then the CLI
+  # against the kernel with and without its figure, both scenes
+  bench 100 wide_q --models q --shapes wide --backends warp --schemes none
+  timeout 440 python3 -m benchmarks endtoend --gpu --out /tmp/e2e 2>&1 | tee "$OUT/endtoend.log" | tail -8
   cp /tmp/e2e/endtoend.json "$OUT/endtoend.json" 2>/dev/null
   ;;
 t11c)  # eleventh session: issue 17's report figures at --full on the GPU (restarts with its tests, tail and
