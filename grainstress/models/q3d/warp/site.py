@@ -35,17 +35,18 @@ def acc_type(spec: Spec):
 
 @lru_cache(maxsize=None)
 def layout(spec: Spec):
-    """``(load(buf, b, i, j), store(buf, b, i, j, v))`` on the strip-interleaved layout."""
-    real, W, S, NS = REAL[spec.precision], spec.width, spec.strip, spec.nstrips
+    """``(load(buf, b, i, j), store(buf, b, i, j, v))`` on the strip-interleaved layout (:func:`indexed`)."""
+    real = REAL[spec.precision]
     A2 = wp.array2d(dtype=real)
+    index = indexed(spec)[0]
 
     @wp.func
     def load(buf: A2, b: int, i: int, j: int):
-        return buf[b, j * W + (i % S) * NS + i // S]
+        return buf[b, index(i, j)]
 
     @wp.func
     def store(buf: A2, b: int, i: int, j: int, v: real):
-        buf[b, j * W + (i % S) * NS + i // S] = v
+        buf[b, index(i, j)] = v
 
     return load, store
 
