@@ -23,7 +23,10 @@ from grainstress.scene import Scene  # noqa: E402
 from tests.golden.corpus import CASES, _environ  # noqa: E402
 
 DEVICE = os.environ.get("GRAINSTRESS_WARP_TEST_DEVICE", "cpu")
-WARP_CASES = [n for n in CASES if "warp" in n and "characteristics" not in n]
+# the 2D q-model and tensorial kernels pre-merge; the 2+1-D kernels (whose batches are a few realisations of
+# W² grains) return their granules, which the runner merges on the host
+WARP_CASES = [n for n in CASES if "warp" in n and "characteristics" not in n
+              and not CASES[n]["scene"]["model"]["kind"].endswith(("3d", "_3d"))]
 # (r0, r1): aligned from 0 with a level-3 block; unaligned start and a short last granule; odd offsets
 RANGES = [(0, 320), (96, 600), (160, 391)]
 
