@@ -57,7 +57,7 @@
 #   t10a/t10c the tenth session's calls: t10a (issue 19: s7c with shorter limits) carried with part 2, then
 #             t10c (CUDA suites of the changed kernels, benchmarks/taichi_gap.py with ncu, the q3d families),
 #             then restart with the time left (LIMIT=seconds)
-# Order for the eleventh session: t11a (with part 2), t11c (17's report figures at --full), t11b, t11d, then the cone
+# Order for the eleventh session: t11a (with part 2), t11c (17's report figures at --full), t11b, t11d, t11e, then the cone
 # width at the gpu size if t11a's 1/16 run says it fits a call, then restart for cic at Δ = 0.2, t_D >= 10
 # (READINGS=cic DELTAS=0.2 TDS=10,20,50), then the CUDA suites of whatever kernel changed.
 # Order planned in the ninth session: q3dprobe (the new strips and the spacings sampler, 15), s7c with the new
@@ -436,10 +436,22 @@ t11c)  # eleventh session: issue 17's report figures at --full on the GPU (resta
   timeout 240 python3 -m pytest -q -p no:cacheprovider --full tests/test_report.py --figures coeff1 --durations=3 \
     2>&1 | tail -8 | tee "$OUT/full17b_report.txt"
   ;;
+t11e)  # issue 19's rooflines: Nsight Compute on one launch of each Warp kernel (q REG, SWEEP, TILE medium and wide,
+  # tensorial REG and SWEEP, the characteristics step; benchmarks/roofline.py), then their table (3 files)
+  ncu=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu /usr/local/cuda/bin/ncu 2>/dev/null | head -1)
+  mkdir -p /tmp/rf
+  python3 -m benchmarks.roofline --list | while read -r case rx skip; do
+    timeout 75 "$ncu" --clock-control none --kernel-name "regex:$rx" --launch-skip "$skip" --launch-count 1 \
+      --section SpeedOfLight --section ComputeWorkloadAnalysis --section Occupancy --section LaunchStats \
+      python3 -m benchmarks.roofline --case "$case" > "/tmp/rf/ncu_$case.txt" 2>&1
+  done
+  python3 -m benchmarks.roofline --summarise /tmp/rf
+  cp /tmp/rf/roofline.md "$OUT/"; tar -C /tmp/rf -czf "$OUT/ncu_roofline.tgz" .
+  ;;
 q3dprobe)  # issue 15: where the 2+1-D q-model's Warp time goes (q families: what the draws cost; strip and
   # segment: the thread geometry), 64 x 1024^2 x 256, f32 and f64 (benchmarks/q3d_probe.py; 2 files)
   timeout 500 python3 -m benchmarks.q3d_probe --size gpu --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart | charprof | full17 | full17b | t10a | t10c | t11a | t11b | t11c | t11d)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart | charprof | full17 | full17b | t10a | t10c | t11a | t11b | t11c | t11d | t11e)"; exit 2 ;;
 esac

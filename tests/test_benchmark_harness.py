@@ -83,3 +83,28 @@ def test_endtoend_times_the_cli_with_and_without_its_figure_at_ci_size(tmp_path)
     for key in ("kernel_gs", "kernel_same_scene_gs", "cli_gs", "cli_no_figure_gs", "api_gs"):
         assert row[key] > 0, key
     assert row["figure_s"] > 0 and (tmp_path / "endtoend.md").exists()
+
+
+def test_roofline_runs_its_cases_and_reads_nsight_computes_report(tmp_path):
+    """``python -m benchmarks.roofline`` (GPU phase t11e, under Nsight Compute): each case's batch runs (here on
+    the CPU, a few realisations), and the table takes each metric from the first profiled launch."""
+    from benchmarks.roofline import CASES, run_case, summarise
+
+    for case in ("q-reg", "t-sweep", "char"):
+        run_case(case, "cpu", scale=1 << 12)
+    report = """  _register_sweep (128, 1, 1)x(256, 1, 1), Context 1, Stream 7, Device 0, CC 9.0
+    DRAM Throughput                   %          0.13
+    Duration                         ms          2.03
+    Memory Throughput                 %          0.66
+    Compute (SM) Throughput           %         69.97
+    Issue Slots Busy               %        56.25
+    Registers Per Thread             register/thread             250
+    Achieved Occupancy                        %        12.50
+  _register_sweep (128, 1, 1)x(256, 1, 1), Context 1, Stream 7, Device 0, CC 9.0
+    Duration                         ms          9.99
+"""
+    (tmp_path / "ncu_q-reg.txt").write_text(report)
+    table = summarise(tmp_path)
+    row = [line for line in table.splitlines() if line.startswith("| q-reg |")][0]
+    assert row == f"| q-reg | {CASES['q-reg'][0]} | 2.03 ms | 56.25 | 69.97 | 0.66 | 0.13 | 250 | 12.50 |"
+    assert (tmp_path / "roofline.md").read_text() == table
