@@ -11,7 +11,9 @@ and counts their SASS with ``cuobjdump`` (:func:`benchmarks.taichi_gap.sass_mix`
   rounds: the difference between kernels making 8 and 4 calls a thread, divided by 4 (so the fixed cost of a
   kernel cancels);
 * the static size of the 2+1-D q-model's row kernels per q family (``--q3d``), the benchmark scene of
-  :mod:`benchmarks.q3d_probe`, with their registers.
+  :mod:`benchmarks.q3d_probe`, with their registers;
+* the same for the 2+1-D tensorial model's kernels (``--t3d``, :func:`benchmarks.tensorial3d.tensorial3d_scene`),
+  with their global loads (each costs Warp's array indexing, ~9 integer instructions).
 
 Needs ``ptxas`` and ``cuobjdump`` on the PATH (CUDA toolkit, or the ``nvidia-cuda-cuobjdump`` wheel).
 """
@@ -72,10 +74,31 @@ def q3d_kernels(arch: int, tmp: Path) -> list[tuple]:
     return out
 
 
+def t3d_kernels(arch: int, tmp: Path) -> list[tuple]:
+    """(precision, kernel, registers, SASS instructions, global loads) of the tensorial3d benchmark scene."""
+    import warp as wp
+
+    from grainstress.models.registry import make_kernel
+
+    from .tensorial3d import tensorial3d_scene
+
+    out = []
+    for precision in ("float32", "float64"):
+        k = make_kernel(tensorial3d_scene(8, 256, 8, precision, "warp", "cpu"))
+        d = tmp / f"t3d_{precision}"
+        d.mkdir(exist_ok=True)
+        ptx = wp.compile_aot_module(k.k.module, arch=arch, use_ptx=True, module_dir=str(d))[0]
+        for name, row in sass_mix(Path(ptx), arch).items():
+            out.append((precision, name.split("__locals__")[-1].split("_cuda")[0], row.get("registers"),
+                        row.get("instructions"), (row.get("mix") or {}).get("LDG", 0)))
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m benchmarks.sass_budget", description=__doc__.splitlines()[0])
     ap.add_argument("--arch", type=int, default=90)
     ap.add_argument("--q3d", action="store_true", help="also the 2+1-D q-model's row kernels")
+    ap.add_argument("--t3d", action="store_true", help="also the 2+1-D tensorial model's kernels")
     a = ap.parse_args(argv)
     import warp as wp
 
@@ -91,6 +114,11 @@ def main(argv=None):
             print("| --- | --- | --- | --- | --- |")
             for fam, precision, name, regs, n in q3d_kernels(a.arch, tmp):
                 print(f"| {fam} | {precision} | {name} | {regs} | {n} |")
+        if a.t3d:
+            print("| precision | kernel | registers | SASS instructions | LDG |")
+            print("| --- | --- | --- | --- | --- |")
+            for precision, name, regs, n, ldg in t3d_kernels(a.arch, tmp):
+                print(f"| {precision} | {name} | {regs} | {n} | {ldg} |")
 
 
 if __name__ == "__main__":
