@@ -18,6 +18,7 @@ deviation is kept for the keys it checks (a maximum is exact in any order).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import warp as wp
@@ -101,17 +102,15 @@ def sum_level(counts: I2, starts: I1, levels: I1, level: int):
 
 
 @wp.kernel
-def take_roots_f(src: F2, starts: I1, out: F2):
-    """Launch dim (blocks, elements): out[j, e] = src[start_j, e], each block's root."""
+def take_roots(src: wp.array2d(dtype=Any), starts: I1, out: wp.array2d(dtype=Any)):
+    """Launch dim (blocks, elements): out[j, e] = src[start_j, e], each block's root (the merged moments in
+    float64 and the summed counts in int64: both instances are declared here, so a launch loads no module)."""
     j, e = wp.tid()
     out[j, e] = src[starts[j], e]
 
 
-@wp.kernel
-def take_roots_i(src: I2, starts: I1, out: I2):
-    """Launch dim (blocks, elements): out[j, e] = src[start_j, e], each block's root."""
-    j, e = wp.tid()
-    out[j, e] = src[starts[j], e]
+for _A in (F2, I2):
+    wp.overload(take_roots, {"src": _A, "out": _A})
 
 
 @wp.kernel
@@ -190,8 +189,8 @@ class Premerger:
     def _roots(self, tag, src, starts, nbk):
         """Each block's root (row start_j of ``src``), as a (blocks, elements) device array."""
         out = self._buf(tag, (nbk, src.shape[1]), src.dtype)
-        kern = take_roots_f if src.dtype == wp.float64 else take_roots_i
-        wp.launch(kern, dim=out.shape, device=self.device, inputs=inputs(kern, src=src, starts=starts, out=out))
+        wp.launch(take_roots, dim=out.shape, device=self.device,
+                  inputs=inputs(take_roots, src=src, starts=starts, out=out))
         return out
 
     def _std_max(self, key, m2, G, B, per):
