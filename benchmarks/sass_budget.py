@@ -23,7 +23,7 @@ import argparse
 import tempfile
 from pathlib import Path
 
-from .taichi_gap import sass_mix
+from .taichi_gap import module_sass
 
 
 def philox_calls(calls: int, rng: str, arch: int, tmp: Path) -> int:
@@ -45,17 +45,12 @@ def philox_calls(calls: int, rng: str, arch: int, tmp: Path) -> int:
             acc = acc ^ m[0, 0] ^ m[0, 1] ^ m[0, 2] ^ m[0, 3]
         out[i] = acc
 
-    d = tmp / name
-    d.mkdir(exist_ok=True)
-    ptx = wp.compile_aot_module(name, arch=arch, use_ptx=True, module_dir=str(d))[0]
-    (row,) = sass_mix(Path(ptx), arch).values()
+    (row,) = module_sass(name, arch, tmp / name).values()
     return row["instructions"]
 
 
 def q3d_kernels(arch: int, tmp: Path) -> list[tuple]:
     """(family, precision, kernel, registers, SASS instructions) of the q3d benchmark scene's row kernels."""
-    import warp as wp
-
     from grainstress.models.registry import make_kernel
 
     from .q3d_probe import FAMILIES, scene
@@ -64,10 +59,7 @@ def q3d_kernels(arch: int, tmp: Path) -> list[tuple]:
     for fam in ("fixed", "binary", "uniform", "spacings"):
         for precision in ("float32", "float64"):
             k = make_kernel(scene(64, 1024, 8, precision, "cpu", FAMILIES[fam]))
-            d = tmp / f"q3d_{fam}_{precision}"
-            d.mkdir(exist_ok=True)
-            ptx = wp.compile_aot_module(k.k.module, arch=arch, use_ptx=True, module_dir=str(d))[0]
-            for name, row in sass_mix(Path(ptx), arch).items():
+            for name, row in module_sass(k.k.module, arch, tmp / f"q3d_{fam}_{precision}").items():
                 if "_row_" in name:
                     out.append((fam, precision, name.split("__")[0].strip("_"), row.get("registers"),
                                 row.get("instructions")))
@@ -76,8 +68,6 @@ def q3d_kernels(arch: int, tmp: Path) -> list[tuple]:
 
 def t3d_kernels(arch: int, tmp: Path) -> list[tuple]:
     """(precision, kernel, registers, SASS instructions, global loads) of the tensorial3d benchmark scene."""
-    import warp as wp
-
     from grainstress.models.registry import make_kernel
 
     from .tensorial3d import tensorial3d_scene
@@ -85,10 +75,7 @@ def t3d_kernels(arch: int, tmp: Path) -> list[tuple]:
     out = []
     for precision in ("float32", "float64"):
         k = make_kernel(tensorial3d_scene(8, 256, 8, precision, "warp", "cpu"))
-        d = tmp / f"t3d_{precision}"
-        d.mkdir(exist_ok=True)
-        ptx = wp.compile_aot_module(k.k.module, arch=arch, use_ptx=True, module_dir=str(d))[0]
-        for name, row in sass_mix(Path(ptx), arch).items():
+        for name, row in module_sass(k.k.module, arch, tmp / f"t3d_{precision}").items():
             out.append((precision, name.split("__locals__")[-1].split("_cuda")[0], row.get("registers"),
                         row.get("instructions"), (row.get("mix") or {}).get("LDG", 0)))
     return out

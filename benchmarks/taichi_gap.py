@@ -44,12 +44,13 @@ def sass_mix(ptx: Path, arch: int) -> dict:
     cubin = ptx.with_suffix(".cubin")
     text = ptx.read_text(errors="replace")
     if "\0" in text:           # NVRTC's PTX string keeps its terminating NUL, which ptxas reads as a bad EOF
+        text = text.replace("\0", "")
         ptx = ptx.with_name(ptx.stem + ".clean.ptx")
-        ptx.write_text(text.replace("\0", ""))
+        ptx.write_text(text)
     p = subprocess.run([ptxas, f"-arch=sm_{arch}", "-v", str(ptx), "-o", str(cubin)], capture_output=True, text=True)
     m = re.search(r"Unsupported \.version [\d.]+; current version is '([\d.]+)'", p.stderr)
     if p.returncode and m:      # a newer NVRTC (Warp's) than this toolkit: the PTX ISA line is lowered to its own
-        text = re.sub(r"^\.version [\d.]+", f".version {m.group(1)}", ptx.read_text(), count=1, flags=re.M)
+        text = re.sub(r"^\.version [\d.]+", f".version {m.group(1)}", text, count=1, flags=re.M)
         ptx = ptx.with_name(ptx.stem + f".isa{m.group(1)}.ptx")
         ptx.write_text(text)
         p = subprocess.run([ptxas, f"-arch=sm_{arch}", "-v", str(ptx), "-o", str(cubin)], capture_output=True,
@@ -80,11 +81,11 @@ def sass_mix(ptx: Path, arch: int) -> dict:
     return out
 
 
-def warp_ptx(kernel, arch: int, dest: Path) -> Path:
-    import warp as wp
+def module_sass(module: str, arch: int, dest: Path) -> dict:
+    """:func:`sass_mix` of Warp module ``module``, its PTX compiled into ``dest``."""
+    from grainstress.testing.ptx import compile_ptx
 
-    paths = wp.compile_aot_module(kernel.k.module, arch=arch, use_ptx=True, module_dir=str(dest))
-    return Path(paths[0])
+    return sass_mix(compile_ptx(module, arch, dest), arch)
 
 
 def main(argv=None):
@@ -121,7 +122,9 @@ def main(argv=None):
         rate = silos * columns * rows / best / 1e9
         row = {"rate": rate, "seconds": best}
         if backend == "warp" and a.device == "cuda":
-            ptx = [warp_ptx(kernel, a.arch, out / "warp")]
+            from grainstress.testing.ptx import compile_ptx
+
+            ptx = [compile_ptx(kernel.k.module, a.arch, out / "warp")]
         else:
             ptx = [Path(p) for p in sorted(glob.glob(str(out / backend / "*")))
                    if p.endswith((".ptx", ".s")) or "nvptx" in p]

@@ -11,15 +11,21 @@ from __future__ import annotations
 
 import re
 import tempfile
+from pathlib import Path
+
+
+def compile_ptx(module: str, arch: int, module_dir) -> Path:
+    """The PTX file of Warp module ``module`` for ``sm_<arch>``, written into ``module_dir`` (made if missing)."""
+    import warp as wp
+
+    Path(module_dir).mkdir(parents=True, exist_ok=True)
+    return Path(wp.compile_aot_module(module, arch=arch, use_ptx=True, module_dir=str(module_dir))[0])
 
 
 def module_ptx(module: str, arch: int = 90) -> dict:
     """{kernel entry name: (opcodes, basic blocks)} of Warp module ``module`` (see :func:`instructions`)."""
-    import warp as wp
-
     with tempfile.TemporaryDirectory() as tmp:
-        paths = wp.compile_aot_module(module, arch=arch, use_ptx=True, module_dir=tmp)
-        ptx = open(paths[0], errors="replace").read()
+        ptx = compile_ptx(module, arch, tmp).read_text(errors="replace")
     out = {}
     for entry in re.split(r"\n\.visible \.entry ", ptx)[1:]:
         out[entry.split("(")[0]] = instructions(entry)
