@@ -85,13 +85,17 @@ bench() {  # python -m benchmarks kernels on the GPU: SECONDS OUTDIR ARGS...
   timeout "$1" python3 -m benchmarks kernels --size gpu --repeat 3 --devices cuda --max-slow-sites 5e7 \
     --out "$OUT/$2" "${@:3}" 2>&1 | tee "$OUT/$2.log" | grep -v "^|" | tail -40
 }
+NCU_DEFAULT="SpeedOfLight Occupancy LaunchStats WarpStateStats SchedulerStats ComputeWorkloadAnalysis InstructionStats"
+ncu_launches() {  # Nsight Compute: SECONDS OUTFILE REGEX SKIP COUNT COMMAND... (the COUNT launches of kernels
+  # matching REGEX after the first SKIP; sections: $NCU_SECTIONS, default $NCU_DEFAULT), the report to OUTFILE
+  local ncu sec args=(); ncu=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu /usr/local/cuda/bin/ncu 2>/dev/null | head -1)
+  [ -n "$ncu" ] || { echo "no ncu" > "$2"; return; }
+  for sec in ${NCU_SECTIONS:-$NCU_DEFAULT}; do args+=(--section "$sec"); done
+  timeout "$1" "$ncu" --clock-control none --kernel-name "regex:$3" --launch-skip "$4" --launch-count "$5" \
+    "${args[@]}" "${@:6}" > "$2" 2>&1
+}
 ncu_one() {  # Nsight Compute on the first full-size sweep launch of one probe case: CASE OUTFILE
-  local ncu; ncu=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu 2>/dev/null | head -1)
-  [ -n "$ncu" ] || { echo "no ncu" > "$OUT/$2"; return; }
-  timeout 80 "$ncu" --clock-control none --kernel-name regex:sweep --launch-skip 1 --launch-count 1 \
-    --section SpeedOfLight --section Occupancy --section LaunchStats --section WarpStateStats \
-    --section SchedulerStats --section ComputeWorkloadAnalysis --section InstructionStats \
-    python3 -m benchmarks.probe --cases "$1" --rows 64,128 --repeat 1 --out /tmp/ncu-probe > "$OUT/$2" 2>&1
+  ncu_launches 80 "$OUT/$2" sweep 1 1 python3 -m benchmarks.probe --cases "$1" --rows 64,128 --repeat 1 --out /tmp/ncu-probe
   grep -E "Registers Per|Achieved Occupancy|Theoretical Occupancy|Compute \(SM\) Th|Memory Th|Issue Slots Busy|No Eligible|Executed Ipc A|Warp Cycles Per Issued|Block Limit Reg|Duration" "$OUT/$2" | head -20
 }
 old_new_rates() {  # issue 14: Warp auto (q-model, tensorial), the pre-layout tree then the snapshot: [SHAPES [SECONDS]]
@@ -378,13 +382,9 @@ t10c)  # tenth session: the CUDA suites of the kernels changed since the last de
     | tail -6 | tee "$OUT/suites.txt"
   timeout 130 python3 -m benchmarks.taichi_gap --out /tmp/tgap 2>&1 | tail -12
   cp /tmp/tgap/taichi_gap.md "$OUT/" 2>/dev/null; tar -C /tmp/tgap -czf "$OUT/taichi_gap.tgz" . 2>/dev/null
-  ncu=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu /usr/local/cuda/bin/ncu 2>/dev/null | head -1)
   for be in taichi warp; do
-    [ -n "$ncu" ] || { echo "no ncu" > "$OUT/ncu_$be.txt"; continue; }
-    timeout 90 "$ncu" --clock-control none --kernel-name regex:sweep --launch-skip 1 --launch-count 2 \
-      --section SpeedOfLight --section Occupancy --section LaunchStats --section WarpStateStats \
-      --section SchedulerStats --section ComputeWorkloadAnalysis --section InstructionStats \
-      python3 -m benchmarks.taichi_gap --out /tmp/tgap_$be --backends $be --silos 32768 --repeat 1 > "$OUT/ncu_$be.txt" 2>&1
+    ncu_launches 90 "$OUT/ncu_$be.txt" sweep 1 2 \
+      python3 -m benchmarks.taichi_gap --out /tmp/tgap_$be --backends $be --silos 32768 --repeat 1
     grep -E "Registers Per|Achieved Occupancy|Compute \(SM\) Th|Memory Th|Issue Slots Busy|Executed Ipc A|Duration|Grid Size" \
       "$OUT/ncu_$be.txt" | head -16
   done
@@ -398,12 +398,8 @@ t11a)  # eleventh session, with part 2: issue 17.2's cone width at the gpu size,
   GRAINSTRESS_TAICHI_DESIGN=reg timeout 200 python3 -m benchmarks.taichi_gap --out /tmp/tgap_reg 2>&1 | tail -6
   cp /tmp/tgap_reg/taichi_gap.md "$OUT/taichi_gap_reg.md" 2>/dev/null
   tar -C /tmp/tgap_reg -czf "$OUT/taichi_gap_reg.tgz" taichi taichi_gap.json 2>/dev/null
-  ncu=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu /usr/local/cuda/bin/ncu 2>/dev/null | head -1)
-  GRAINSTRESS_TAICHI_DESIGN=reg timeout 120 "$ncu" --clock-control none --kernel-name regex:sweep --launch-skip 1 \
-    --launch-count 2 --section SpeedOfLight --section Occupancy --section LaunchStats --section WarpStateStats \
-    --section SchedulerStats --section ComputeWorkloadAnalysis --section InstructionStats \
-    python3 -m benchmarks.taichi_gap --out /tmp/tgap_reg_ncu --backends taichi --silos 32768 --repeat 1 \
-    > "$OUT/ncu_taichi_reg.txt" 2>&1
+  GRAINSTRESS_TAICHI_DESIGN=reg ncu_launches 120 "$OUT/ncu_taichi_reg.txt" sweep 1 2 \
+    python3 -m benchmarks.taichi_gap --out /tmp/tgap_reg_ncu --backends taichi --silos 32768 --repeat 1
   grep -E "Registers Per|Achieved Occupancy|Issue Slots Busy|Executed Instructions  |Duration|Grid Size" \
     "$OUT/ncu_taichi_reg.txt" | head -12
   ;;
@@ -411,13 +407,10 @@ t11b)  # eleventh session, issue 15: the q3d CUDA equivalence (with the new pref
   # prefetching at the new strips (q3d_probe --families-only), Nsight Compute on one row launch (fixed, uniform; f32)
   tests 110 tests/models/q3d/test_warp_equivalence.py | tee "$OUT/q3d_suite.txt"
   timeout 170 python3 -m benchmarks.q3d_probe --size gpu --families-only --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
-  ncu=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu /usr/local/cuda/bin/ncu 2>/dev/null | head -1)
   for fam in fixed uniform; do
-    timeout 80 "$ncu" --clock-control none --kernel-name regex:row --launch-skip 4 --launch-count 1 \
-      --section SpeedOfLight --section MemoryWorkloadAnalysis --section Occupancy --section LaunchStats \
-      --section WarpStateStats --section SchedulerStats --section ComputeWorkloadAnalysis \
-      --section InstructionStats python3 -m benchmarks.q3d_probe --size gpu --families-only --only-family $fam \
-      --no-prefetch --precisions float32 --repeat 1 --out /tmp/q3n_$fam > "$OUT/ncu_q3d_$fam.txt" 2>&1
+    NCU_SECTIONS="$NCU_DEFAULT MemoryWorkloadAnalysis" ncu_launches 80 "$OUT/ncu_q3d_$fam.txt" row 4 1 \
+      python3 -m benchmarks.q3d_probe --size gpu --families-only --only-family $fam --no-prefetch \
+      --precisions float32 --repeat 1 --out /tmp/q3n_$fam
     grep -E "Registers Per|Achieved Occupancy|DRAM Throughput|L1/TEX Hit|L2 Hit|Issue Slots Busy|Duration" \
       "$OUT/ncu_q3d_$fam.txt" | head -10
   done
@@ -438,12 +431,10 @@ t11c)  # eleventh session: issue 17's report figures at --full on the GPU (resta
   ;;
 t11e)  # issue 19's rooflines: Nsight Compute on one launch of each Warp kernel (q REG, SWEEP, TILE medium and wide,
   # tensorial REG and SWEEP, the characteristics step; benchmarks/roofline.py), then their table (3 files)
-  ncu=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu /usr/local/cuda/bin/ncu 2>/dev/null | head -1)
   mkdir -p /tmp/rf
   python3 -m benchmarks.roofline --list | while read -r case rx skip; do
-    timeout 75 "$ncu" --clock-control none --kernel-name "regex:$rx" --launch-skip "$skip" --launch-count 1 \
-      --section SpeedOfLight --section ComputeWorkloadAnalysis --section Occupancy --section LaunchStats \
-      python3 -m benchmarks.roofline --case "$case" > "/tmp/rf/ncu_$case.txt" 2>&1
+    NCU_SECTIONS="SpeedOfLight ComputeWorkloadAnalysis Occupancy LaunchStats" \
+      ncu_launches 75 "/tmp/rf/ncu_$case.txt" "$rx" "$skip" 1 python3 -m benchmarks.roofline --case "$case"
   done
   python3 -m benchmarks.roofline --summarise /tmp/rf
   cp /tmp/rf/roofline.md "$OUT/"; tar -C /tmp/rf -czf "$OUT/ncu_roofline.tgz" .
