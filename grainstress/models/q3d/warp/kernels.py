@@ -223,6 +223,12 @@ def _row_kernel(spec: Spec, c: int, kernel):
 
     first_line = _first_line(spec, geo, wrap, amounts, load_words, RM, WM)
 
+    @wp.func
+    def line_parents(wa: A2, ga: A2, b: int, s: int, hxw: int, hv: bool, jj: int):
+        """The S + 1 parents of line jj (wrapped; beyond open sides, 0) loaded together (prefetch)."""
+        jw = wrap(jj)
+        return load_line(wa, ga, b, s, index(hxw, jw), hv, jw, wp.static(periodic) or (jj >= 0 and jj < W))
+
     @kernel
     def row(wa: A2, wb: A2, ga: A2, gb: A2, r0: int, t: int, tl: int, prm: Params, mu: wp.float64,
             s1: wp.float64, hd: int, rd: int, rows: F4, hub: F4, counts: C3, rbuf: F3, ncalls: N2):
@@ -238,9 +244,7 @@ def _row_kernel(spec: Spec, c: int, kernel):
         hv = wp.static(periodic) or (hx >= 0 and hx < W)
         ring, ringg, calls = first_line(wa, ga, b, r, t, s, x0, y0 - OYB, hxw, hv, prm)
         if wp.static(prefetch):              # the parents of the first line of the march, loaded together
-            j1 = y0 - OYB + 1
-            j1w = wrap(j1)
-            P, PG = load_line(wa, ga, b, s, index(hxw, j1w), hv, j1w, wp.static(periodic) or (j1 >= 0 and j1 < W))
+            P, PG = line_parents(wa, ga, b, s, hxw, hv, y0 - OYB + 1)
         for l in range(1, LY + 1):
             jp = y0 - OYB + l
             jc = jp + OYA
@@ -254,10 +258,7 @@ def _row_kernel(spec: Spec, c: int, kernel):
                 Pc = P
                 PGc = PG
                 if l < LY:                   # the next line's parents are in flight while this one splits
-                    jn = jp + 1
-                    jnw = wrap(jn)
-                    P, PG = load_line(wa, ga, b, s, index(hxw, jnw), hv, jnw,
-                                      wp.static(periodic) or (jn >= 0 and jn < W))
+                    P, PG = line_parents(wa, ga, b, s, hxw, hv, jp + 1)
                 Th, Tgh = split_of(mh, HLANE, Pc[HALO], PGc[HALO], prm)
             else:
                 Th, Tgh = amounts(wa, ga, b, mh, HLANE, index(hxw, jpw), hv and lv, prm)

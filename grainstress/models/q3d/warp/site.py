@@ -143,7 +143,7 @@ def line_loader(spec: Spec, halo: int, oxb: int):
     real, S = REAL[spec.precision], spec.strip
     A2 = wp.array2d(dtype=real)
     PV = wp.types.vector(length=S + 1, dtype=real)
-    slot, load_at = indexed(spec)[1], indexed(spec)[2]
+    _, slot, load_at, _ = indexed(spec)
     resp = spec.response
 
     @wp.func
