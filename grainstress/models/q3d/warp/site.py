@@ -58,9 +58,9 @@ def indexed(spec: Spec):
     ``slot`` is the index of column s·S + k of line j for 0 <= k < S, the columns a thread owns: with k a
     compile-time constant it is j·W + s plus a constant, where ``index`` (any column, e.g. a wrapped halo)
     computes i % S and i // S of a signed i.  The row kernels address their strip this way (the same
-    addresses, so the same bits): it saves that arithmetic, 4 % of a row kernel's SASS.  Warp's own
-    indexing remains, about 9 integer instructions an access (a test for a negative index and a 64-bit
-    multiply by the array's run-time stride; benchmarks/sass_budget.py, benchmarks/RESULTS.md section 0).
+    addresses, so the same bits): it saves that arithmetic.  Warp's own indexing remains (a test for a
+    negative index and a 64-bit multiply by the array's run-time stride; what each costs:
+    benchmarks/sass_budget.py, benchmarks/RESULTS.md section 0).
     """
     real, W, S, NS = REAL[spec.precision], spec.width, spec.strip, spec.nstrips
     A2 = wp.array2d(dtype=real)
