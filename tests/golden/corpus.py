@@ -44,6 +44,8 @@ _Q_UNIFORM = {"kind": "q", "legs": 2, "q": {"family": "uniform"}}
 _Q3D = {"kind": "q3d", "lattice": "square", "q": {"family": "uniform"}}
 _LOBS = {"depths": [1, 4, 8], "histogram": {"bins": 12, "u_max": 4.0}, "profile": True,
          "response": {"depths": [4, 8], "samples": 2}, "correlation": {"max_lag": 3}}
+_BAND_RS = {"kind": "random_symmetric", "c0": 0.7, "sigma": 0.15, "tan_psi": 1.5, "distribution": "band", "modes": 5,
+            "corr_rows": 3, "antithetic": True}
 _PILE_OBS = {"depths": [6, 12], "profile": True, "pressure": True, "histogram": {"bins": 12, "u_max": 4.0}}
 
 CASES = {
@@ -142,6 +144,12 @@ CASES = {
     "three-leg-3d-square-taichi": _scene("l8", {"kind": "three_leg_3d", "lattice": "square", "tan_psi": 1.2,
                                                 "p": {"kind": "uniform", "p_max": 0.6}}, "taichi", width=12, height=9,
                                          observe=_LOBS),
+    # band-limited noise (issue 17.2's coeff1 scenes): every Warp scheme, ROWS over three strips
+    "band-rows-warp-f32": _scene("b1", _BAND_RS, "warp", "float32", width=136, height=12,
+                                 env={"GRAINSTRESS_WARP_SCHEME": "rows"}),
+    "band-sweep-warp-open": _scene("b2", {**_BAND_RS, "antithetic": False}, "warp", silo={"boundary": "open"},
+                                   env={"GRAINSTRESS_WARP_SCHEME": "sweep"}),
+    "band-reg-warp-f32": _scene("b3", _BAND_RS, "warp", "float32", width=16, env={"GRAINSTRESS_WARP_SCHEME": "reg"}),
 }
 
 

@@ -123,7 +123,7 @@ class WarpHost:
         b = {
             "B": B, "G": G, "rc": self._rows_per_chunk(B),
             self.state: wp.zeros(shape, dtype=real, device=dev),
-            "g": wp.zeros(shape if p.response else (1,) * len(shape), dtype=real, device=dev),
+            "g": wp.zeros(self._response_shape(B) if p.response else (1,) * len(shape), dtype=real, device=dev),
             "hub": self._folds(f64, (nhd, len(s.HIST_SLOTS), B), S) if s.hist else [f64(*one4)],
             "counts": wp.zeros((G, nhd, p.hist_bins + 2) if s.hist else one3, dtype=wp.int64, device=dev),
             "rbuf": f64(nrd, W, B) if nrd else f64(*one3),
@@ -134,6 +134,10 @@ class WarpHost:
         self._add_buffers(b)
         self._bufs = b
         return b
+
+    def _response_shape(self, B: int) -> tuple:
+        """The response channel's shape: the state's (a model whose state carries more, overrides it)."""
+        return self._state_shape(B)
 
     def _phase(self, name: str = ""):
         """With ``phase_times`` a dict: synchronise, add the seconds since the last mark to phase ``name``

@@ -67,8 +67,9 @@ def test_f64_periodic_antithetic_random_symmetric_sweep(monkeypatch):
     check(ref, out, 24, 1e-12)
     # the response's exact rows: the same noise, so within a few ulp
     np.testing.assert_allclose(out["response_mean"].values, ref["response_mean"].values, rtol=0, atol=1e-14)
-    # one thread per realisation: ceil(M/K) = 2 Philox calls per emitted row for the phases, none else
-    assert k.run_batch(0, R).rng_calls == R * (H - 1) * 2
+    # one thread per realisation: ceil(M/K) = 2 Philox calls for the phases on the first row of each block
+    # of BLOCK rows (rows 0, 3, 6, 9 of the H - 1 emitting rows; the others read the cached field), none else
+    assert k.run_batch(0, R).rng_calls == R * -(-(H - 1) // BLOCK) * 2
 
 
 def test_f32_open_de_gennes_band_beside_uniform_reg(monkeypatch):
@@ -91,6 +92,20 @@ def test_f64_rows_periodic_antithetic_double_scalar_two_shared_band_noises(monke
     assert k.spec.scheme == "rows" and k.spec.band == ((2, M), (4, M)) and k.spec.draws == ()
     check(ref, out, 26, 1e-12)
     np.testing.assert_allclose(out["field_w"].values, ref["field_w"].values, rtol=1e-13, atol=0)
+
+
+def test_f64_rows_open_gpu_layout_band_cache_over_blocks(monkeypatch):
+    """ROWS on open sides in the GPU layout: the band field is computed on each block's first row and read
+    back (halo columns from the neighbouring strips) on the block's other rows; the same numbers as the
+    reference, and one set of phase calls per strip and block."""
+    model = {"kind": "random_symmetric", "c0": 0.7, "sigma": 0.2, "tan_psi": 1.5, **BAND}
+    sc = band_scene(model, 28, boundary="open")
+    ref, out = run_both(sc, monkeypatch, scheme="rows", strip=8, chunk=5, gpu_layout=True)
+    k = warp_kernel(sc)
+    assert k.spec.scheme == "rows" and k.spec.coalesced and k.spec.nstrips == 4
+    check(ref, out, 28, 1e-12)
+    np.testing.assert_allclose(out["response_mean"].values, ref["response_mean"].values, rtol=0, atol=1e-14)
+    assert k.run_batch(0, R).rng_calls == R * k.spec.nstrips * -(-(H - 1) // BLOCK) * 2
 
 
 def test_every_backend_accepts_a_band_scene():

@@ -19,8 +19,18 @@ The field at column x (:func:`mode_sum`): Σ_{n=1..M} band_mode((n x mod W)/W, u
 n from the first mode as NumPy's ``sum(axis=1)`` over the (batch, mode, column) table; n x mod W in
 integers ((n - 1) x mod W + x, less W at most once), then one float64 division rounded to the run's
 precision, as ``TKernel._band_phases`` (an int64 array divided by the width, then ``astype``).  The
-coefficient is noise_band(sum, σ, M) (:func:`.site.coef_value`).  Per grain and band noise: M cosines;
-nothing of this module is compiled into a spec without a band noise.
+coefficient is noise_band(sum, σ, M) (:func:`.site.coef_value`), which reads it from the parent's vector of
+band sums (:func:`sums`: one entry per band noise).  Per grain and band noise: M cosines; nothing of this
+module is compiled into a spec without a band noise.
+
+The field is the same for the ℓ_t rows of a block (its phases are the block's), so the memory schemes
+(SWEEP, ROWS: :func:`.emit.row_emitter`) compute it on a block's first row only (t % ℓ_t = 0, where
+they also load the phases) and keep it for the block's other rows in the state array's cache channels
+(:func:`cache`: channel 2 + b of ``f``, parity 0, at the grain's column).  A ROWS thread computes its
+halo parents' sums itself on the first row and stores only the columns it owns; on the block's later
+rows it reads the halo columns its neighbours stored (an earlier launch).  The cached value is the sum
+that the first row computed, so the bits do not change; the cost per grain falls from M cosines to
+M/ℓ_t, and the phases' Philox calls from one set per row to one per block.
 """
 
 from functools import lru_cache
@@ -141,4 +151,57 @@ def mode_sum(spec: TSpec, b: int):
     return total
 
 
-__all__ = ["loader", "mode_sum", "phase_calls", "rows", "words_type"]
+def sums_type(spec: TSpec):
+    """The vector of a parent's band sums: one entry per band noise (length 1 without one)."""
+    return wp.types.vector(length=max(1, len(spec.band)), dtype=REAL[spec.precision])
+
+
+@lru_cache(maxsize=None)
+def sums(spec: TSpec):
+    """``v = sums(m, j)``: :func:`mode_sum` of every band noise at column j, as a :func:`sums_type`
+    (zeros without a band noise)."""
+    WM, BV = words_type(spec), sums_type(spec)
+
+    @wp.func
+    def none(m: WM, j: int):
+        return BV()
+
+    chain = none
+    for b in range(len(spec.band)):
+        chain = _add_sum(chain, b, mode_sum(spec, b), WM, BV)
+    return chain
+
+
+def _add_sum(prev, b: int, total, WM, BV):
+    @wp.func
+    def add(m: WM, j: int):
+        v = prev(m, j)
+        v[b] = total(m, j)
+        return v
+    return add
+
+
+@lru_cache(maxsize=None)
+def cache(spec: TSpec, load, store):
+    """``(get, put)``: ``v = get(f, j, b)`` and ``put(f, j, b, v)``, the band sums of column j of realisation
+    b in the cache channels of the state array (channel 2 + band noise, parity 0; ``load``/``store`` of
+    :func:`.site.layout`)."""
+    BV, nb = sums_type(spec), len(spec.band)
+    A4 = wp.array4d(dtype=REAL[spec.precision])
+
+    @wp.func
+    def get(f: A4, j: int, b: int):
+        v = BV()
+        for i in range(wp.static(nb)):
+            v[i] = load(f, 2 + i, 0, j, b)
+        return v
+
+    @wp.func
+    def put(f: A4, j: int, b: int, v: BV):
+        for i in range(wp.static(nb)):
+            store(f, 2 + i, 0, j, b, v[i])
+
+    return get, put
+
+
+__all__ = ["cache", "loader", "mode_sum", "phase_calls", "rows", "sums", "sums_type", "words_type"]

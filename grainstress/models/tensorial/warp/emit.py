@@ -44,9 +44,10 @@ def parent_pieces(spec: TSpec):
     * ``V6``: the legs (T_t(+1), T_t(-1), T_t(0), T_x(+1), T_x(-1), T_x(0)) of one parent and channel;
     * ``WM``, ``PM``: the Philox words of the coefficient draws and of the three-leg p;
     * ``body(j, t, prm)``: the grain weight of column j of row t;
-    * ``parent(jp, own, ft, fx, gt, gx, r, t, crow, m, mp, cblk, pblk, calls, acc, prm)
+    * ``parent(jp, own, ft, fx, gt, gx, r, t, crow, bs, m, mp, cblk, pblk, calls, acc, prm)
       -> (L, Lg, m, mp, cblk, pblk, calls, acc)``: the legs of parent jp (in [0, W)) of row t for
-      the loaded (ft, fx) and response (gt, gx) channels, its coefficients computed once, the
+      the loaded (ft, fx) and response (gt, gx) channels, its coefficients computed once (a band noise
+      from its entry of ``bs``, the parent's band sums: :func:`.band.sums`), the
       Philox words of its block loaded when the block changes (``cblk``/``pblk``: the blocks
       held in m/mp; ``calls`` counts the loads), the outflow of an owned parent (``own``) summed
       into ``acc``;
@@ -55,7 +56,8 @@ def parent_pieces(spec: TSpec):
     * ``start(t, prm) -> (acc, calls, m, mp, cblk, pblk, crow)``: a row's empty sums and Philox words
       (no block held), and its coefficient row t // ℓ_t; ``ring() -> (a2, a1, b2, b1, s0, sg0)``: zero legs;
     * ``phases(m, prm, r, crow, calls) -> (m, calls)`` (band noises only, else None): the row's band phases
-      loaded into m once, before its first parent (:func:`.band.loader`).
+      loaded into m once, before its first parent (:func:`.band.loader`);
+    * ``BV``, ``sums(m, j) -> BV``: the band sums of column j from the phases in m (:func:`.band.sums`).
     """
     real = REAL[spec.precision]
     V6 = wp.types.vector(length=6, dtype=real)
@@ -70,7 +72,7 @@ def parent_pieces(spec: TSpec):
     child, start, ring = _child_start_ring(spec, V6, WM, PM, body)
     phases = band.loader(spec) if spec.band else None
     return types.SimpleNamespace(V6=V6, WM=WM, PM=PM, body=body, parent=parent, child=child, start=start,
-                                 ring=ring, phases=phases)
+                                 ring=ring, phases=phases, BV=band.sums_type(spec), sums=band.sums(spec))
 
 
 def _words(spec: TSpec):
@@ -133,6 +135,7 @@ def _parent(spec: TSpec, V6, WM, PM, up, coefs, words, legs):
     Fp = TF[spec.precision]
     Params = PARAMS[spec.precision]
     AV = acc_type(spec)
+    BV = band.sums_type(spec)
     ND = len(spec.draws)
     eta_f, etap_f, mu_f, mup_f = coefs
     resp, outf, rp = spec.response, spec.outflow, spec.random_p
@@ -143,7 +146,7 @@ def _parent(spec: TSpec, V6, WM, PM, up, coefs, words, legs):
 
     @wp.func
     def parent(jp: int, own: bool, ft: real, fx: real, gt: real, gx: real, r: wp.uint32, t: int, crow: int,
-               m_in: WM, mp_in: PM, cblk_in: int, pblk_in: int, calls_in: int, acc_in: AV, prm: Params):
+               bs: BV, m_in: WM, mp_in: PM, cblk_in: int, pblk_in: int, calls_in: int, acc_in: AV, prm: Params):
         m = WM(m_in)
         mp = PM(mp_in)
         cblk = cblk_in
@@ -167,10 +170,10 @@ def _parent(spec: TSpec, V6, WM, PM, up, coefs, words, legs):
                 cblk = blk
                 calls += ND
             s = vc % K
-        eta = eta_f(m, s, jp, prm)
-        etap = etap_f(m, s, jp, prm)
-        mu = mu_f(m, s, jp, prm)
-        mup = mup_f(m, s, jp, prm)
+        eta = eta_f(m, s, jp, bs, prm)
+        etap = etap_f(m, s, jp, bs, prm)
+        mu = mu_f(m, s, jp, bs, prm)
+        mup = mup_f(m, s, jp, bs, prm)
         if wp.static(rp):
             pb = jp // K
             if pb != pblk:
@@ -231,7 +234,10 @@ def _child_start_ring(spec: TSpec, V6, WM, PM, body):
 
 @lru_cache(maxsize=None)
 def row_emitter(spec: TSpec):
-    """``acc, calls = row(f, g, b, r, t, j0, j1, mu, hd, rd, pd, nf, prm, ...)``: children [j0, j1) of row t+1."""
+    """``acc, calls = row(f, g, b, r, t, j0, j1, mu, hd, rd, pd, nf, prm, ...)``: children [j0, j1) of row t+1.
+
+    A band noise's sums are computed on a block's first row (t % ℓ_t = 0) and read back from the cache
+    channels of ``f`` on its other rows (:func:`.band.cache`; the thread stores the columns it owns)."""
     real, W = REAL[spec.precision], spec.width
     Params = PARAMS[spec.precision]
     pc = parent_pieces(spec)
@@ -240,6 +246,8 @@ def row_emitter(spec: TSpec):
     observe = observer(spec)
     periodic, resp, has_band = spec.periodic, spec.response, bool(spec.band)
     A4 = wp.array4d(dtype=real)
+    BV, sums = pc.BV, pc.sums
+    cached, keep = band.cache(spec, load, store)
 
     @wp.func
     def row(f: A4, g: A4, b: int, r: wp.uint32, t: int, j0: int, j1: int, mu0: wp.float64, hd: int, rd: int,
@@ -247,8 +255,11 @@ def row_emitter(spec: TSpec):
         par = t % 2
         dst = 1 - par
         acc, calls, m, mp, cblk, pblk, crow = start(t, prm)
+        fresh = False
         if wp.static(has_band):
-            m, calls = phases(m, prm, r, crow, calls)
+            fresh = t % prm.corr_rows == 0      # the block's first row: its phases, its field
+            if fresh:
+                m, calls = phases(m, prm, r, crow, calls)
         # ring: legs of parents P-2 and P-1 (loaded channel a*, response channel b*); s*: parent 0's
         a2, a1, b2, b1, s0, sg0 = ring()
         for P in range(j0 - 1, j1 + 1):
@@ -272,9 +283,18 @@ def row_emitter(spec: TSpec):
                 if wp.static(resp):
                     gt = load(g, 0, par, jp, b)
                     gx = load(g, 1, par, jp, b)
-                L, Lg, m, mp, cblk, pblk, calls, acc = parent(jp, P >= j0 and P < j1, load(f, 0, par, jp, b),
-                                                              load(f, 1, par, jp, b), gt, gx, r, t, crow, m, mp,
-                                                              cblk, pblk, calls, acc, prm)
+                own = P >= j0 and P < j1
+                bs = BV()
+                if wp.static(has_band):
+                    if fresh:
+                        bs = sums(m, jp)
+                        if own:
+                            keep(f, jp, b, bs)
+                    else:
+                        bs = cached(f, jp, b)
+                L, Lg, m, mp, cblk, pblk, calls, acc = parent(jp, own, load(f, 0, par, jp, b),
+                                                              load(f, 1, par, jp, b), gt, gx, r, t, crow, bs, m,
+                                                              mp, cblk, pblk, calls, acc, prm)
                 if wp.static(periodic):
                     if P == 0:
                         s0 = L

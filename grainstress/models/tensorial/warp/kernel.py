@@ -99,10 +99,17 @@ class TKernel(WarpHost):
         rc = max(1, max(self.stats_budget_bytes, state) // per_row) if per_row else H
         return self._clamp_chunk(rc)
 
-    def _state_shape(self, B: int) -> tuple:
+    def _response_shape(self, B: int) -> tuple:
         s = self.spec
         return ((2, 2, B, s.width) if not s.coalesced else (2, 2, s.width, B) if s.scheme != ROWS
                 else (2, 2, B, s.nstrips * s.strip))
+
+    def _state_shape(self, B: int) -> tuple:
+        """F_t, F_x and, in the memory schemes with a band noise, one cache channel per band noise (the
+        block's band sums, :func:`.band.cache`)."""
+        s = self.spec
+        extra = len(s.band) if s.scheme != REG else 0
+        return (2 + extra,) + self._response_shape(B)[1:]
 
     def _add_buffers(self, b: dict):
         p, s, dev, f64 = self.plan, self.spec, self.wp_device, self._f64

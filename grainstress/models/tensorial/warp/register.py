@@ -62,6 +62,7 @@ def row_function(spec: TSpec):
     pc = parent_pieces(spec)
     V6, parent, child, start, ring, phases = pc.V6, pc.parent, pc.child, pc.start, pc.ring, pc.phases
     observe_row = row_observer(spec)
+    BV, sums = pc.BV, pc.sums
     every_row = spec.profile or spec.response or spec.fields
     periodic, resp, has_band = spec.periodic, spec.response, bool(spec.band)
 
@@ -88,10 +89,13 @@ def row_function(spec: TSpec):
                 if wp.static(resp):
                     gtv = yt[wp.static((i - 1) % W)]
                     gxv = yx[wp.static((i - 1) % W)]
+                bs = BV()
+                if wp.static(has_band):
+                    bs = sums(m, wp.static((i - 1) % W))    # no cache: the row lives in registers
                 L, Lg, m, mp, cblk, pblk, calls, acc = parent(wp.static((i - 1) % W), wp.static(1 <= i <= W),
                                                               xt[wp.static((i - 1) % W)], xx[wp.static((i - 1) % W)],
-                                                              gtv, gxv, r, t, crow, m, mp, cblk, pblk, calls, acc,
-                                                              prm)
+                                                              gtv, gxv, r, t, crow, bs, m, mp, cblk, pblk, calls,
+                                                              acc, prm)
                 if wp.static(periodic and i == 1):
                     s0 = L
                     sg0 = Lg

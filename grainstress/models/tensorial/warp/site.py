@@ -67,20 +67,21 @@ def uniform(precision: str, nd: int):
 
 
 def coef_value(spec: TSpec, k: int, WM, u):
-    """``c(m, s, j, prm)``: coefficient k (0 η, 1 η', 2 μ, 3 μ') of the grain in column j (exactly ``TKernel._coef``).
+    """``c(m, s, j, bs, prm)``: coefficient k (0 η, 1 η', 2 μ, 3 μ') of the grain in column j (exactly
+    ``TKernel._coef``).
 
-    A band noise reads its phases from the rows of ``m`` that :func:`.band.loader` filled for the row
-    (:func:`.band.mode_sum`); the other laws read word s of their draw's row."""
+    A band noise reads its mode sum from ``bs`` (:func:`.band.sums_type`: the parent's sums of every band
+    noise, computed or cached by the caller); the other laws read word s of their draw's row of ``m``."""
     c, Fp, real = spec.coefs[k], TF[spec.precision], REAL[spec.precision]
     Params = PARAMS[spec.precision]
     d0 = c.draws[0] if c.draws else 0
     d1 = c.draws[1] if len(c.draws) > 1 else 0
     band_law = c.kind == "random" and c.law == "band"
     modes = float(spec.band[d0][1]) if band_law else 0.0
-    field = band.mode_sum(spec, d0) if band_law else None
+    BV = band.sums_type(spec)
 
     @wp.func
-    def value(m: WM, s: int, j: int, prm: Params):
+    def value(m: WM, s: int, j: int, bs: BV, prm: Params):
         v = prm.cmean[k]
         if wp.static(c.kind == "side"):
             v = Fp.coefficient(real(0.0), prm.cmean[k], Fp.side_sign(j, prm.ccentre[k]))
@@ -90,7 +91,7 @@ def coef_value(spec: TSpec, k: int, WM, u):
             elif wp.static(c.law == "gaussian"):
                 z = Fp.noise_gaussian(u(m, d0, s), u(m, d1, s), prm.csigma[k], prm.czmax[k])
             elif wp.static(c.law == "band"):
-                z = Fp.noise_band(field(m, j), prm.csigma[k], real(modes))
+                z = Fp.noise_band(bs[d0], prm.csigma[k], real(modes))
             else:
                 z = Fp.noise_angle(u(m, d0, s), prm.csigma[k])
             v = Fp.coefficient(prm.cmean[k], prm.cscale[k], z)
