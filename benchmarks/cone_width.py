@@ -16,6 +16,7 @@ Sizes: ``ci`` (W = 256, M = 8, depths to 161: a smoke run, NumPy, ~1 min on 2 co
 time and site-updates of each run go into the output (what accuracy costs in time).
 
     python -m benchmarks.cone_width --size ci|cpu|gpu --out DIR      # DIR/cone_width.json and .md
+    python -m benchmarks.cone_width --size gpu --estimate            # the wall time, from 1/16 of it
 """
 from __future__ import annotations
 
@@ -81,6 +82,23 @@ def measure(size: dict) -> dict:
             "two_D_R_ctes2_2pi": 2.0 * th["gamma"] / (2.0 * np.pi)}
 
 
+def estimate(size: dict) -> float:
+    """Seconds the size would take, extrapolated from one of its 16 sub-ensembles run to its second depth
+    (after a tiny run that compiles the kernels); printed as it goes."""
+    from grainstress import run
+
+    sc = scene(size)
+    run(sc.replace(**{"ensemble.realisations": 2, "silo.height": 9, "observe.response.depths": [9]}))
+    H = sorted(size["depths"])[1]
+    t0 = time.perf_counter()
+    run(sc.replace(**{"ensemble.realisations": max(2, size["realisations"] // 16), "silo.height": H,
+                      "observe.response.depths": [H]}))
+    t = time.perf_counter() - t0
+    full = t * 16 * max(size["depths"]) / H
+    print(f"one sub-ensemble to depth {H}: {t:.2f} s; the whole size: ~{full:.0f} s", flush=True)
+    return full
+
+
 def markdown(r: dict) -> str:
     s = r["size"]
     out = [f"W = {s['width']}, M = {s['modes']} (ε = {r['eps']:.3f}), σ = {s['sigma']}, {s['realisations']} "
@@ -100,9 +118,14 @@ def main(argv=None):
     ap.add_argument("--out", type=Path, default=Path("benchmarks/results/cone_width"))
     ap.add_argument("--realisations", type=int, default=0,
                     help="override the size's realisations (e.g. 1/16 of them: one sub-ensemble's cost)")
+    ap.add_argument("--estimate", action="store_true",
+                    help="only extrapolate the run's wall time from one sub-ensemble at the second depth")
     args = ap.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
     size = dict(SIZES[args.size], **({"realisations": args.realisations} if args.realisations else {}))
+    if args.estimate:
+        estimate(size)
+        return
+    args.out.mkdir(parents=True, exist_ok=True)
     r = measure(size)
     (args.out / "cone_width.json").write_text(json.dumps(r, indent=1))
     text = markdown(r)

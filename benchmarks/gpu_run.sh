@@ -439,10 +439,17 @@ t11e)  # issue 19's rooflines: Nsight Compute on one launch of each Warp kernel 
   python3 -m benchmarks.roofline --summarise /tmp/rf
   cp /tmp/rf/roofline.md "$OUT/"; tar -C /tmp/rf -czf "$OUT/ncu_roofline.tgz" .
   ;;
+t11f)  # eleventh session, issue 17.2: the band field cached over each block of rows (tensorial Warp); its CUDA
+  # suite, the cone width's wall time from 1/16 of it, then the cone width test at --full (gpu size, prints its table)
+  tests 150 tests/models/tensorial/test_band_noise_warp.py | tee "$OUT/band_cuda.txt"
+  timeout 90 python3 -m benchmarks.cone_width --size gpu --estimate 2>&1 | grep "sub-ensemble" | tee "$OUT/cone_estimate.txt"
+  timeout "${CONE_LIMIT:-420}" python3 -m pytest -q -s -p no:cacheprovider --full tests/models/tensorial/test_band_noise.py \
+    -k cone_width --durations=3 2>&1 | grep -v "^Module\|^Warp" | tail -30 | tee "$OUT/full17b_cone.txt"
+  ;;
 q3dprobe)  # issue 15: where the 2+1-D q-model's Warp time goes (q families: what the draws cost; strip and
   # segment: the thread geometry), 64 x 1024^2 x 256, f32 and f64 (benchmarks/q3d_probe.py; 2 files)
   timeout 500 python3 -m benchmarks.q3d_probe --size gpu --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart | charprof | full17 | full17b | t10a | t10c | t11a | t11b | t11c | t11d | t11e)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart | charprof | full17 | full17b | t10a | t10c | t11a | t11b | t11c | t11d | t11e | t11f)"; exit 2 ;;
 esac

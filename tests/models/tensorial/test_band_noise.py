@@ -152,13 +152,14 @@ def test_cone_width_benchmark_follows_the_second_order(full):
     its relative next order σ²; and the second order's own slope between t = 96 and 160 rows is already the
     k ≪ Λ damping 2·D_R of :func:`born_small_k` within 10 % (the peaks are 9-12 columns wide against
     1/Λ = 5: measured 6 %), which is eq. ctes2/2π × (L + 3)/(L - 1) within the next order in ε (ε²/2)."""
-    from benchmarks.cone_width import SIZES, measure
+    from benchmarks.cone_width import SIZES, markdown, measure
     from grainstress.backends.select import cuda_present
 
     if full and not cuda_present():
         pytest.skip("--full: the gpu size needs CUDA (1.7e11 site-updates)")
     size = SIZES["gpu" if full else "ci"]
     r = measure(size)
+    print(markdown(r))          # the table of RESULTS.md (pytest -s)
     sg = size["sigma"]
     for w in r["rows"]:
         assert abs(w["sim"] - w["born"]) <= 4 * w["sem"] + sg ** 2 * w["born"], w
