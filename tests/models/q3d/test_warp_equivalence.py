@@ -65,7 +65,21 @@ def test_prefetching_the_next_line_keeps_every_bit(lattice, boundary, precision,
                q={"family": "bounded", "q_max": 0.5}).replace(**{"run.backend": "warp", "run.device": DEVICE})
     monkeypatch.setattr(wk.Q3Kernel, "strip_calls", 1)
     monkeypatch.setattr(wk.Q3Kernel, "segment", 3)
+    monkeypatch.setattr(wk.Q3Kernel, "prefetch", False)
     plain = grainstress.run(sc).dataset
     monkeypatch.setattr(wk.Q3Kernel, "prefetch", True)
     assert make_kernel(sc).spec.prefetch
     assert_equivalent(plain, grainstress.run(sc).dataset, rtol=0.0, atol=0.0)
+
+
+@pytest.mark.parametrize("q, precision, on", [({"family": "fixed"}, "float32", True),
+                                               ({"family": "binary"}, "float32", True),
+                                               ({"family": "uniform", "sampler": "spacings"}, "float32", True),
+                                               ({"family": "uniform"}, "float32", False),
+                                               ({"family": "fixed"}, "float64", False)])
+def test_prefetch_is_chosen_where_it_was_measured_to_pay(q, precision, on):
+    """By default (``Q3Kernel.prefetch = None``) the row kernels prefetch in float32 for the families that
+    draw little per grain, and not for the exponential sampler or in float64 (the H200 probe of RESULTS §0)."""
+    sc = scene(width=8, height=5, lattice="square", precision=precision, q=q, realisations=8).replace(
+        **{"run.backend": "warp", "run.device": DEVICE})
+    assert make_kernel(sc).spec.prefetch is on

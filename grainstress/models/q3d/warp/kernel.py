@@ -57,7 +57,7 @@ class Q3Kernel(WarpHost):
 
     strip_calls = None              # Philox blocks per strip; None: STRIP_CALLS[precision] (tests lower it)
     segment = SEGMENT               # lines per thread
-    prefetch = False                # load the next line's parents during this line's work (probe variant)
+    prefetch = None                 # load the next line's parents during this line's work; None: spec.prefetch_pays
 
     def __init__(self, plan: Q3Plan, device: str = "cpu"):
         self._open(plan, device)

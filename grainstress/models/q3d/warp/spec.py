@@ -93,7 +93,21 @@ def strip_for(width: int, precision: str, calls: int | None = None) -> int:
     return best
 
 
-def make_spec(plan: Q3Plan, strip_calls: int | None = None, segment: int = SEGMENT, prefetch: bool = False) -> Spec:
+def prefetch_pays(plan: Q3Plan) -> bool:
+    """Whether the row kernels should prefetch the next line's parents (``Spec.prefetch``, the same bits):
+    in float32 for the families that draw little per grain (fixed, binary, the spacings sampler), whose
+    rows wait on the loads; measured on an H200 (64 x 1024² x 256, RESULTS §0, eleventh session): fixed
+    121 -> 177, binary 103 -> 155, spacings 109 -> 128 G/s, while the exponential sampler lost (70 -> 61)
+    and float64 gained nothing."""
+    f = plan.family
+    return plan.precision.single and (f.name in ("fixed", "binary") or f.spacings)
+
+
+def make_spec(plan: Q3Plan, strip_calls: int | None = None, segment: int = SEGMENT,
+              prefetch: bool | None = False) -> Spec:
+    """The spec of ``plan``; ``prefetch`` None: :func:`prefetch_pays`."""
+    if prefetch is None:
+        prefetch = prefetch_pays(plan)
     return Spec(precision=str(plan.precision), width=plan.width, lattice=plan.lattice, legs=plan.legs,
                 periodic=plan.periodic, family=family_shape(plan.family), overload=plan.overload.kind,
                 profile=plan.profile, hist=bool(plan.hist_depths), response=plan.response,
