@@ -48,7 +48,10 @@ The measured costs: benchmarks/RESULTS.md.
 Datasets updated in place are contiguous (no compression): rewriting a
 compressed chunk in place reallocates it, and the freed space would stay in
 the file, growing it with every batch.  The final write compresses large
-arrays again (``_compress``), as do full writes for write-once data.
+arrays again, as do full writes for write-once data (shuffle + deflate level 1,
+in threads for large arrays: :mod:`grainstress.io.chunks`); a write-once array
+that an earlier full write of the same writer compressed goes in again as its
+stored chunks, with its digest, without being compressed or hashed again.
 
 The merge tree is stored stacked: ``merge_tree/levels`` (rows,) and, for each
 observable, ``merge_tree/KEY/{n,mean,m2}`` or ``merge_tree/KEY/counts`` of
@@ -69,7 +72,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from grainstress.io import integrity
+from grainstress.io import chunks, integrity
 from grainstress.observables.layout import LAYOUT_VERSION, MOMENT_DIMS, READ_LAYOUTS
 from grainstress.observables.moments import GRANULE, Moments
 
@@ -181,6 +184,7 @@ class ResultsWriter:
         self._last: _Committed | None = None
         self._scene = self._toml = None
         self._digests = _RowDigests()
+        self._once: dict = {}                    # write-once arrays' compressed chunks (_write_all)
         self.full_writes = 0
         self.updates = 0
 
@@ -207,7 +211,8 @@ class ResultsWriter:
                 except (KeyError, ValueError, TypeError) as err:
                     # the file is not laid out as this writer left it: write it whole instead
                     log.debug("in-place update of %s failed (%s); writing it whole", self.path, err)
-            return _image(lambda f: _write_all(f, res, ds, compress_all=final, rows=rows, digests=self._digests))
+            return _image(lambda f: _write_all(f, res, ds, compress_all=final, rows=rows, digests=self._digests,
+                                               once=self._once))
 
         _commit(self.path, build)
         self._last = _Committed(layout, rows, nodes, _numbers(ds.attrs), _stat(self.path))
@@ -318,7 +323,10 @@ def _tree_capacity(res, nodes: list, final: bool) -> int:
     return max(len(nodes), most) if most * row_bytes <= TREE_ROOM_BYTES else len(nodes)
 
 
-def _write_all(f, res, ds, compress_all: bool, rows: int | None = None, digests: "_RowDigests | None" = None) -> None:
+def _write_all(f, res, ds, compress_all: bool, rows: int | None = None, digests: "_RowDigests | None" = None,
+               once: dict | None = None) -> None:
+    """Every dataset of the file; ``once`` (a writer's memo: name -> (indices key, chunks.Stored, digest)) lets a
+    full write put the write-once arrays of an earlier full write in again without compressing or hashing them."""
     aux = []                                     # CF auxiliary coordinates: positions beside the indices
     for name, coord in ds.coords:
         values = np.asarray(coord.values)
@@ -334,10 +342,24 @@ def _write_all(f, res, ds, compress_all: bool, rows: int | None = None, digests:
         _put_digest(d.id, integrity.array_digest(values), create=True)
     for name, var in ds.data:
         # in-place updates need contiguous data (see the module docstring); write-once data and
-        # a file that will not be updated again (the final one) are compressed as before
-        compression = _compress(var) if compress_all or name in WRITE_ONCE else None
+        # a file that will not be updated again (the final one) are compressed, large arrays in threads
+        # (:mod:`.chunks`); a write-once array already written by this writer goes in as its stored chunks
         values = np.asarray(var.values)
-        d = f.create_dataset(name, data=values, compression=compression)
+        digest = None
+        if name in WRITE_ONCE and once is not None:
+            key = (values.shape, values.dtype.str, tuple(sorted(res.samples if name == "response_samples"
+                                                             else res.fields)))
+            hit = once.get(name)
+            d, stored = chunks.write(f, name, values, hit[1] if hit and hit[0] == key else None)
+            if hit and hit[0] == key and stored is hit[1]:
+                digest = hit[2]
+            elif stored is not None:
+                digest = integrity.array_digest(values)
+                once[name] = (key, stored, digest)
+        elif compress_all or name in WRITE_ONCE:
+            d, _ = chunks.write(f, name, values)
+        else:
+            d = f.create_dataset(name, data=values)
         for i, dim in enumerate(var.dims):
             d.dims[i].attach_scale(f[dim])
         for k, v in var.attrs.items():
@@ -345,7 +367,7 @@ def _write_all(f, res, ds, compress_all: bool, rows: int | None = None, digests:
         on = [a for a, dims in aux if dims <= set(var.dims)]
         if on:
             d.attrs["coordinates"] = " ".join(on)    # CF: read back as coordinates of this variable
-        _put_digest(d.id, integrity.array_digest(values), create=True)
+        _put_digest(d.id, digest or integrity.array_digest(values), create=True)
     toml = res.scene.to_toml()
     d = f.create_dataset("scene_toml", data=toml, dtype=h5py.string_dtype())
     _put_digest(d.id, integrity.text_digest(toml), create=True)
@@ -486,10 +508,6 @@ def _update_tree(f, fid, tree, nodes: list, last: _Committed) -> None:
     g = f["merge_tree"]
     g.attrs.modify("granules", tree.count)
     g.attrs.modify("nodes", len(nodes))
-
-
-def _compress(var):
-    return "gzip" if var.size > 4096 else None
 
 
 def _cleanup(tmp: Path) -> None:
