@@ -6,7 +6,7 @@ The every-observer scene of :mod:`benchmarks.endtoend` runs far below the bare k
 :func:`benchmarks.endtoend.every_observer` alone, and with all of them, so that the ratio to the bare
 batch says where the time goes.  The batch includes the summaries' download (what the runner pays).
 
-    python -m benchmarks.observer_costs --device cuda --shape 4096,1024,1024 --out DIR   # DIR/observer_costs.md
+    python -m benchmarks.observer_costs --device cuda --shape 4096,1024,1024 --phases --out DIR   # DIR/observer_costs.md
 """
 from __future__ import annotations
 
@@ -48,6 +48,19 @@ def time_batch(scene, realisations: int) -> tuple[float, str]:
     return t, f"{getattr(k, 'backend', '?')}/{getattr(getattr(k, 'spec', None), 'scheme', '-')}"
 
 
+def batch_phases(scene, realisations: int) -> dict:
+    """Seconds per phase of one run_batch (Warp kernels with ``phase_times``: each phase synchronised)."""
+    from grainstress.models.registry import make_kernel, plan_from_scene
+
+    k = make_kernel(scene, plan_from_scene(scene))
+    if not hasattr(k, "phase_times"):
+        return {}
+    k.run_batch(0, min(8, realisations))
+    k.phase_times = {}
+    k.run_batch(0, realisations)
+    return dict(k.phase_times)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m benchmarks.observer_costs", description=__doc__.splitlines()[0])
     ap.add_argument("--device", default="cpu")
@@ -55,6 +68,7 @@ def main(argv=None):
     ap.add_argument("--precision", default="float32")
     ap.add_argument("--shape", default="64,256,256", help="realisations,columns,rows of the batch")
     ap.add_argument("--only", default="", help="comma-separated observer names (default: all)")
+    ap.add_argument("--phases", action="store_true", help="also each batch phase's ms (a synchronised run)")
     ap.add_argument("--out", type=Path, default=None)
     a = ap.parse_args(argv)
     R, W, H = (int(v) for v in a.shape.split(","))
@@ -67,19 +81,21 @@ def main(argv=None):
         sc = every_observer(base, H) if kw is None else base.replace(**kw)
         t, scheme = time_batch(sc, R)
         bare = t if name == "none" else bare
+        phases = batch_phases(sc, R) if a.phases else {}
         rows.append({"observer": name, "seconds": t, "gs": R * W * H / t / 1e9, "scheme": scheme,
-                     "over_bare": t / bare if bare else None})
+                     "over_bare": t / bare if bare else None, "phases": phases})
         print(f"{name:22s} {t * 1e3:9.2f} ms  {rows[-1]['gs']:9.3f} G/s  {scheme}"
-              + (f"  x{t / bare:.2f}" if bare else ""), flush=True)
+              + (f"  x{t / bare:.2f}" if bare else "")
+              + "".join(f"  {k} {v * 1e3:.1f}" for k, v in phases.items()), flush=True)
     if a.out:
         a.out.mkdir(parents=True, exist_ok=True)
         (a.out / "observer_costs.json").write_text(json.dumps({"shape": [R, W, H], "device": a.device,
                                                                "precision": a.precision, "rows": rows}, indent=1))
         md = [f"{R} x {W} x {H}, {a.backend} {a.device} {a.precision}: one run_batch", "",
-              "| observer | ms | G/s | scheme | × bare |", "| --- | --- | --- | --- | --- |"]
+              "| observer | ms | G/s | scheme | × bare | phases (ms) |", "| --- | --- | --- | --- | --- | --- |"]
         md += [f"| {r['observer']} | {r['seconds'] * 1e3:.2f} | {r['gs']:.3g} | {r['scheme']} | "
-               f"{r['over_bare']:.2f} |" if r["over_bare"] else
-               f"| {r['observer']} | {r['seconds'] * 1e3:.2f} | {r['gs']:.3g} | {r['scheme']} | – |" for r in rows]
+               + (f"{r['over_bare']:.2f}" if r["over_bare"] else "–") + " | "
+               + ", ".join(f"{k} {v * 1e3:.1f}" for k, v in r["phases"].items()) + " |" for r in rows]
         (a.out / "observer_costs.md").write_text("\n".join(md) + "\n")
 
 

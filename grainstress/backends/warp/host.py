@@ -353,9 +353,12 @@ class WarpHost:
                     smp[p.response_depths.index(dep)] = rb[u, :, j]
                 samples[r0 + j] = smp
         if nf:
-            fb = fbuf.numpy().copy()
+            self._phase("assembly")
+            # a CUDA array's numpy() is already a host copy; a CPU array's is a view of the Warp buffer
+            fb = fbuf.numpy() if self.device == "cuda" else fbuf.numpy().copy()
             for j in range(nf):
                 fields[r0 + j] = fb[j]
+            self._phase("fields")
         if self.premerge is not None:
             if getattr(self, "_premerger", None) is None:
                 self._premerger = Premerger(self.wp_device)
