@@ -1,7 +1,7 @@
 """What each observer costs in the kernel (issue 19): ``python -m benchmarks.observer_costs``.
 
 The every-observer scene of :mod:`benchmarks.endtoend` runs far below the bare kernel; this times one
-``run_batch`` (after a warm-up batch that compiles the specialised kernel) of the bench scene
+``run_batch`` (after a warm-up batch of the same size: the compile and the buffers' allocation) of the bench scene
 (:func:`benchmarks.shapes.bench_scene`, open sides) with no observer, with each observer of
 :func:`benchmarks.endtoend.every_observer` alone, and with all of them, so that the ratio to the bare
 batch says where the time goes.  The batch includes the summaries' download (what the runner pays).
@@ -37,11 +37,12 @@ def variants(rows: int) -> dict:
 
 
 def time_batch(scene, realisations: int) -> tuple[float, str]:
-    """Seconds of one run_batch of ``realisations`` (after a warm-up batch of 8) and the kernel's scheme."""
+    """Seconds of one run_batch of ``realisations`` (after a warm-up batch of the same size, which compiles the
+    kernel and allocates its buffers) and the kernel's scheme."""
     from grainstress.models.registry import make_kernel, plan_from_scene
 
     k = make_kernel(scene, plan_from_scene(scene))
-    k.run_batch(0, min(8, realisations))
+    k.run_batch(0, realisations)
     t0 = time.perf_counter()
     k.run_batch(0, realisations)
     t = time.perf_counter() - t0
@@ -55,7 +56,7 @@ def batch_phases(scene, realisations: int) -> dict:
     k = make_kernel(scene, plan_from_scene(scene))
     if not hasattr(k, "phase_times"):
         return {}
-    k.run_batch(0, min(8, realisations))
+    k.run_batch(0, realisations)
     k.phase_times = {}
     k.run_batch(0, realisations)
     return dict(k.phase_times)
