@@ -3,7 +3,8 @@
 >>> import numpy as np
 >>> from grainstress.formulae import philox
 >>> ns = {"u32": lambda x: np.asarray(x).astype(np.uint32),
-...       "u64": lambda x: np.asarray(x).astype(np.uint64)}
+...       "u64": lambda x: np.asarray(x).astype(np.uint64),
+...       "lo32": lambda p, a, b: np.asarray(p).astype(np.uint32)}
 >>> f = bind_modules([philox], ns)
 >>> [hex(int(v)) for v in f.mulhilo(np.uint32(0xD2511F53), np.uint32(0xFFFFFFFF))]
 ['0xd2511f52', '0x2daee0ad']

@@ -15,7 +15,12 @@ found Philox4x32 "Crush-resistant" (it passes TestU01's BigCrush); ten
 keeps their safety margin of three rounds.  Seven rounds cost 30 % fewer
 multiplies; the accuracy benchmark's ``rng`` study shows what that buys.
 
-Free names: ``u32``, ``u64`` (unsigned casts that wrap modulo 2^32 / 2^64).
+Free names: ``u32``, ``u64`` (unsigned casts that wrap modulo 2^32 / 2^64) and ``lo32(p, a, b)``, the low
+32 bits of the product p = a·b.  NumPy and Warp truncate p (NVRTC then makes both words with one
+IMAD.WIDE, where a second product would not be merged with the first); Taichi on CUDA multiplies a·b
+again in 32 bits, because LLVM, handed the truncated p, keeps the 64-bit value and widens the round's xors
+to 64 bits (a ``mul.wide`` beside a separate ``mul.hi``, ``xor.b64`` and ``cvt``; the counts are in
+benchmarks/RESULTS.md §0, eleventh session).  The words are the same either way.
 """
 
 PHILOX_M0 = 0xD2511F53
@@ -27,7 +32,7 @@ PHILOX_W1 = 0xBB67AE85
 def mulhilo(a, b):
     """High and low 32-bit words of the 64-bit product a*b."""
     p = u64(a) * u64(b)
-    return u32(p >> u64(32)), u32(p)
+    return u32(p >> u64(32)), lo32(p, a, b)
 
 
 def philox_round(c0, c1, c2, c3, k0, k1):

@@ -20,11 +20,17 @@ def _u64(x):
     return np.asarray(x).astype(np.uint64)
 
 
+def _lo32(p, a, b):
+    """The low word of the product p = a·b (:mod:`grainstress.formulae.philox`)."""
+    return _u32(p)
+
+
 def namespace(precision: str = "float64") -> dict:
     real = Precision(precision).numpy
     return {
         "u32": _u32,
         "u64": _u64,
+        "lo32": _lo32,
         "real": lambda x: np.asarray(x).astype(real),
         "log": np.log,
         "exp": np.exp,

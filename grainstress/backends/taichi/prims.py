@@ -22,6 +22,21 @@ def _floor_int(x):
     return ti.cast(ti.floor(x), ti.i32)
 
 
+def _on_cuda() -> bool:
+    return ti.lang.impl.current_cfg().arch == ti.cuda
+
+
+@ti.func
+def _lo32(p, a, b):
+    """The low word of the product p = a·b: on CUDA a·b again in 32 bits (:mod:`grainstress.formulae.philox`
+    says why not ``u32(p)`` there); on a CPU p truncated, since x86's one 64-bit multiply gives both words
+    and a second, 32-bit one made the CPU kernels slower (benchmarks/RESULTS.md §0, eleventh session)."""
+    r = ti.cast(p, ti.u32)
+    if ti.static(_on_cuda()):
+        r = ti.cast(a, ti.u32) * ti.cast(b, ti.u32)
+    return r
+
+
 def real_type(precision: str):
     return ti.f32 if Precision(precision).single else ti.f64
 
@@ -30,6 +45,7 @@ def namespace(precision: str = "float64") -> dict:
     return {
         "u32": ti.u32,
         "u64": ti.u64,
+        "lo32": _lo32,
         "real": real_type(precision),
         "log": ti.log,
         "exp": ti.exp,

@@ -37,10 +37,17 @@ def _floor_int(x: typing.Any):
     return int(wp.floor(x))
 
 
+@wp.func
+def lo32(p: typing.Any, a: typing.Any, b: typing.Any):
+    """The low word of the product p = a·b: p truncated (:mod:`grainstress.formulae.philox`)."""
+    return wp.uint32(p)
+
+
 def namespace(precision: str) -> dict:
     return {
         "u32": wp.uint32,
         "u64": wp.uint64,
+        "lo32": lo32,
         "real": REAL[precision],
         "log": wp.log,
         "exp": wp.exp,

@@ -55,7 +55,7 @@ from grainstress.formulae.bind import bind_modules
 from grainstress.formulae.uniform import COLUMNS_PER_CALL
 from grainstress.models.characteristics.plan import STREAM_OVERLOAD, STREAM_SPEED
 
-from grainstress.backends.warp.prims import REAL, _floor_int, _select  # shared with the q-model kernels
+from grainstress.backends.warp.prims import REAL, _floor_int, _select, lo32  # shared with the q-model kernels
 
 MODULE_OPTIONS = {"fuse_fp": False, "enable_backward": False, "max_unroll": 1}
 ROW_SLOTS = ("ft_s", "ft_m2", "fx_s", "fx_m2", "t_s", "t_m2", "arch", "cx")
@@ -63,7 +63,7 @@ UNROLL = 8      # points per step of the per-realisation loops (:func:`_chains`)
 
 
 def _namespace(precision: str) -> dict:
-    return {"u32": wp.uint32, "u64": wp.uint64, "real": REAL[precision], "log": wp.log, "exp": wp.exp,
+    return {"u32": wp.uint32, "u64": wp.uint64, "lo32": lo32, "real": REAL[precision], "log": wp.log, "exp": wp.exp,
             "tan": wp.tan, "floor": wp.floor, "select": _select, "minimum": wp.min, "maximum": wp.max,
             "floor_int": _floor_int, "absolute": wp.abs,
             **{n: wp.uint32(getattr(philox, n)) for n in ("PHILOX_M0", "PHILOX_M1", "PHILOX_W0", "PHILOX_W1")}}
