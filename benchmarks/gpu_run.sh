@@ -58,8 +58,9 @@
 #             t10c (CUDA suites of the changed kernels, benchmarks/taichi_gap.py with ncu, the q3d families),
 #             then restart with the time left (LIMIT=seconds)
 # Order for the twelfth session (staging in three chunks: `bash benchmarks/gpu_stage.sh K 3`, carry .gpu/partK):
-# t12a (issue 19: each observer's cost with its phases, the CLI on both scenes with the threaded writer), t11e (the
-# rooflines, never run yet), then t11b's probe again if the q3d kernels changed.
+# t12a (issue 19: each observer's cost with its phases, the CLI on both scenes with the threaded writer), t12b (the
+# Taichi CUDA suites after the lo32 Philox change, then Taichi reg/sweep against Warp), t11e (the rooflines, never
+# run yet), then t11b's probe again if the q3d kernels changed.
 # Order for the eleventh session: t11a (with part 2), t11c (17's report figures at --full), t11b, t11d, t11e, then the cone
 # width at the gpu size if t11a's 1/16 run says it fits a call, then restart for cic at Δ = 0.2, t_D >= 10
 # (READINGS=cic DELTAS=0.2 TDS=10,20,50), then the CUDA suites of whatever kernel changed.
@@ -456,10 +457,20 @@ t12a)  # issue 19: what each observer costs in one batch, phase by phase (benchm
   timeout 380 python3 -m benchmarks endtoend --gpu --out /tmp/e2e 2>&1 | tee "$OUT/endtoend.log" | tail -8
   cp /tmp/e2e/endtoend.json "$OUT/endtoend.json" 2>/dev/null
   ;;
+t12b)  # issue 19: Taichi's Philox on CUDA now multiplies the low word in 32 bits (formulae/philox.py lo32): its
+  # CUDA suites first (the same bits as NumPy), then the reg and sweep designs against Warp (taichi_gap)
+  for f in tests/models/q/test_taichi_cuda.py tests/models/tensorial/test_taichi_equivalence.py; do
+    timeout 150 python3 -m pytest -q -p no:cacheprovider -x "$f" 2>&1 | tail -3
+  done | tee "$OUT/taichi_cuda.txt"
+  for d in reg sweep; do
+    GRAINSTRESS_TAICHI_DESIGN=$d timeout 150 python3 -m benchmarks.taichi_gap --out /tmp/tg_$d 2>&1 | grep "G site"
+    cp /tmp/tg_$d/taichi_gap.md "$OUT/taichi_gap_$d.md" 2>/dev/null
+  done
+  ;;
 q3dprobe)  # issue 15: where the 2+1-D q-model's Warp time goes (q families: what the draws cost; strip and
   # segment: the thread geometry), 64 x 1024^2 x 256, f32 and f64 (benchmarks/q3d_probe.py; 2 files)
   timeout 500 python3 -m benchmarks.q3d_probe --size gpu --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart | charprof | full17 | full17b | t10a | t10c | t11a | t11b | t11c | t11d | t11e | t11f | t12a)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart | charprof | full17 | full17b | t10a | t10c | t11a | t11b | t11c | t11d | t11e | t11f | t12a | t12b)"; exit 2 ;;
 esac
