@@ -51,7 +51,8 @@ the file, growing it with every batch.  The final write compresses large
 arrays again, as do full writes for write-once data (shuffle + deflate level 1,
 in threads for large arrays: :mod:`grainstress.io.chunks`); a write-once array
 that an earlier full write of the same writer compressed goes in again as its
-stored chunks, with its digest, without being compressed or hashed again.
+stored chunks, with its digest, without being compressed or hashed again (the
+writer holds those chunks in memory for the run: the fields' compressed size).
 
 The merge tree is stored stacked: ``merge_tree/levels`` (rows,) and, for each
 observable, ``merge_tree/KEY/{n,mean,m2}`` or ``merge_tree/KEY/counts`` of
