@@ -10,6 +10,7 @@ own buffers), and ``_row_extras`` (its own per-row reductions, launched between 
 centroid and the outflow ones).
 """
 
+import dataclasses
 import os
 
 import numpy as np
@@ -135,6 +136,16 @@ class WarpHost:
         self._bufs = b
         return b
 
+    def _batch_kernels(self, nf: int):
+        """The kernels of a batch that stores ``nf`` fields (see :meth:`_start`); the subclass's ``_build``
+        (its module's ``build``) compiles the spec without fields once, when a batch first needs it."""
+        full = self.__dict__.setdefault("_k_fields", self.k)
+        if nf or not getattr(self.spec, "fields", False):
+            return full
+        if getattr(self, "_k_plain", None) is None:
+            self._k_plain = self._build(dataclasses.replace(self.spec, fields=False))
+        return self._k_plain
+
     def _response_shape(self, B: int) -> tuple:
         """The response channel's shape: the state's (a model whose state carries more, overrides it)."""
         return self._state_shape(B)
@@ -153,9 +164,14 @@ class WarpHost:
         self._phase_t = now
 
     def _start(self, r0: int, r1: int):
-        """``(b, fbuf, nf)``: the buffers of batch [r0, r1) with their counters zeroed, and its fields."""
+        """``(b, fbuf, nf)``: the buffers of batch [r0, r1) with their counters zeroed, and its fields.
+
+        Also sets ``self.k`` to the batch's kernels: a batch that stores no field (every batch past the
+        first ``MAX_FIELDS`` realisations) runs the spec without ``fields``, which observes every row
+        only for the fields and holds their buffer's address (the same sums: the fields change no slot)."""
         b = self._buffers(r1 - r0)
         fbuf, nf = self._fields(r0, r1)
+        self.k = self._batch_kernels(nf)
         b["counts"].zero_()
         b["ncalls"].zero_()
         return b, fbuf, nf

@@ -55,6 +55,7 @@ class QKernel(WarpHost):
         strip_cols = (self.tile_strip if scheme == TILE else self.rows_strip)(plan.precision)
         self.spec = make_spec(plan, scheme, strip_cols, self.reg_one_body)
         self.k = kernels.build(self.spec)
+        self._build = kernels.build
         self.prm = make_params(plan)
         self.batch_budget_bytes = self._budget()
         self._const = self._constants()
@@ -134,9 +135,10 @@ class QKernel(WarpHost):
 
     # -- one batch --------------------------------------------------------------
     def run_batch(self, r0: int, r1: int) -> BatchResult:
-        s, k, c, dev = self.spec, self.k, self._const, self.wp_device
+        s, c, dev = self.spec, self._const, self.wp_device
         self._phase()
         b, fbuf, nf = self._start(r0, r1)
+        k = self.k                      # the batch's kernels (_start: without the fields past the first ones)
         B, S = b["B"], s.nstrips
         # the row kernels' depth tables and observer buffers, by the kernels' parameter names
         observed = dict(nominal=c["nominal"], xshift=c["xshift"], hist_idx=c["hist_idx"], resp_idx=c["resp_idx"],

@@ -59,6 +59,7 @@ class TKernel(WarpHost):
         coalesced = device == "cuda" if self.coalesced is None else bool(self.coalesced)
         self.spec = make_spec(plan, scheme, self.rows_strip, coalesced)
         self.k = tk.build(self.spec)
+        self._build = tk.build
         self.prm = make_params(plan)
         self.batch_budget_bytes = self._budget()
         self._const = self._constants()
@@ -137,8 +138,9 @@ class TKernel(WarpHost):
 
     # -- one batch --------------------------------------------------------------
     def run_batch(self, r0: int, r1: int) -> BatchResult:
-        p, s, k, c, dev = self.plan, self.spec, self.k, self._const, self.wp_device
+        p, s, c, dev = self.plan, self.spec, self._const, self.wp_device
         b, fbuf, nf = self._start(r0, r1)
+        k = self.k                      # the batch's kernels (_start: without the fields past the first ones)
         B, S = b["B"], s.nstrips
         b["sxz"].zero_()
         # the row kernels' depth tables and observer buffers, by the kernels' parameter names
