@@ -160,8 +160,8 @@ def _strip_geometry(spec: Spec, c: int) -> types.SimpleNamespace:
 
 
 def _first_line(spec: Spec, geo: types.SimpleNamespace, wrap, amounts, load_words, RM, WM):
-    index, slot = site.indexed(spec)[:2]
     """``first_line``: the ring of a segment's halo line, the next-line legs of its S + 1 parents."""
+    index, slot = site.indexed(spec)[:2]
     real, W, K, D, S = REAL[spec.precision], spec.width, spec.K, spec.draws, spec.strip
     periodic, resp, Params = spec.periodic, spec.response, PARAMS[spec.precision]
     A2 = wp.array2d(dtype=real)
