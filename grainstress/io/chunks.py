@@ -87,30 +87,25 @@ def write(group, name: str, values: np.ndarray, stored: Stored | None = None, th
     where HDF5's own filters wrote it)."""
     values = np.asarray(values)
     opts = compression(values.size)
-    if not opts or values.nbytes < PARALLEL_BYTES or values.ndim == 0:
+    if not opts or values.nbytes < PARALLEL_BYTES:
         return group.create_dataset(name, data=values, **opts), None
     chunks = chunk_shape(values.shape, values.dtype.itemsize)
-    if stored is not None and (stored.shape, stored.dtype, stored.chunks) == (values.shape, values.dtype.str, chunks):
-        d = group.create_dataset(name, shape=values.shape, dtype=values.dtype, chunks=chunks, **opts)
-        for offset, data in stored.pieces:
-            d.id.write_direct_chunk(offset, data, 0)
-        return d, stored
-    threads = threads or os.cpu_count() or 1
-    if threads < MIN_THREADS:
-        # one thread: HDF5's own filters (the same zlib), then its chunks read back for a later copy
-        d = group.create_dataset(name, data=values, chunks=chunks, **opts)
-        pieces = tuple((d.id.get_chunk_info(i).chunk_offset,) for i in range(d.id.get_num_chunks()))
+    if stored is None or (stored.shape, stored.dtype, stored.chunks) != (values.shape, values.dtype.str, chunks):
+        threads = threads or os.cpu_count() or 1
+        if threads < MIN_THREADS:
+            # one thread: HDF5's own filters (the same zlib), then its chunks read back for a later copy
+            d = group.create_dataset(name, data=values, chunks=chunks, **opts)
+            offsets = [d.id.get_chunk_info(i).chunk_offset for i in range(d.id.get_num_chunks())]
+            return d, Stored(values.shape, values.dtype.str, chunks,
+                             tuple((o, d.id.read_direct_chunk(o)[1]) for o in offsets))
+        blocks = list(_blocks(values, chunks))
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            data = list(pool.map(lambda ob: _encode(ob[1]), blocks))
         stored = Stored(values.shape, values.dtype.str, chunks,
-                        tuple((o, d.id.read_direct_chunk(o)[1]) for (o,) in pieces))
-        return d, stored
+                        tuple((offset, piece) for (offset, _), piece in zip(blocks, data)))
     d = group.create_dataset(name, shape=values.shape, dtype=values.dtype, chunks=chunks, **opts)
-    blocks = list(_blocks(values, chunks))
-    with ThreadPoolExecutor(max_workers=threads) as pool:
-        data = list(pool.map(lambda ob: _encode(ob[1]), blocks))
-    stored = Stored(values.shape, values.dtype.str, chunks,
-                    tuple((offset, piece) for (offset, _), piece in zip(blocks, data)))
-    for offset, data in stored.pieces:
-        d.id.write_direct_chunk(offset, data, 0)
+    for offset, piece in stored.pieces:
+        d.id.write_direct_chunk(offset, piece, 0)
     return d, stored
 
 

@@ -351,12 +351,12 @@ def _write_all(f, res, ds, compress_all: bool, rows: int | None = None, digests:
             key = (values.shape, values.dtype.str, tuple(sorted(res.samples if name == "response_samples"
                                                              else res.fields)))
             hit = once.get(name)
-            d, stored = chunks.write(f, name, values, hit[1] if hit and hit[0] == key else None)
-            if hit and hit[0] == key and stored is hit[1]:
-                digest = hit[2]
-            elif stored is not None:
-                digest = integrity.array_digest(values)
-                once[name] = (key, stored, digest)
+            reuse = hit[1] if hit and hit[0] == key else None
+            d, stored = chunks.write(f, name, values, reuse)
+            if stored is not None:
+                if stored is not reuse:
+                    once[name] = (key, stored, integrity.array_digest(values))
+                digest = once[name][2]
         elif compress_all or name in WRITE_ONCE:
             d, _ = chunks.write(f, name, values)
         else:
