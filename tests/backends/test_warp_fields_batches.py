@@ -56,7 +56,7 @@ def test_batches_past_the_fields_run_without_them_and_give_the_same_bits(sc, sch
     late = k.run_batch(MAX_FIELDS, MAX_FIELDS + 32)
     assert k.k is k._k_plain and not k.k.spec.fields and late.fields == {}
     forced = make_kernel(sc)
-    forced._batch_kernels = lambda nf: forced.__dict__.setdefault("_k_fields", forced.k)
+    forced._batch_kernels = lambda nf: forced._k_fields
     again = forced.run_batch(MAX_FIELDS, MAX_FIELDS + 32)
     assert forced.k.spec.fields and again.fields == {}
     same_granules(late.granules, again.granules)

@@ -51,6 +51,7 @@ class WarpHost:
         on an H100, benchmarks/RESULTS.md §0, tenth session); ``GRAINSTRESS_OVERLAP=0`` keeps one thread."""
         return os.environ.get("GRAINSTRESS_OVERLAP", "1") != "0"
 
+    _k_plain = None                 # the kernels of the spec without fields (_batch_kernels)
     profile_slots = (("prof", "S1", "S2", "nominal"),)   # output, shifted-sum slots, shift constant
     outflow_slots = (("out", ("LL", "LR")),)             # output, (left, right) slots
     hist_slots = (("hu", 0, "ones"),)                    # output, first hub slot, shift constant
@@ -137,12 +138,12 @@ class WarpHost:
         return b
 
     def _batch_kernels(self, nf: int):
-        """The kernels of a batch that stores ``nf`` fields (see :meth:`_start`); the subclass's ``_build``
-        (its module's ``build``) compiles the spec without fields once, when a batch first needs it."""
-        full = self.__dict__.setdefault("_k_fields", self.k)
-        if nf or not getattr(self.spec, "fields", False):
-            return full
-        if getattr(self, "_k_plain", None) is None:
+        """The kernels of a batch that stores ``nf`` fields (see :meth:`_start`): ``_k_fields``, the spec's
+        (the subclass builds them with its module's ``_build``), or the spec's without fields, compiled once
+        when a batch first needs them."""
+        if nf or not self.spec.fields:
+            return self._k_fields
+        if self._k_plain is None:
             self._k_plain = self._build(dataclasses.replace(self.spec, fields=False))
         return self._k_plain
 

@@ -58,8 +58,8 @@ class TKernel(WarpHost):
         scheme = self._scheme(plan)
         coalesced = device == "cuda" if self.coalesced is None else bool(self.coalesced)
         self.spec = make_spec(plan, scheme, self.rows_strip, coalesced)
-        self.k = tk.build(self.spec)
         self._build = tk.build
+        self.k = self._k_fields = self._build(self.spec)   # self.k: each batch's (_start)
         self.prm = make_params(plan)
         self.batch_budget_bytes = self._budget()
         self._const = self._constants()
