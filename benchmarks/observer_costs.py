@@ -36,9 +36,10 @@ def variants(rows: int) -> dict:
     }
 
 
-def time_batch(scene, realisations: int) -> tuple[float, str]:
+def time_batch(scene, realisations: int, phases: bool = False) -> tuple[float, str, dict]:
     """Seconds of one run_batch of ``realisations`` (after a warm-up batch of the same size, which compiles the
-    kernel and allocates its buffers) and the kernel's scheme."""
+    kernel and allocates its buffers), the kernel's scheme and, with ``phases``, the seconds per phase of a
+    further batch on the same kernel (Warp kernels with ``phase_times``: each phase synchronised)."""
     from grainstress.models.registry import make_kernel, plan_from_scene
 
     k = make_kernel(scene, plan_from_scene(scene))
@@ -46,20 +47,12 @@ def time_batch(scene, realisations: int) -> tuple[float, str]:
     t0 = time.perf_counter()
     k.run_batch(0, realisations)
     t = time.perf_counter() - t0
-    return t, f"{getattr(k, 'backend', '?')}/{getattr(getattr(k, 'spec', None), 'scheme', '-')}"
-
-
-def batch_phases(scene, realisations: int) -> dict:
-    """Seconds per phase of one run_batch (Warp kernels with ``phase_times``: each phase synchronised)."""
-    from grainstress.models.registry import make_kernel, plan_from_scene
-
-    k = make_kernel(scene, plan_from_scene(scene))
-    if not hasattr(k, "phase_times"):
-        return {}
-    k.run_batch(0, realisations)
-    k.phase_times = {}
-    k.run_batch(0, realisations)
-    return dict(k.phase_times)
+    times = {}
+    if phases and hasattr(k, "phase_times"):
+        k.phase_times = {}
+        k.run_batch(0, realisations)
+        times = dict(k.phase_times)
+    return t, f"{getattr(k, 'backend', '?')}/{getattr(getattr(k, 'spec', None), 'scheme', '-')}", times
 
 
 def main(argv=None):
@@ -80,9 +73,8 @@ def main(argv=None):
         if a.only and name.split(" ")[0] not in a.only.split(","):
             continue
         sc = every_observer(base, H) if kw is None else base.replace(**kw)
-        t, scheme = time_batch(sc, R)
+        t, scheme, phases = time_batch(sc, R, a.phases)
         bare = t if name == "none" else bare
-        phases = batch_phases(sc, R) if a.phases else {}
         rows.append({"observer": name, "seconds": t, "gs": R * W * H / t / 1e9, "scheme": scheme,
                      "over_bare": t / bare if bare else None, "phases": phases})
         print(f"{name:22s} {t * 1e3:9.2f} ms  {rows[-1]['gs']:9.3f} G/s  {scheme}"
