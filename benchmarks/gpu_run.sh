@@ -58,9 +58,9 @@
 #             t10c (CUDA suites of the changed kernels, benchmarks/taichi_gap.py with ncu, the q3d families),
 #             then restart with the time left (LIMIT=seconds)
 # Order for the twelfth session (staging in three chunks: `bash benchmarks/gpu_stage.sh K 3`, carry .gpu/partK):
-# t12a (issue 19: each observer's cost with its phases, the CLI on both scenes with the threaded writer), t12b (the
-# Taichi CUDA suites after the lo32 Philox change, then Taichi reg/sweep against Warp), t11e (the rooflines, never
-# run yet), then t11b's probe again if the q3d kernels changed.
+# t12b with part 3 (the Taichi CUDA suites after the lo32 Philox change, Taichi reg against Warp), t12a (the
+# every-observer CLI with the new writer, each observer's cost, the response's strips), then t11e (the rooflines,
+# never run yet) with what is left.
 # Order for the eleventh session: t11a (with part 2), t11c (17's report figures at --full), t11b, t11d, t11e, then the cone
 # width at the gpu size if t11a's 1/16 run says it fits a call, then restart for cic at Δ = 0.2, t_D >= 10
 # (READINGS=cic DELTAS=0.2 TDS=10,20,50), then the CUDA suites of whatever kernel changed.
@@ -450,22 +450,28 @@ t11f)  # eleventh session, issue 17.2: the band field cached over each block of 
   timeout "${CONE_LIMIT:-420}" python3 -m pytest -q -s -p no:cacheprovider --full tests/models/tensorial/test_band_noise.py \
     -k cone_width --durations=3 2>&1 | grep -v "^Module\|^Warp" | tail -30 | tee "$OUT/full17b_cone.txt"
   ;;
-t12a)  # issue 19: what each observer costs in one batch, phase by phase (benchmarks/observer_costs.py --phases),
-  # then the CLI against the kernel on both scenes (the every-observer one with the threaded, copy-once writer)
-  timeout 200 python3 -m benchmarks.observer_costs --device cuda --shape 4096,1024,1024 --phases --out "$OUT/oc" 2>&1 \
-    | grep -v "^Module\|^Warp"
-  timeout 380 python3 -m benchmarks endtoend --gpu --out /tmp/e2e 2>&1 | tee "$OUT/endtoend.log" | tail -8
+t12a)  # issue 19: the every-observer scene's CLI with the threaded, copy-once writer and the samples' slice (the
+  # ensemble scene was measured in t11d and did not change), then what each observer costs in one batch, phase by
+  # phase, and the response's register spill (TILE at 32 columns) against 16-column strips (another order of the
+  # sums) and ROWS at 32 columns (the same bits as TILE at 32)
+  timeout 230 python3 -m benchmarks endtoend --gpu --scenes observers --no-cold --out /tmp/e2e 2>&1 \
+    | tee "$OUT/endtoend.log" | tail -4
   cp /tmp/e2e/endtoend.json "$OUT/endtoend.json" 2>/dev/null
+  timeout 130 python3 -m benchmarks.observer_costs --device cuda --shape 4096,1024,1024 --phases \
+    --only none,profile,response,fields,every --out "$OUT/oc" 2>&1 | grep -v "^Module\|^Warp"
+  timeout 70 python3 -m benchmarks.observer_costs --device cuda --shape 4096,1024,1024 --tile-strip 16 \
+    --only none,response,every 2>&1 | grep -v "^Module\|^Warp" | tee "$OUT/oc16.txt"
+  timeout 70 python3 -m benchmarks.observer_costs --device cuda --shape 4096,1024,1024 --scheme rows \
+    --rows-strip-calls 8 --only none,response,every 2>&1 | grep -v "^Module\|^Warp" | tee "$OUT/ocrows.txt"
   ;;
-t12b)  # issue 19: Taichi's Philox on CUDA now multiplies the low word in 32 bits (formulae/philox.py lo32): its
-  # CUDA suites first (the same bits as NumPy), then the reg and sweep designs against Warp (taichi_gap)
-  for f in tests/models/q/test_taichi_cuda.py tests/models/tensorial/test_taichi_equivalence.py; do
-    timeout 150 python3 -m pytest -q -p no:cacheprovider -x "$f" 2>&1 | tail -3
+t12b)  # issue 19: Taichi's Philox on CUDA now multiplies the low word in 32 bits (formulae/philox.py lo32): the
+  # Taichi CUDA suites (the same bits as NumPy: q, tensorial, 2+1-D), then the reg design against Warp (taichi_gap)
+  for f in tests/models/q/test_taichi_cuda.py tests/models/tensorial/test_taichi_equivalence.py \
+      tests/models/test_3d_taichi_cuda.py; do
+    GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 125 python3 -m pytest -q -p no:cacheprovider -x "$f" 2>&1 | tail -3
   done | tee "$OUT/taichi_cuda.txt"
-  for d in reg sweep; do
-    GRAINSTRESS_TAICHI_DESIGN=$d timeout 150 python3 -m benchmarks.taichi_gap --out /tmp/tg_$d 2>&1 | grep "G site"
-    cp /tmp/tg_$d/taichi_gap.md "$OUT/taichi_gap_$d.md" 2>/dev/null
-  done
+  GRAINSTRESS_TAICHI_DESIGN=reg timeout 130 python3 -m benchmarks.taichi_gap --out /tmp/tg_reg 2>&1 | grep "G site"
+  cp /tmp/tg_reg/taichi_gap.md "$OUT/taichi_gap_reg.md" 2>/dev/null
   ;;
 q3dprobe)  # issue 15: where the 2+1-D q-model's Warp time goes (q families: what the draws cost; strip and
   # segment: the thread geometry), 64 x 1024^2 x 256, f32 and f64 (benchmarks/q3d_probe.py; 2 files)

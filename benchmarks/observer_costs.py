@@ -7,11 +7,14 @@ The every-observer scene of :mod:`benchmarks.endtoend` runs far below the bare k
 batch says where the time goes.  The batch includes the summaries' download (what the runner pays).
 
     python -m benchmarks.observer_costs --device cuda --shape 4096,1024,1024 --phases --out DIR   # DIR/observer_costs.md
+    python -m benchmarks.observer_costs ... --tile-strip 16     # TILE strips of 16 columns (fewer registers)
+    python -m benchmarks.observer_costs ... --scheme rows --rows-strip-calls 8   # ROWS, 32-column strips
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 from pathlib import Path
 
@@ -63,8 +66,19 @@ def main(argv=None):
     ap.add_argument("--shape", default="64,256,256", help="realisations,columns,rows of the batch")
     ap.add_argument("--only", default="", help="comma-separated observer names (default: all)")
     ap.add_argument("--phases", action="store_true", help="also each batch phase's ms (a synchronised run)")
+    ap.add_argument("--tile-strip", type=int, default=0,
+                    help="the q-model TILE strips' maximum columns (default: QKernel.tile_strip_max_columns)")
+    ap.add_argument("--rows-strip-calls", type=int, default=0,
+                    help="Philox blocks per ROWS strip (default: QKernel.rows_strip_calls; 8 = 32 float32 columns)")
+    ap.add_argument("--scheme", default="", help="GRAINSTRESS_WARP_SCHEME for every variant (default: auto)")
     ap.add_argument("--out", type=Path, default=None)
     a = ap.parse_args(argv)
+    if a.scheme:
+        os.environ["GRAINSTRESS_WARP_SCHEME"] = a.scheme
+    if a.tile_strip or a.rows_strip_calls:
+        from grainstress.models.q.warp.kernel import QKernel
+        QKernel.tile_strip_max_columns = a.tile_strip or QKernel.tile_strip_max_columns
+        QKernel.rows_strip_calls = a.rows_strip_calls or QKernel.rows_strip_calls
     R, W, H = (int(v) for v in a.shape.split(","))
     base = bench_scene(R, W, H, a.precision, a.backend, a.device).replace(**{"silo.boundary": "open"})
     rows = []

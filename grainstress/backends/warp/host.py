@@ -338,6 +338,16 @@ class WarpHost:
         wp.synchronize_device(self.wp_device)   # copies into pinned memory may be asynchronous
         return {name: np.array(pin[name].numpy()) for name in arrays}
 
+    def _first_realisations(self, buf, n: int) -> np.ndarray:
+        """``buf[:, :, :n]`` on the host: the first n realisations (the last axis) of a per-realisation device
+        buffer, the response samples' rows.  On CUDA only those columns cross (a strided slice cloned on the
+        device): the whole rbuf is response depths x sites x batch float64, 0.8 GB for 4 depths of 1024
+        columns at 25344 realisations, of which 3 samples are kept."""
+        view = buf[:, :, 0:n]
+        if self.wp_device.is_cuda:
+            return wp.clone(view).numpy()
+        return view.numpy()
+
     @staticmethod
     def _adder(host, B: int, G: int, table: dict):
         """``add(key, src, per, sel)``: table[key] = the Moments (leading granule axis) of output ``src``[sel],
@@ -363,7 +373,7 @@ class WarpHost:
         samples, fields = {}, {}
         ns = max(0, min(r1, p.response_samples) - r0)
         if p.response and ns > 0:
-            rb = b["rbuf"].numpy() if self.resp_rows else None
+            rb = self._first_realisations(b["rbuf"], ns) if self.resp_rows else None
             for j in range(ns):
                 smp = np.zeros((len(p.response_depths), W))
                 for u, dep in enumerate(self.resp_rows):

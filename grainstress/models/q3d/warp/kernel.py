@@ -195,7 +195,7 @@ class Q3Kernel(WarpHost):
         self.rng_calls += calls
         samples = {}
         if p.response_samples and r0 < p.response_samples:
-            rb = b["rbuf"].numpy()
+            rb = self._first_realisations(b["rbuf"], min(r1, p.response_samples) - r0)
             for r in range(r0, min(r1, p.response_samples)):
                 samples[r] = np.stack([rb[self.resp_rows.index(d), :, r - r0].reshape(p.width, p.width)
                                        for d in p.response_depths])
