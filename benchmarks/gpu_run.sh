@@ -58,9 +58,9 @@
 #             t10c (CUDA suites of the changed kernels, benchmarks/taichi_gap.py with ncu, the q3d families),
 #             then restart with the time left (LIMIT=seconds)
 # Order for the twelfth session (staging in three chunks: `bash benchmarks/gpu_stage.sh K 3`, carry .gpu/partK):
-# t12b with part 3 (the Taichi CUDA suites after the lo32 Philox change, Taichi reg against Warp), t12a (the
-# every-observer CLI with the new writer, each observer's cost, the response's strips), then t11e (the rooflines,
-# never run yet) with what is left.
+# t12x with part 3 (the q Taichi CUDA suite after the lo32 Philox change, TILE rows per launch, Taichi reg against
+# Warp), t12a (the every-observer CLI with the new writer, each observer's cost, the response's variants), t12y (the
+# other Taichi CUDA suites), then t11e (the rooflines, never run yet; CASES=... for a subset) with what is left.
 # Order for the eleventh session: t11a (with part 2), t11c (17's report figures at --full), t11b, t11d, t11e, then the cone
 # width at the gpu size if t11a's 1/16 run says it fits a call, then restart for cic at Δ = 0.2, t_D >= 10
 # (READINGS=cic DELTAS=0.2 TDS=10,20,50), then the CUDA suites of whatever kernel changed.
@@ -436,9 +436,11 @@ t11c)  # eleventh session: issue 17's report figures at --full on the GPU (resta
 t11e)  # issue 19's rooflines: Nsight Compute on one launch of each Warp kernel (q REG, SWEEP, TILE medium and wide,
   # tensorial REG and SWEEP, the characteristics step; benchmarks/roofline.py), then their table (3 files)
   mkdir -p /tmp/rf
+  # CASES=q-reg,q-tile,... runs a subset (default: every case), NCU_LIMIT seconds each (default 75)
   python3 -m benchmarks.roofline --list | while read -r case rx skip; do
+    [ -n "${CASES:-}" ] && [[ ",$CASES," != *",$case,"* ]] && continue
     NCU_SECTIONS="SpeedOfLight ComputeWorkloadAnalysis Occupancy LaunchStats" \
-      ncu_launches 75 "/tmp/rf/ncu_$case.txt" "$rx" "$skip" 1 python3 -m benchmarks.roofline --case "$case"
+      ncu_launches "${NCU_LIMIT:-75}" "/tmp/rf/ncu_$case.txt" "$rx" "$skip" 1 python3 -m benchmarks.roofline --case "$case"
   done
   python3 -m benchmarks.roofline --summarise /tmp/rf
   cp /tmp/rf/roofline.md "$OUT/"; tar -C /tmp/rf -czf "$OUT/ncu_roofline.tgz" .
@@ -450,33 +452,41 @@ t11f)  # eleventh session, issue 17.2: the band field cached over each block of 
   timeout "${CONE_LIMIT:-420}" python3 -m pytest -q -s -p no:cacheprovider --full tests/models/tensorial/test_band_noise.py \
     -k cone_width --durations=3 2>&1 | grep -v "^Module\|^Warp" | tail -30 | tee "$OUT/full17b_cone.txt"
   ;;
-t12a)  # issue 19: the every-observer scene's CLI with the threaded, copy-once writer and the samples' slice (the
-  # ensemble scene was measured in t11d and did not change), then what each observer costs in one batch, phase by
-  # phase, and the response's register spill (TILE at 32 columns) against 16-column strips (another order of the
-  # sums) and ROWS at 32 columns (the same bits as TILE at 32)
-  timeout 230 python3 -m benchmarks endtoend --gpu --scenes observers --no-cold --out /tmp/e2e 2>&1 \
-    | tee "$OUT/endtoend.log" | tail -4
-  cp /tmp/e2e/endtoend.json "$OUT/endtoend.json" 2>/dev/null
-  timeout 130 python3 -m benchmarks.observer_costs --device cuda --shape 4096,1024,1024 --phases \
-    --only none,profile,response,fields,every --out "$OUT/oc" 2>&1 | grep -v "^Module\|^Warp"
-  timeout 70 python3 -m benchmarks.observer_costs --device cuda --shape 4096,1024,1024 --tile-strip 16 \
-    --only none,response,every 2>&1 | grep -v "^Module\|^Warp" | tee "$OUT/oc16.txt"
-  timeout 70 python3 -m benchmarks.observer_costs --device cuda --shape 4096,1024,1024 --scheme rows \
-    --rows-strip-calls 8 --only none,response,every 2>&1 | grep -v "^Module\|^Warp" | tee "$OUT/ocrows.txt"
-  ;;
-t12b)  # issue 19: Taichi's Philox on CUDA now multiplies the low word in 32 bits (formulae/philox.py lo32): the
-  # Taichi CUDA suites (the same bits as NumPy: q, tensorial, 2+1-D), then the reg design against Warp (taichi_gap)
-  for f in tests/models/q/test_taichi_cuda.py tests/models/tensorial/test_taichi_equivalence.py \
-      tests/models/test_3d_taichi_cuda.py; do
-    GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 125 python3 -m pytest -q -p no:cacheprovider -x "$f" 2>&1 | tail -3
-  done | tee "$OUT/taichi_cuda.txt"
+t12x)  # twelfth session's first call (with part 3): the q-model Taichi CUDA suite after the lo32 Philox change
+  # (formulae/philox.py: the low word multiplied in 32 bits on CUDA; the same bits as NumPy), the TILE rows per
+  # launch on the medium and wide shapes (benchmarks/tile_rows.py; the same bits for any T), then Taichi's reg
+  # design against Warp (taichi_gap, narrow f32)
+  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 130 python3 -m pytest -q -p no:cacheprovider -x \
+    tests/models/q/test_taichi_cuda.py 2>&1 | tail -3 | tee "$OUT/taichi_cuda_q.txt"
+  timeout 200 python3 -m benchmarks.tile_rows --device cuda --shapes medium,wide --rows 15,7 --out "$OUT/tile_rows" \
+    2>&1 | grep "G site\|rror"
   GRAINSTRESS_TAICHI_DESIGN=reg timeout 130 python3 -m benchmarks.taichi_gap --out /tmp/tg_reg 2>&1 | grep "G site"
   cp /tmp/tg_reg/taichi_gap.md "$OUT/taichi_gap_reg.md" 2>/dev/null
+  ;;
+t12a)  # issue 19: the every-observer scene's CLI with the threaded, copy-once writer and the samples' slice (the
+  # ensemble scene was measured in t11d and did not change), then what each observer costs in one batch, phase by
+  # phase, and the response's register spill (TILE, 32 columns, T = 15) against T = 7, 16-column strips (another
+  # order of the sums) and ROWS at 32 columns (the same bits as TILE at 32)
+  timeout 200 python3 -m benchmarks endtoend --gpu --scenes observers --no-cold --out /tmp/e2e 2>&1 \
+    | tee "$OUT/endtoend.log" | tail -4
+  cp /tmp/e2e/endtoend.json "$OUT/endtoend.json" 2>/dev/null
+  timeout 110 python3 -m benchmarks.observer_costs --device cuda --shape 4096,1024,1024 --phases \
+    --only none,profile,response,fields,every --out "$OUT/oc" 2>&1 | grep -v "^Module\|^Warp"
+  for v in "--tile-rows 7" "--tile-strip 16" "--scheme rows --rows-strip-calls 8"; do
+    echo "== $v"
+    timeout 50 python3 -m benchmarks.observer_costs --device cuda --shape 4096,1024,1024 $v --only none,response \
+      2>&1 | grep -v "^Module\|^Warp"
+  done | tee "$OUT/oc_variants.txt"
+  ;;
+t12y)  # the other Taichi CUDA suites (tensorial, 2+1-D) after lo32, then rooflines of CASES (t11e) if time is left
+  for f in tests/models/tensorial/test_taichi_equivalence.py tests/models/test_3d_taichi_cuda.py; do
+    GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 125 python3 -m pytest -q -p no:cacheprovider -x "$f" 2>&1 | tail -3
+  done | tee "$OUT/taichi_cuda.txt"
   ;;
 q3dprobe)  # issue 15: where the 2+1-D q-model's Warp time goes (q families: what the draws cost; strip and
   # segment: the thread geometry), 64 x 1024^2 x 256, f32 and f64 (benchmarks/q3d_probe.py; 2 files)
   timeout 500 python3 -m benchmarks.q3d_probe --size gpu --out "$OUT/q3d_probe" 2>&1 | grep "G/s\|rror"
   ;;
 *)
-  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart | charprof | full17 | full17b | t10a | t10c | t11a | t11b | t11c | t11d | t11e | t11f | t12a | t12b)"; exit 2 ;;
+  echo "gpu_run.sh: unknown phase $what (probe | probe2 | t4 | t4b | final4 | q3 | cudatests | i7 | i6 | kernels | kernels2 | layout | cuda14 | ceiling | endtoend | tail | s7a | s7b | s7c | s7d | s8a | s8b | q3dprobe | cudataichi | s9b | s9c | s10 | restart | charprof | full17 | full17b | t10a | t10c | t11a | t11b | t11c | t11d | t11e | t11f | t12a | t12x | t12y)"; exit 2 ;;
 esac

@@ -68,6 +68,8 @@ def main(argv=None):
     ap.add_argument("--phases", action="store_true", help="also each batch phase's ms (a synchronised run)")
     ap.add_argument("--tile-strip", type=int, default=0,
                     help="the q-model TILE strips' maximum columns (default: QKernel.tile_strip_max_columns)")
+    ap.add_argument("--tile-rows", type=int, default=0,
+                    help="TILE rows per launch (odd; default: QKernel.tile_rows_per_launch, the same bits for any)")
     ap.add_argument("--rows-strip-calls", type=int, default=0,
                     help="Philox blocks per ROWS strip (default: QKernel.rows_strip_calls; 8 = 32 float32 columns)")
     ap.add_argument("--scheme", default="", help="GRAINSTRESS_WARP_SCHEME for every variant (default: auto)")
@@ -75,8 +77,9 @@ def main(argv=None):
     a = ap.parse_args(argv)
     if a.scheme:
         os.environ["GRAINSTRESS_WARP_SCHEME"] = a.scheme
-    if a.tile_strip or a.rows_strip_calls:
+    if a.tile_strip or a.rows_strip_calls or a.tile_rows:
         from grainstress.models.q.warp.kernel import QKernel
+        QKernel.tile_rows_per_launch = a.tile_rows or QKernel.tile_rows_per_launch
         QKernel.tile_strip_max_columns = a.tile_strip or QKernel.tile_strip_max_columns
         QKernel.rows_strip_calls = a.rows_strip_calls or QKernel.rows_strip_calls
     R, W, H = (int(v) for v in a.shape.split(","))

@@ -286,6 +286,26 @@ def test_warp_tile_f32_N2_fifteen_rows_per_launch_matches_numpy(monkeypatch):
     assert_equivalent(rows, out, rtol=0.0, atol=0.0)
 
 
+@pytest.mark.parametrize("rows_per_launch", [7, 3])
+def test_warp_tile_fewer_rows_per_launch_same_bits(monkeypatch, rows_per_launch):
+    # T is the halo/launch trade-off only (QKernel.tile_rows_per_launch): with 7 or 3 rows per launch the
+    # halos shrink to 4 + 4 (the same per-strip sums in the same order), so every output is bit for bit the
+    # T = 15 run's; uniform q (the benchmark's), open sides with the response and outflow, chunks of 11 rows
+    sc = scene(128, 40, 2, {"family": "uniform"}, boundary="open", precision="float32", realisations=40,
+               batch=32)
+    _, t15 = run_both(sc, monkeypatch, "tile", strip_calls=8, chunk=11)
+    monkeypatch.setattr(wq.QKernel, "tile_rows_per_launch", rows_per_launch)
+    k = make_kernel(sc.replace(**{"run.backend": "warp", "run.device": DEVICE}))
+    assert tile.geometry_of(k.spec) == tile.Geometry(S=32, T=rows_per_launch, hL=4, hR=4)
+    out = grainstress.run(sc.replace(**{"run.backend": "warp", "run.device": DEVICE})).dataset
+    assert_equivalent(t15, out, rtol=0.0, atol=0.0)
+
+
+def test_tile_rows_per_launch_must_be_odd():
+    with pytest.raises(ValueError, match="must be odd"):
+        tile.geometry("float32", 128, 2, False, 32, rows=8)
+
+
 def test_warp_tile_f32_periodic_N5_power_within_log_rounding(monkeypatch):
     # N = 5: the cone grows by 2 columns per side and row, so T drops to 1 for S = 16 (halos 4 + 4)
     sc = scene(32, 12, 5, {"family": "power", "gamma": 1.5}, precision="float32", realisations=40, batch=32)

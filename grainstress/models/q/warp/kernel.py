@@ -48,12 +48,14 @@ class QKernel(WarpHost):
     # TILE strips are at most this many columns: float32 strips of 32 columns ran 534 G/s against
     # 462 for strips of 64 (H100, 4096 x 1024 columns, benchmarks/RESULTS.md, fourth session)
     tile_strip_max_columns = 32
+    # TILE rows per launch (odd; 0: tile.ROWS_PER_LAUNCH): the halos grow with it, the launches shrink
+    tile_rows_per_launch = 0
 
     def __init__(self, plan: QPlan, device: str = "cpu"):
         self._open(plan, device)
         scheme = self._scheme(plan)
         strip_cols = (self.tile_strip if scheme == TILE else self.rows_strip)(plan.precision)
-        self.spec = make_spec(plan, scheme, strip_cols, self.reg_one_body)
+        self.spec = make_spec(plan, scheme, strip_cols, self.reg_one_body, self.tile_rows_per_launch)
         self._build = kernels.build
         self.k = self._k_fields = self._build(self.spec)   # self.k: each batch's (_start)
         self.prm = make_params(plan)
@@ -74,7 +76,8 @@ class QKernel(WarpHost):
         return min(cls.rows_strip(precision), cls.tile_strip_max_columns)
 
     def _tile(self, plan: QPlan):
-        return tile.geometry(plan.precision, plan.width, plan.legs, plan.response, self.tile_strip(plan.precision))
+        return tile.geometry(plan.precision, plan.width, plan.legs, plan.response, self.tile_strip(plan.precision),
+                             self.tile_rows_per_launch)
 
     def _scheme(self, plan: QPlan) -> str:
         forced = os.environ.get("GRAINSTRESS_WARP_SCHEME", "")

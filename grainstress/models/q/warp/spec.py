@@ -48,6 +48,8 @@ class Spec(SpecBase):
     corr: bool
     scheme: str              # SWEEP | REG | ROWS | TILE
     strip: int               # columns per thread (ROWS); the width (SWEEP)
+    # TILE: at most this many rows per launch (0: tile.ROWS_PER_LAUNCH); the bits do not depend on it
+    tile_rows: int = 0
     # section 2.5 effects (models/q/warp/features.py); the defaults compile none of them
     reflect: bool = False    # reflecting walls (open sides otherwise)
     pile: tuple = ()         # sandpile (c, cap, x_c): grains only inside |x| <= c·(t + cap)
@@ -77,14 +79,14 @@ class Spec(SpecBase):
         return self.scheme in (ROWS, TILE)
 
 
-def make_spec(plan: QPlan, scheme: str, strip: int, one_body: bool = False) -> Spec:
+def make_spec(plan: QPlan, scheme: str, strip: int, one_body: bool = False, tile_rows: int = 0) -> Spec:
     return Spec(
         precision=plan.precision, width=plan.width, legs=plan.legs, periodic=plan.periodic,
         family=family_shape(plan.family), overload=plan.overload.kind,
         profile=plan.profile, hist=bool(plan.hist_depths), response=plan.response,
         outflow=plan.outflow and not plan.periodic and plan.height > 1, fields=plan.fields,
         corr=bool(plan.corr_depths), scheme=scheme,
-        strip=strip if scheme in (ROWS, TILE) else plan.width,
+        strip=strip if scheme in (ROWS, TILE) else plan.width, tile_rows=tile_rows if scheme == TILE else 0,
         reflect=plan.boundary == "reflecting",
         pile=(plan.pile_c, plan.pile_cap, plan.pile_center) if plan.pile_c else (),
         bias=(plan.bias_v0, plan.bias_noise, plan.pile_center) if plan.bias_v0 else (),

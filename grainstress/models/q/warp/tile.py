@@ -66,17 +66,22 @@ def _halos(N: int, T: int, K: int) -> tuple[int, int]:
     return -(-hl // K) * K, -(-hr // K) * K
 
 
-def geometry(precision: str, width: int, legs: int, response: bool, strip_cols: int) -> Geometry | None:
+def geometry(precision: str, width: int, legs: int, response: bool, strip_cols: int,
+             rows: int = 0) -> Geometry | None:
     """The tile of a plan, or None when ``TILE`` cannot run it (then ``ROWS`` does).
 
     Needs whole strips and whole Philox blocks (W % S == 0, S % K == 0), so that
-    every window starts on a block and a periodic wrap never splits one.
+    every window starts on a block and a periodic wrap never splits one.  ``rows``: at most this many
+    rows per launch (odd; 0: ``ROWS_PER_LAUNCH``).  Fewer rows mean smaller halos (less of each row
+    computed twice) and more launches; the sums, hence the bits, are the same for any T.
     """
     K = Precision(precision).columns_per_call
     S = strip_cols
     if S % K or width % S or width < 2 * S:
         return None
-    T = ROWS_PER_LAUNCH
+    T = rows or ROWS_PER_LAUNCH
+    if T % 2 == 0:
+        raise ValueError(f"TILE rows per launch: must be odd (both row parities in every launch), got {T}")
     while T > 1 and sum(_halos(legs, T, K)) > S // 2:
         T -= 2
     hL, hR = _halos(legs, T, K)
@@ -87,7 +92,7 @@ def geometry(precision: str, width: int, legs: int, response: bool, strip_cols: 
 
 def geometry_of(spec: Spec) -> Geometry:
     """The tile of a TILE spec."""
-    g = geometry(spec.precision, spec.width, spec.legs, spec.response, spec.strip)
+    g = geometry(spec.precision, spec.width, spec.legs, spec.response, spec.strip, spec.tile_rows)
     assert g is not None, "TILE spec without a tile geometry"
     return g
 
