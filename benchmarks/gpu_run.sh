@@ -57,6 +57,8 @@
 #   t10a/t10c the tenth session's calls: t10a (issue 19: s7c with shorter limits) carried with part 2, then
 #             t10c (CUDA suites of the changed kernels, benchmarks/taichi_gap.py with ncu, the q3d families),
 #             then restart with the time left (LIMIT=seconds)
+# Twelfth session: staged with benchmarks/gpu_stage_split.sh (Warp in chunks w1, w2, Taichi in t): w1, then w2 with
+# t12a, then t with t12x, then t12y.
 # Order for the twelfth session (staging in three chunks: `bash benchmarks/gpu_stage.sh K 3`, carry .gpu/partK):
 # t12x with part 3 (the q Taichi CUDA suite after the lo32 Philox change, TILE rows per launch, Taichi reg against
 # Warp), t12a (the every-observer CLI with the new writer, each observer's cost, the response's variants), t12y (the
