@@ -473,7 +473,7 @@ t12a)  # issue 19: the every-observer scene's CLI with the threaded, copy-once w
     | tee "$OUT/endtoend.log" | tail -4
   cp /tmp/e2e/endtoend.json "$OUT/endtoend.json" 2>/dev/null
   timeout 110 python3 -m benchmarks.observer_costs --device cuda --shape 4096,1024,1024 --phases \
-    --only none,profile,response,fields,every --out "$OUT/oc" 2>&1 | grep -v "^Module\|^Warp"
+    --only none,profile,response,outflow,fields,every --out "$OUT/oc" 2>&1 | grep -v "^Module\|^Warp"
   for v in "--tile-rows 7" "--tile-strip 16" "--scheme rows --rows-strip-calls 8"; do
     echo "== $v"
     timeout 50 python3 -m benchmarks.observer_costs --device cuda --shape 4096,1024,1024 $v --only none,response \

@@ -312,3 +312,15 @@ def test_warp_tile_f32_periodic_N5_power_within_log_rounding(monkeypatch):
     ref, out, rows = tile_vs_rows(sc, monkeypatch, strip_calls=4)
     check(ref, out, 32, rtol_f32(5, 12), moved=2)
     assert_equivalent(rows, out, rtol=0.0, atol=0.0)
+
+
+@pytest.mark.parametrize("legs", [2, 3, 4, 5])
+def test_may_lose_is_exactly_the_parents_with_a_leg_beyond_a_side(legs):
+    # the static filter of the outflow counter (REG, TILE) against a direct count over both row parities
+    from grainstress.formulae import lattice
+    from grainstress.models.q.warp.site import may_lose
+
+    W = 16
+    for p in range(W):
+        beyond = any(not 0 <= p + lattice.leg_offset(k, legs, t) < W for k in range(legs) for t in (0, 1))
+        assert may_lose(legs, W, p) == beyond, (legs, p)

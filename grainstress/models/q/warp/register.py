@@ -133,7 +133,7 @@ def row_function(spec: Spec, parity):
                     R = push(R, T)
                     if wp.static(resp):
                         Rg = push(Rg, split(q, xg[wp.static(c * K + s)]))
-                    if wp.static(outf):
+                    if wp.static(outf and site.may_lose(N, W, c * K + s)):
                         acc = lost(acc, T, wp.static(c * K + s), t, True, True)
                     if wp.static(periodic and c * K + s == PS):
                         S = R

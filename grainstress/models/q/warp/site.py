@@ -92,6 +92,19 @@ def observer(spec: Spec):
     return observe
 
 
+def may_lose(N: int, W: int, p: int) -> bool:
+    """Whether a leg of the parent in column p of a row of W columns can leave an open side, in either row
+    parity (:func:`lattice.leg_offset`).  Only the few parents next to a side can: the register schemes call
+    the outflow counter for those alone (the counter's own tests stay, so a strip away from the sides adds
+    nothing, and the sums are the same adds in the same order).  In a TILE strip, W is the strip's S columns
+    and p the owned column's index in it: the first strip meets the left side, the last the right."""
+    from grainstress.formulae import lattice
+
+    lo = min(lattice.leg_offset(0, N, t) for t in (0, 1))
+    hi = max(lattice.leg_offset(N - 1, N, t) for t in (0, 1))
+    return p + lo < 0 or p + hi >= W
+
+
 @lru_cache(maxsize=None)
 def outflow(spec: Spec):
     """``acc = lost(acc, T, p, t)``: legs of parent p (row t) that leave the open sides."""
@@ -114,4 +127,4 @@ def outflow(spec: Spec):
     return lost
 
 
-__all__ = ["acc_type", "layout", "observer", "outflow", "row_writer"]
+__all__ = ["acc_type", "layout", "may_lose", "observer", "outflow", "row_writer"]

@@ -155,7 +155,7 @@ def row_function(spec: Spec, parity: int):
                     T = split(q, y[wp.static(c * K + s)])
                     if wp.static(resp):
                         Tg = split(q, yg[wp.static(c * K + s)])
-                    if wp.static(outf and hL <= c * K + s < hL + S):
+                    if wp.static(outf and hL <= c * K + s < hL + S and site.may_lose(N, S, c * K + s - hL)):
                         acc = lost(acc, T, jb + s, t, True, True)
                 R = push(R, T)
                 if wp.static(resp):
