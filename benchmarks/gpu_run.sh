@@ -454,29 +454,29 @@ t11f)  # eleventh session, issue 17.2: the band field cached over each block of 
   timeout "${CONE_LIMIT:-420}" python3 -m pytest -q -s -p no:cacheprovider --full tests/models/tensorial/test_band_noise.py \
     -k cone_width --durations=3 2>&1 | grep -v "^Module\|^Warp" | tail -30 | tee "$OUT/full17b_cone.txt"
   ;;
-t12x)  # twelfth session's first call (with part 3): the q-model Taichi CUDA suite after the lo32 Philox change
-  # (formulae/philox.py: the low word multiplied in 32 bits on CUDA; the same bits as NumPy), the TILE rows per
-  # launch on the medium and wide shapes (benchmarks/tile_rows.py; the same bits for any T), then Taichi's reg
+t12x)  # twelfth session, with the Taichi chunk: the q-model Taichi CUDA suite after the lo32 Philox change
+  # (formulae/philox.py: the low word multiplied in 32 bits on CUDA; the same bits as NumPy), then Taichi's reg
   # design against Warp (taichi_gap, narrow f32)
   GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 130 python3 -m pytest -q -p no:cacheprovider -x \
     tests/models/q/test_taichi_cuda.py 2>&1 | tail -3 | tee "$OUT/taichi_cuda_q.txt"
-  timeout 200 python3 -m benchmarks.tile_rows --device cuda --shapes medium,wide --rows 15,7 --out "$OUT/tile_rows" \
-    2>&1 | grep "G site\|rror"
   GRAINSTRESS_TAICHI_DESIGN=reg timeout 130 python3 -m benchmarks.taichi_gap --out /tmp/tg_reg 2>&1 | grep "G site"
   cp /tmp/tg_reg/taichi_gap.md "$OUT/taichi_gap_reg.md" 2>/dev/null
   ;;
-t12a)  # issue 19: the every-observer scene's CLI with the threaded, copy-once writer and the samples' slice (the
-  # ensemble scene was measured in t11d and did not change), then what each observer costs in one batch, phase by
-  # phase, and the response's register spill (TILE, 32 columns, T = 15) against T = 7, 16-column strips (another
-  # order of the sums) and ROWS at 32 columns (the same bits as TILE at 32)
+t12a)  # issue 19 (Warp only: runs from the second staging call): the every-observer scene's CLI with the threaded,
+  # copy-once writer and the samples' slice (the ensemble scene was measured in t11d and did not change); the TILE
+  # rows per launch on the medium and wide shapes (benchmarks/tile_rows.py; the same bits for any T); what each
+  # observer costs in one batch, phase by phase (outflow now compiled for the parents next to a side only); the
+  # response's register spill (TILE, 32 columns, T = 15) against T = 7 and ROWS at 32 columns (the same bits)
   timeout 200 python3 -m benchmarks endtoend --gpu --scenes observers --no-cold --out /tmp/e2e 2>&1 \
     | tee "$OUT/endtoend.log" | tail -4
   cp /tmp/e2e/endtoend.json "$OUT/endtoend.json" 2>/dev/null
-  timeout 110 python3 -m benchmarks.observer_costs --device cuda --shape 4096,1024,1024 --phases \
-    --only none,profile,response,outflow,fields,every --out "$OUT/oc" 2>&1 | grep -v "^Module\|^Warp"
-  for v in "--tile-rows 7" "--tile-strip 16" "--scheme rows --rows-strip-calls 8"; do
+  timeout 150 python3 -m benchmarks.tile_rows --device cuda --shapes medium,wide --rows 15,7 --out "$OUT/tile_rows" \
+    2>&1 | grep "G site\|rror"
+  timeout 100 python3 -m benchmarks.observer_costs --device cuda --shape 4096,1024,1024 --phases \
+    --only none,profile,response,outflow,every --out "$OUT/oc" 2>&1 | grep -v "^Module\|^Warp"
+  for v in "--tile-rows 7" "--scheme rows --rows-strip-calls 8"; do
     echo "== $v"
-    timeout 50 python3 -m benchmarks.observer_costs --device cuda --shape 4096,1024,1024 $v --only none,response \
+    timeout 45 python3 -m benchmarks.observer_costs --device cuda --shape 4096,1024,1024 $v --only none,response \
       2>&1 | grep -v "^Module\|^Warp"
   done | tee "$OUT/oc_variants.txt"
   ;;
