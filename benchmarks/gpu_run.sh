@@ -76,7 +76,7 @@ what=${1:-kernels}
 export PYTHONUNBUFFERED=1 MPLBACKEND=Agg NCCL_NVLS_ENABLE=0
 mkdir -p "$OUT"
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv > "$OUT/env.txt" 2>&1
-python3 -c "import warp as wp, taichi as ti, grainstress; wp.init(); print('warp', wp.config.version, 'cuda devices', wp.get_cuda_device_count(), 'taichi', ti.__version__)" >> "$OUT/env.txt" 2>&1
+python3 -c "import warp as wp, grainstress; wp.init(); print('warp', wp.config.version, 'cuda devices', wp.get_cuda_device_count()); import taichi as ti; print('taichi', ti.__version__)" 2>&1 | grep -v "^Module\|^Warp\|^   \|^ *\"" | tail -4 >> "$OUT/env.txt"
 cat "$OUT/env.txt"
 # every model's CUDA equivalence suites (2D and 2+1-D, Warp and Taichi)
 CUDA_SUITES="tests/models/q/test_warp_equivalence.py tests/models/q/test_warp_features_equivalence.py
