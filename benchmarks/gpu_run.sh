@@ -454,13 +454,13 @@ t11f)  # eleventh session, issue 17.2: the band field cached over each block of 
   timeout "${CONE_LIMIT:-420}" python3 -m pytest -q -s -p no:cacheprovider --full tests/models/tensorial/test_band_noise.py \
     -k cone_width --durations=3 2>&1 | grep -v "^Module\|^Warp" | tail -30 | tee "$OUT/full17b_cone.txt"
   ;;
-t12x)  # twelfth session, with the Taichi chunk: the q-model Taichi CUDA suite after the lo32 Philox change
-  # (formulae/philox.py: the low word multiplied in 32 bits on CUDA; the same bits as NumPy), then Taichi's reg
-  # design against Warp (taichi_gap, narrow f32)
-  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout 130 python3 -m pytest -q -p no:cacheprovider -x \
-    tests/models/q/test_taichi_cuda.py 2>&1 | tail -3 | tee "$OUT/taichi_cuda_q.txt"
-  GRAINSTRESS_TAICHI_DESIGN=reg timeout 130 python3 -m benchmarks.taichi_gap --out /tmp/tg_reg 2>&1 | grep "G site"
+t12x)  # twelfth session, with the Taichi chunk: Taichi's reg design against Warp after the lo32 Philox change
+  # (taichi_gap, narrow f32; formulae/philox.py: the low word multiplied in 32 bits on CUDA, whose bits the CPU
+  # test tests/backends/test_taichi_lo32_cuda_form.py checks), then the q-model Taichi CUDA suite
+  GRAINSTRESS_TAICHI_DESIGN=reg timeout 120 python3 -m benchmarks.taichi_gap --out /tmp/tg_reg 2>&1 | grep "G site"
   cp /tmp/tg_reg/taichi_gap.md "$OUT/taichi_gap_reg.md" 2>/dev/null
+  GRAINSTRESS_WARP_TEST_DEVICE=cuda timeout "${SUITE_LIMIT:-130}" python3 -m pytest -q -p no:cacheprovider -x \
+    tests/models/q/test_taichi_cuda.py 2>&1 | tail -3 | tee "$OUT/taichi_cuda_q.txt"
   ;;
 t12a)  # issue 19 (Warp only: runs from the second staging call): the every-observer scene's CLI with the threaded,
   # copy-once writer and the samples' slice (the ensemble scene was measured in t11d and did not change); the TILE
