@@ -467,11 +467,11 @@ t12a)  # issue 19 (Warp only: runs from the second staging call): the every-obse
   # rows per launch on the medium and wide shapes (benchmarks/tile_rows.py; the same bits for any T); what each
   # observer costs in one batch, phase by phase (outflow now compiled for the parents next to a side only); the
   # response's register spill (TILE, 32 columns, T = 15) against T = 7 and ROWS at 32 columns (the same bits)
+  timeout 110 python3 -m benchmarks.tile_rows --device cuda --shapes wide,medium --rows 15,7 --out "$OUT/tile_rows" \
+    2>&1 | grep "G site\|rror"
   timeout 150 python3 -m benchmarks endtoend --gpu --scenes observers --no-cold --out /tmp/e2e 2>&1 \
     | tee "$OUT/endtoend.log" | tail -4
   cp /tmp/e2e/endtoend.json "$OUT/endtoend.json" 2>/dev/null
-  timeout 110 python3 -m benchmarks.tile_rows --device cuda --shapes wide,medium --rows 15,7 --out "$OUT/tile_rows" \
-    2>&1 | grep "G site\|rror"
   timeout 80 python3 -m benchmarks.observer_costs --device cuda --shape 4096,1024,1024 --phases \
     --only none,profile,response,outflow,every --out "$OUT/oc" 2>&1 | grep -v "^Module\|^Warp"
   for v in "--tile-rows 7" "--scheme rows --rows-strip-calls 8"; do
