@@ -67,7 +67,10 @@ def main(argv=None):
     d.add_argument("--backend", default="auto")
     d.add_argument("--precision", default="float32")
     d.add_argument("--repeat", type=int, default=3, help="timed kernel batches (the best is reported)")
-    d.add_argument("--repeat-cli", type=int, default=1, help="timed CLI runs (the best is reported)")
+    d.add_argument("--repeat-cli", type=int, default=None,
+                   help="timed CLI runs, the best reported (default 2 with --gpu, where the first full-size run "
+                        "of the every-observer scene took 10.9 s against 4.5 without the figure, whose own cost is "
+                        "0.8 s: a first-run cost; else 1)")
     d.add_argument("--cold", action=argparse.BooleanOptionalAction, default=None,
                    help="also time the CLI in a new process (default: on with --gpu)")
     d.add_argument("--out", default="benchmarks/results")

@@ -106,6 +106,7 @@ def run_endtoend(args):
     size = args.size or ("gpu" if args.gpu else "cpu")
     device = "cuda" if args.gpu else "cpu"
     cold = args.cold if args.cold is not None else args.gpu
+    repeat_cli = args.repeat_cli or (2 if args.gpu else 1)
     scenes = _scenes(size, args.precision, args.backend, device)
     if args.scenes:
         scenes = {k: v for k, v in scenes.items() if k in args.scenes.split(",")}
@@ -141,11 +142,11 @@ def run_endtoend(args):
             # (see cli_new_process) but which are not per-run costs
             row["cli_warmup_s"] = _cli(["run", str(toml), "-o", str(Path(tmp) / "warm.h5"), "--overwrite", "-q",
                                         "--set", "ensemble.realisations=32"])
-            best = min(_cli(["run", str(toml), "-o", str(h5), "--overwrite", "-q"]) for _ in range(args.repeat_cli))
+            best = min(_cli(["run", str(toml), "-o", str(h5), "--overwrite", "-q"]) for _ in range(repeat_cli))
             row["cli_s"] = best
             row["cli_gs"] = sites / best / 1e9
             nofig = min(_cli(["run", str(toml), "-o", str(h5), "--overwrite", "-q", "--no-figure"])
-                        for _ in range(args.repeat_cli))
+                        for _ in range(repeat_cli))
             row["cli_no_figure_s"] = nofig
             row["cli_no_figure_gs"] = sites / nofig / 1e9
             row["ratio_cli_no_figure_kernel"] = row["cli_no_figure_gs"] / row["kernel_gs"]

@@ -293,12 +293,26 @@ def test_warp_tile_fewer_rows_per_launch_same_bits(monkeypatch, rows_per_launch)
     # T = 15 run's; uniform q (the benchmark's), open sides with the response and outflow, chunks of 11 rows
     sc = scene(128, 40, 2, {"family": "uniform"}, boundary="open", precision="float32", realisations=40,
                batch=32)
+    monkeypatch.setattr(wq.QKernel, "tile_rows_per_launch", 15)
     _, t15 = run_both(sc, monkeypatch, "tile", strip_calls=8, chunk=11)
     monkeypatch.setattr(wq.QKernel, "tile_rows_per_launch", rows_per_launch)
     k = make_kernel(sc.replace(**{"run.backend": "warp", "run.device": DEVICE}))
     assert tile.geometry_of(k.spec) == tile.Geometry(S=32, T=rows_per_launch, hL=4, hR=4)
     out = grainstress.run(sc.replace(**{"run.backend": "warp", "run.device": DEVICE})).dataset
     assert_equivalent(t15, out, rtol=0.0, atol=0.0)
+
+
+def test_tile_takes_seven_rows_per_launch_with_a_response(monkeypatch):
+    # the default choice (QKernel.tile_rows_with_response): fewer rows where the response's window spills
+    monkeypatch.setattr(wq.QKernel, "sweep_max_width", 0)
+    rows = {}
+    for response in (True, False):
+        sc = scene(128, 20, 2, {"family": "uniform"}, precision="float32", realisations=32, batch=32,
+                   response=response).replace(**{"run.backend": "warp", "run.device": DEVICE})
+        spec = make_kernel(sc).spec
+        assert spec.scheme == "tile"
+        rows[response] = tile.geometry_of(spec).T
+    assert rows == {True: wq.QKernel.tile_rows_with_response, False: tile.ROWS_PER_LAUNCH} == {True: 7, False: 15}
 
 
 def test_tile_rows_per_launch_must_be_odd():

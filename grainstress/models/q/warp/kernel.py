@@ -48,14 +48,19 @@ class QKernel(WarpHost):
     # TILE strips are at most this many columns: float32 strips of 32 columns ran 534 G/s against
     # 462 for strips of 64 (H100, 4096 x 1024 columns, benchmarks/RESULTS.md, fourth session)
     tile_strip_max_columns = 32
-    # TILE rows per launch (odd; 0: tile.ROWS_PER_LAUNCH): the halos grow with it, the launches shrink
+    # TILE rows per launch (odd; 0: tile.ROWS_PER_LAUNCH = 15, or tile_rows_with_response with a response): the
+    # halos grow with T, the launches shrink; the bits do not depend on it.  With the response's second window
+    # the kernel spills (1.5 KB a thread at T = 15, 1.1 KB at 7): 4096 x 1024 x 1024, open sides, f32, H200,
+    # one run_batch with the response ran 72.0 ms at T = 15 and 60.1 ms at T = 7, while the histogram-only
+    # medium and wide shapes ran 536 and 403 G/s at T = 15 against 511 and 393 at 7 (benchmarks/RESULTS.md §0)
     tile_rows_per_launch = 0
+    tile_rows_with_response = 7
 
     def __init__(self, plan: QPlan, device: str = "cpu"):
         self._open(plan, device)
         scheme = self._scheme(plan)
         strip_cols = (self.tile_strip if scheme == TILE else self.rows_strip)(plan.precision)
-        self.spec = make_spec(plan, scheme, strip_cols, self.reg_one_body, self.tile_rows_per_launch)
+        self.spec = make_spec(plan, scheme, strip_cols, self.reg_one_body, self._tile_rows(plan))
         self._build = kernels.build
         self.k = self._k_fields = self._build(self.spec)   # self.k: each batch's (_start)
         self.prm = make_params(plan)
@@ -77,7 +82,11 @@ class QKernel(WarpHost):
 
     def _tile(self, plan: QPlan):
         return tile.geometry(plan.precision, plan.width, plan.legs, plan.response, self.tile_strip(plan.precision),
-                             self.tile_rows_per_launch)
+                             self._tile_rows(plan))
+
+    def _tile_rows(self, plan: QPlan) -> int:
+        """TILE's rows per launch for this plan (0: tile.ROWS_PER_LAUNCH)."""
+        return self.tile_rows_per_launch or (self.tile_rows_with_response if plan.response else 0)
 
     def _scheme(self, plan: QPlan) -> str:
         forced = os.environ.get("GRAINSTRESS_WARP_SCHEME", "")
