@@ -58,7 +58,9 @@
 #             t10c (CUDA suites of the changed kernels, benchmarks/taichi_gap.py with ncu, the q3d families),
 #             then restart with the time left (LIMIT=seconds)
 # Twelfth session: staged with benchmarks/gpu_stage_split.sh (Warp in chunks w1, w2, Taichi in t): w1, then w2 with
-# t12a, then t with t12x, then t12y.
+# t12a, then t with t12x (its Taichi suite cut by the budget).  Next session: w1, w2 with t11e (the rooflines,
+# never run; CASES=... NCU_LIMIT=...), t with t12x (SUITE_LIMIT=130) and t12y, then endtoend on both scenes
+# (--repeat-cli 2 is now the GPU default).
 # Order for the twelfth session (staging in three chunks: `bash benchmarks/gpu_stage.sh K 3`, carry .gpu/partK):
 # t12x with part 3 (the q Taichi CUDA suite after the lo32 Philox change, TILE rows per launch, Taichi reg against
 # Warp), t12a (the every-observer CLI with the new writer, each observer's cost, the response's variants), t12y (the
