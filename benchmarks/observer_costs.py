@@ -77,11 +77,12 @@ def main(argv=None):
     a = ap.parse_args(argv)
     if a.scheme:
         os.environ["GRAINSTRESS_WARP_SCHEME"] = a.scheme
-    if a.tile_strip or a.rows_strip_calls or a.tile_rows:
-        from grainstress.models.q.warp.kernel import QKernel
-        QKernel.tile_rows_per_launch = a.tile_rows or QKernel.tile_rows_per_launch
-        QKernel.tile_strip_max_columns = a.tile_strip or QKernel.tile_strip_max_columns
-        QKernel.rows_strip_calls = a.rows_strip_calls or QKernel.rows_strip_calls
+    from grainstress.models.q.warp.kernel import QKernel
+
+    for attr, value in (("tile_rows_per_launch", a.tile_rows), ("tile_strip_max_columns", a.tile_strip),
+                        ("rows_strip_calls", a.rows_strip_calls)):
+        if value:
+            setattr(QKernel, attr, value)
     R, W, H = (int(v) for v in a.shape.split(","))
     base = bench_scene(R, W, H, a.precision, a.backend, a.device).replace(**{"silo.boundary": "open"})
     rows = []

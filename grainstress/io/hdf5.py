@@ -352,19 +352,18 @@ def _write_all(f, res, ds, compress_all: bool, rows: int | None = None, digests:
             key = (values.shape, values.dtype.str, tuple(sorted(res.samples if name == "response_samples"
                                                              else res.fields)))
             hit = once.get(name)
-            reuse = hit[1] if hit and hit[0] == key else None
-            # a fresh array is hashed on a thread while chunks.write compresses it (hashlib and zlib
-            # release the GIL): a field of 1 GB costs one of the two, not their sum
-            with ThreadPoolExecutor(max_workers=1) as pool:
-                pending = pool.submit(integrity.array_digest, values) if reuse is None else None
-                d, stored = chunks.write(f, name, values, reuse)
-                fresh = pending.result() if pending is not None else None
-            if stored is not None:
-                if stored is not reuse:
-                    once[name] = (key, stored, fresh)
-                digest = once[name][2]
+            if hit and hit[0] == key:              # its stored chunks and digest, as written before
+                d, stored = chunks.write(f, name, values, hit[1])
+                digest = hit[2]
             else:
-                digest = fresh
+                # hashed on a thread while chunks.write compresses it (hashlib and zlib release the GIL):
+                # a field of 1 GB costs one of the two, not their sum
+                with ThreadPoolExecutor(max_workers=1) as pool:
+                    pending = pool.submit(integrity.array_digest, values)
+                    d, stored = chunks.write(f, name, values)
+                    digest = pending.result()
+                if stored is not None:
+                    once[name] = (key, stored, digest)
         elif compress_all or name in WRITE_ONCE:
             d, _ = chunks.write(f, name, values)
         else:

@@ -137,9 +137,15 @@ class WarpHost:
         self._bufs = b
         return b
 
+    def _compile(self, build):
+        """The spec's kernels, ``build(spec)`` (the model's module builder, kept for :meth:`_batch_kernels`):
+        ``self.k``, each batch's kernels (set again by :meth:`_start`)."""
+        self._build = build
+        self.k = self._k_fields = build(self.spec)
+
     def _batch_kernels(self, nf: int):
         """The kernels of a batch that stores ``nf`` fields (see :meth:`_start`): ``_k_fields``, the spec's
-        (the subclass builds them with its module's ``_build``), or the spec's without fields, compiled once
+        (:meth:`_compile`), or the spec's without fields, compiled once
         when a batch first needs them."""
         if nf or not self.spec.fields:
             return self._k_fields
@@ -382,7 +388,7 @@ class WarpHost:
         if nf:
             self._phase("assembly")
             # a CUDA array's numpy() is already a host copy; a CPU array's is a view of the Warp buffer
-            fb = fbuf.numpy() if self.device == "cuda" else fbuf.numpy().copy()
+            fb = fbuf.numpy() if self.wp_device.is_cuda else fbuf.numpy().copy()
             for j in range(nf):
                 fields[r0 + j] = fb[j]
             self._phase("fields")

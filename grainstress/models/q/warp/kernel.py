@@ -61,8 +61,7 @@ class QKernel(WarpHost):
         scheme = self._scheme(plan)
         strip_cols = (self.tile_strip if scheme == TILE else self.rows_strip)(plan.precision)
         self.spec = make_spec(plan, scheme, strip_cols, self.reg_one_body, self._tile_rows(plan))
-        self._build = kernels.build
-        self.k = self._k_fields = self._build(self.spec)   # self.k: each batch's (_start)
+        self._compile(kernels.build)
         self.prm = make_params(plan)
         self.batch_budget_bytes = self._budget()
         self._const = self._constants()

@@ -25,6 +25,7 @@ import warp as wp
 
 from grainstress.backends.warp.accumulator import acc_type, field_keeper, hist_counter, pair_adder, row_writer
 from grainstress.backends.warp.prims import O, REAL, F
+from grainstress.formulae import lattice
 from grainstress.models.q.warp.spec import PARAMS, Spec
 
 
@@ -98,8 +99,6 @@ def may_lose(N: int, W: int, p: int) -> bool:
     the outflow counter for those alone (the counter's own tests stay, so a strip away from the sides adds
     nothing, and the sums are the same adds in the same order).  In a TILE strip, W is the strip's S columns
     and p the owned column's index in it: the first strip meets the left side, the last the right."""
-    from grainstress.formulae import lattice
-
     lo = min(lattice.leg_offset(0, N, t) for t in (0, 1))
     hi = max(lattice.leg_offset(N - 1, N, t) for t in (0, 1))
     return p + lo < 0 or p + hi >= W

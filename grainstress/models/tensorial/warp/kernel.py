@@ -58,8 +58,7 @@ class TKernel(WarpHost):
         scheme = self._scheme(plan)
         coalesced = device == "cuda" if self.coalesced is None else bool(self.coalesced)
         self.spec = make_spec(plan, scheme, self.rows_strip, coalesced)
-        self._build = tk.build
-        self.k = self._k_fields = self._build(self.spec)   # self.k: each batch's (_start)
+        self._compile(tk.build)
         self.prm = make_params(plan)
         self.batch_budget_bytes = self._budget()
         self._const = self._constants()
